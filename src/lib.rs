@@ -1,0 +1,9 @@
+//! flexarm: design of lightweight flexible robot arms.
+//!
+//! The pipeline, one module per stage, dependencies pointing one way:
+//! `problem` (TOML → validated study) → `model` (FE matrices) →
+//! `analysis` (modes, dynamics) → `optimize` → `report` (files, plots).
+#![deny(clippy::float_cmp)]
+
+pub mod analysis;
+pub mod model;

@@ -1,0 +1,118 @@
+//! Generalized coordinates and the linearized kinematics of the chain.
+//!
+//! Order (SPEC §1): θ₁, link-1 nodal (w, w') for nodes 1..n₁, θ₂, link-2
+//! nodal values, … The root node of each link is clamped in its moving frame
+//! and carries no coordinate; a clamped hub removes θ₁.
+//!
+//! Every kinematic quantity below is linear in q and stored as a sparse row
+//! (coefficients over q):
+//!
+//!     P_1 = 0,               A_1 = θ₁
+//!     Y_k = P_k + L_k A_k + w_k(L_k)      (tip lateral position)
+//!     S_k = A_k + w_k'(L_k)               (tip absolute slope)
+//!     P_{k+1} = Y_k,         A_{k+1} = S_k + θ_{k+1}
+//!
+//! so that y_k(x) = P_k + x A_k + w_k(x).
+
+use super::arm::{Arm, Hub};
+
+/// A linear form over the generalized coordinates: Σ c_i q_i.
+pub type SparseRow = Vec<(usize, f64)>;
+
+/// Where each coordinate lives in q.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DofMap {
+    /// Index of θ_k, or `None` for θ₁ of a clamped hub.
+    pub theta: Vec<Option<usize>>,
+    /// Index of w at node 1 of link k; w' follows it, then node 2, …
+    pub first_nodal: Vec<usize>,
+    /// Elements per link.
+    pub elements: Vec<usize>,
+    pub len: usize,
+}
+
+impl DofMap {
+    pub fn new(arm: &Arm) -> Self {
+        let mut next = 0;
+        let mut theta = Vec::with_capacity(arm.links.len());
+        let mut first_nodal = Vec::with_capacity(arm.links.len());
+        for (k, link) in arm.links.iter().enumerate() {
+            if k == 0 && arm.hub == Hub::Clamped {
+                theta.push(None);
+            } else {
+                theta.push(Some(next));
+                next += 1;
+            }
+            first_nodal.push(next);
+            next += 2 * link.elements();
+        }
+        Self {
+            theta,
+            first_nodal,
+            elements: arm.links.iter().map(|l| l.elements()).collect(),
+            len: next,
+        }
+    }
+
+    /// Global indices of the element's four Hermite DOFs (w_a, w'_a, w_b,
+    /// w'_b); `None` for the clamped root node of the link.
+    pub fn element_dofs(&self, link: usize, element: usize) -> [Option<usize>; 4] {
+        let node = |j: usize| (j > 0).then(|| self.first_nodal[link] + 2 * (j - 1));
+        let a = node(element);
+        let b = node(element + 1);
+        [a, a.map(|i| i + 1), b, b.map(|i| i + 1)]
+    }
+
+    /// Index of w at the tip node of a link.
+    pub fn tip_deflection(&self, link: usize) -> usize {
+        self.first_nodal[link] + 2 * (self.elements[link] - 1)
+    }
+
+    /// Index of w' at the tip node of a link.
+    pub fn tip_slope(&self, link: usize) -> usize {
+        self.tip_deflection(link) + 1
+    }
+}
+
+/// The linear kinematic forms of every link (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Kinematics {
+    pub base_position: Vec<SparseRow>,
+    pub base_angle: Vec<SparseRow>,
+    pub tip_position: Vec<SparseRow>,
+    pub tip_slope: Vec<SparseRow>,
+}
+
+impl Kinematics {
+    pub fn new(arm: &Arm, dofs: &DofMap) -> Self {
+        let n = arm.links.len();
+        let mut kin = Self {
+            base_position: Vec::with_capacity(n),
+            base_angle: Vec::with_capacity(n),
+            tip_position: Vec::with_capacity(n),
+            tip_slope: Vec::with_capacity(n),
+        };
+        let mut position: SparseRow = Vec::new();
+        let mut angle: SparseRow = Vec::new();
+        for (k, link) in arm.links.iter().enumerate() {
+            angle.extend(dofs.theta[k].map(|i| (i, 1.0)));
+            let mut tip_position = position.clone();
+            tip_position.extend(angle.iter().map(|&(i, c)| (i, c * link.length_m)));
+            tip_position.push((dofs.tip_deflection(k), 1.0));
+            let mut tip_slope = angle.clone();
+            tip_slope.push((dofs.tip_slope(k), 1.0));
+            kin.base_position.push(position);
+            kin.base_angle.push(angle);
+            position = tip_position.clone();
+            angle = tip_slope.clone();
+            kin.tip_position.push(tip_position);
+            kin.tip_slope.push(tip_slope);
+        }
+        kin
+    }
+}
+
+/// Evaluates a sparse row on a coordinate vector.
+pub fn evaluate(row: &SparseRow, q: &[f64]) -> f64 {
+    row.iter().map(|&(i, c)| c * q[i]).sum()
+}

@@ -1,0 +1,114 @@
+//! Element integrals of one link element.
+//!
+//! Inside link k, y(x) = P + x A + Σ N_j(s) w_j with the element's Hermite
+//! DOFs w_j, so with u(x) = [1, x, N_1, …, N_4]:
+//!
+//!     mass      m_e = ∫ m(x) u uᵀ dx              (6 × 6, over [P, A, w_e])
+//!     stiffness k_e = ∫ EI(x) N''ᵀ N'' dx          (4 × 4, over w_e)
+//!
+//! with m = ρπd²/4, EI = Eπd⁴/64 and d linear from d_a to d_b. The same
+//! integrator gives the derivatives with respect to d_a or d_b by replacing
+//! (m, EI) with their derivatives.
+
+use std::f64::consts::PI;
+
+use super::arm::Link;
+use super::hermite;
+use super::quadrature::GAUSS6;
+
+/// Integrals of one element (or their derivative with respect to one nodal diameter).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElementMatrices {
+    pub mass: [[f64; 6]; 6],
+    pub stiffness: [[f64; 4]; 4],
+}
+
+/// Which section property field to integrate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Weight {
+    /// m(x) and EI(x) themselves.
+    Value,
+    /// ∂/∂d_a: derivative with respect to the element's root-side diameter.
+    RootDiameter,
+    /// ∂/∂d_b: derivative with respect to the element's tip-side diameter.
+    TipDiameter,
+}
+
+/// The integrals of element `e` of `link`.
+pub fn element_matrices(link: &Link, e: usize, weight: Weight) -> ElementMatrices {
+    let h = link.element_length_m();
+    let x_a = e as f64 * h;
+    let (d_a, d_b) = (link.diameters_m[e], link.diameters_m[e + 1]);
+    let rho_a = link.density_kg_m3 * PI / 4.0;
+    let e_i = link.youngs_modulus_pa * PI / 64.0;
+    let mut out = ElementMatrices {
+        mass: [[0.0; 6]; 6],
+        stiffness: [[0.0; 4]; 4],
+    };
+    for &(s, w) in &GAUSS6 {
+        let d = d_a + (d_b - d_a) * s;
+        let dd = match weight {
+            Weight::Value => None,
+            Weight::RootDiameter => Some(1.0 - s),
+            Weight::TipDiameter => Some(s),
+        };
+        let (m, ei) = match dd {
+            None => (rho_a * d * d, e_i * d.powi(4)),
+            Some(dd) => (rho_a * 2.0 * d * dd, e_i * 4.0 * d.powi(3) * dd),
+        };
+        let n = hermite::values(s, h);
+        let u = [1.0, x_a + s * h, n[0], n[1], n[2], n[3]];
+        let c = hermite::curvatures(s, h);
+        let wm = w * h * m;
+        let wk = w * h * ei;
+        for a in 0..6 {
+            for b in 0..6 {
+                out.mass[a][b] += wm * u[a] * u[b];
+            }
+        }
+        for a in 0..4 {
+            for b in 0..4 {
+                out.stiffness[a][b] += wk * c[a] * c[b];
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// For a uniform element the Hermite stiffness is the textbook
+    /// EI/h³ [[12, 6h, −12, 6h], …] and the flexural mass block is
+    /// mh/420 [[156, 22h, 54, −13h], …] (Przemieniecki 1968).
+    #[test]
+    fn uniform_element_matches_textbook_matrices() {
+        let link = Link::uniform(2.0, 4, 7.0e10, 2700.0, 0.02);
+        let h = 0.5;
+        let ei = 7.0e10 * PI * 0.02f64.powi(4) / 64.0;
+        let m = 2700.0 * PI * 0.02f64.powi(2) / 4.0;
+        let k_ref = [
+            [12.0, 6.0 * h, -12.0, 6.0 * h],
+            [6.0 * h, 4.0 * h * h, -6.0 * h, 2.0 * h * h],
+            [-12.0, -6.0 * h, 12.0, -6.0 * h],
+            [6.0 * h, 2.0 * h * h, -6.0 * h, 4.0 * h * h],
+        ];
+        let m_ref = [
+            [156.0, 22.0 * h, 54.0, -13.0 * h],
+            [22.0 * h, 4.0 * h * h, 13.0 * h, -3.0 * h * h],
+            [54.0, 13.0 * h, 156.0, -22.0 * h],
+            [-13.0 * h, -3.0 * h * h, -22.0 * h, 4.0 * h * h],
+        ];
+        let el = element_matrices(&link, 1, Weight::Value);
+        for a in 0..4 {
+            for b in 0..4 {
+                let k = ei / h.powi(3) * k_ref[a][b];
+                let mm = m * h / 420.0 * m_ref[a][b];
+                // Roundoff of a 6-point sum: 1e-12 relative to the largest entry.
+                assert!((el.stiffness[a][b] - k).abs() < 1e-12 * ei / h.powi(3) * 12.0);
+                assert!((el.mass[a + 2][b + 2] - mm).abs() < 1e-12 * m * h);
+            }
+        }
+    }
+}

@@ -1,0 +1,83 @@
+//! Energies of a configuration q evaluated field by field, in square-root
+//! form: V = ½ Σ_e Σ_g w_g h EI(x_g) w''(x_g)² and T = ½ Σ_e Σ_g w_g h m(x_g)
+//! y(x_g)² + lumped terms (with q̇ in place of q for the kinetic energy).
+//!
+//! The quadratic forms qᵀKq and qᵀMq give the same numbers in exact
+//! arithmetic, but qᵀKq of a smooth q cancels terms of size EI/h³ down to a
+//! result of size κ⁴ EI: a relative loss of 1/(κh)⁴. Squaring the curvature
+//! after forming it loses only 1/(κh)², which is what makes the Rayleigh
+//! quotient λ = V/T accurate on fine meshes (Parlett, *The Symmetric
+//! Eigenvalue Problem*, §4.6 on the accuracy of Rayleigh quotients).
+
+use std::f64::consts::PI;
+
+use super::arm::Hub;
+use super::assembly::Model;
+use super::dofs::evaluate;
+use super::hermite;
+use super::quadrature::GAUSS6;
+
+/// The nodal Hermite values of element `e` of link `k` in `q` (root node 0).
+fn element_values(model: &Model, k: usize, e: usize, q: &[f64]) -> [f64; 4] {
+    model.dofs.element_dofs(k, e).map(|i| i.map_or(0.0, |i| q[i]))
+}
+
+/// ½ ∫ EI w''² dx over every link: the strain energy of q.
+pub fn strain_energy(model: &Model, q: &[f64]) -> f64 {
+    let mut v = 0.0;
+    for (k, link) in model.arm.links.iter().enumerate() {
+        let h = link.element_length_m();
+        let ei = link.youngs_modulus_pa * PI / 64.0;
+        for e in 0..link.elements() {
+            let we = element_values(model, k, e, q);
+            let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
+            for &(s, w) in &GAUSS6 {
+                let d = da + (db - da) * s;
+                let c = hermite::curvatures(s, h);
+                let curv: f64 = (0..4).map(|j| c[j] * we[j]).sum();
+                v += w * h * ei * d.powi(4) * curv * curv;
+            }
+        }
+    }
+    0.5 * v
+}
+
+/// ½ q̇ᵀ M q̇ for velocities `qd`, field by field plus lumped bodies.
+pub fn kinetic_energy(model: &Model, qd: &[f64]) -> f64 {
+    let kin = &model.kinematics;
+    let mut t = 0.0;
+    for (k, link) in model.arm.links.iter().enumerate() {
+        let h = link.element_length_m();
+        let rho = link.density_kg_m3 * PI / 4.0;
+        let p = evaluate(&kin.base_position[k], qd);
+        let a = evaluate(&kin.base_angle[k], qd);
+        for e in 0..link.elements() {
+            let we = element_values(model, k, e, qd);
+            let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
+            for &(s, w) in &GAUSS6 {
+                let d = da + (db - da) * s;
+                let n = hermite::values(s, h);
+                let x = (e as f64 + s) * h;
+                let y = p + x * a + (0..4).map(|j| n[j] * we[j]).sum::<f64>();
+                t += w * h * rho * d * d * y * y;
+            }
+        }
+    }
+    let arm = &model.arm;
+    if let (Hub::Free { inertia_kg_m2 }, Some(t1)) = (arm.hub, model.dofs.theta[0]) {
+        t += inertia_kg_m2 * qd[t1] * qd[t1];
+    }
+    for (k, joint) in arm.joints.iter().enumerate() {
+        t += joint.mass_kg * evaluate(&kin.tip_position[k], qd).powi(2);
+        t += joint.inertia_kg_m2 * evaluate(&kin.base_angle[k + 1], qd).powi(2);
+    }
+    let last = arm.links.len() - 1;
+    t += arm.payload.mass_kg * evaluate(&kin.tip_position[last], qd).powi(2);
+    t += arm.payload.inertia_kg_m2 * evaluate(&kin.tip_slope[last], qd).powi(2);
+    0.5 * t
+}
+
+/// The Rayleigh quotient λ = V(φ) / T(φ) in square-root form.
+pub fn rayleigh_quotient(model: &Model, phi: &[f64]) -> f64 {
+    strain_energy(model, phi) / kinetic_energy(model, phi)
+}

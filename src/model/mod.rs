@@ -1,0 +1,19 @@
+//! The finite-element model of the arm (SPEC §1): Hermite cubic elements,
+//! exact Gauss quadrature, lumped bodies, global M and K. Knows nothing of
+//! problem files.
+
+mod arm;
+mod assembly;
+mod dofs;
+mod element;
+mod energy;
+mod hermite;
+mod quadrature;
+
+pub use arm::{Arm, Hub, Link, LumpedBody};
+pub use assembly::{Model, element_rows};
+pub use dofs::{DofMap, Kinematics, SparseRow, evaluate};
+pub use energy::{kinetic_energy, rayleigh_quotient, strain_energy};
+pub use element::{ElementMatrices, Weight, element_matrices};
+pub use hermite::{curvatures as hermite_curvatures, values as hermite_values};
+pub use quadrature::GAUSS6;
