@@ -7,3 +7,6 @@
 
 pub mod analysis;
 pub mod model;
+pub mod problem;
+pub mod report;
+pub mod commands;

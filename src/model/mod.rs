@@ -7,12 +7,14 @@ mod assembly;
 mod dofs;
 mod element;
 mod energy;
+mod field;
 mod hermite;
 mod quadrature;
 
 pub use arm::{Arm, Hub, Link, LumpedBody};
 pub use assembly::{Model, element_rows};
 pub use dofs::{DofMap, Kinematics, SparseRow, evaluate};
+pub use field::{Deflection, deflection};
 pub use energy::{kinetic_energy, rayleigh_quotient, strain_energy};
 pub use element::{ElementMatrices, Weight, element_matrices};
 pub use hermite::{curvatures as hermite_curvatures, values as hermite_values};

@@ -1,0 +1,71 @@
+//! Settings of a transient simulation (SPEC §3 `[simulation]`).
+
+/// Newmark's parameters (Newmark 1959). The default is the average
+/// acceleration (trapezoidal) rule: unconditionally stable, second order,
+/// no numerical damping, and it conserves energy of undamped linear systems.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Newmark {
+    /// β: weight of the end-of-step acceleration in the displacement update. Default 1/4.
+    pub beta: f64,
+    /// γ: weight of the end-of-step acceleration in the velocity update. Default 1/2.
+    pub gamma: f64,
+}
+
+impl Default for Newmark {
+    fn default() -> Self {
+        Self { beta: 0.25, gamma: 0.5 }
+    }
+}
+
+impl Newmark {
+    /// Unconditional stability for linear systems: 2β ≥ γ ≥ ½ (Hughes §9.1).
+    pub fn is_unconditionally_stable(&self) -> bool {
+        self.gamma >= 0.5 && 2.0 * self.beta >= self.gamma
+    }
+}
+
+/// Rayleigh damping C = α M + β K. Default 0: the seed neglects damping.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Rayleigh {
+    /// α in 1/s: mass-proportional part.
+    pub alpha: f64,
+    /// β in s: stiffness-proportional part.
+    pub beta: f64,
+}
+
+impl Rayleigh {
+    /// Modal damping ratio ζ = α / (2ω) + β ω / 2 of a mode at ω (rad/s).
+    pub fn damping_ratio(&self, omega_rad_s: f64) -> f64 {
+        self.alpha / (2.0 * omega_rad_s) + self.beta * omega_rad_s / 2.0
+    }
+}
+
+/// A transient run over [0, end_time_s] with a fixed step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Simulation {
+    /// End time in s. Default 4 s (the seed's run).
+    pub end_time_s: f64,
+    /// Time step Δt in s. Default 1e-3 s.
+    pub time_step_s: f64,
+    pub newmark: Newmark,
+    pub rayleigh: Rayleigh,
+}
+
+impl Default for Simulation {
+    fn default() -> Self {
+        Self {
+            end_time_s: 4.0,
+            time_step_s: 1.0e-3,
+            newmark: Newmark::default(),
+            rayleigh: Rayleigh::default(),
+        }
+    }
+}
+
+impl Simulation {
+    /// Number of steps: ⌈end / Δt⌉ (the last step may end just past end_time_s
+    /// by less than roundoff of the division).
+    pub fn steps(&self) -> usize {
+        (self.end_time_s / self.time_step_s - 1e-9).ceil().max(1.0) as usize
+    }
+}

@@ -1,0 +1,170 @@
+//! Joint torque profiles (SPEC §2). Each acts on one actuator over an
+//! excitation window [0, T_e] and is zero after it. The rest-to-rest shapes
+//! (sine, bang-bang, triangular, trapezoidal) have zero net impulse.
+
+use std::f64::consts::TAU;
+
+/// One actuator's torque τ(t) in N·m.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TorqueProfile {
+    None,
+    /// τ_m sin(2π t / T_e).
+    Sine { amplitude_nm: f64, duration_s: f64 },
+    /// +τ_m on the first half of the window, −τ_m on the second.
+    BangBang { amplitude_nm: f64, duration_s: f64 },
+    /// A triangle up to +τ_m and back on the first half, its negative mirror on the second.
+    Triangular { amplitude_nm: f64, duration_s: f64 },
+    /// Like triangular with flat tops; each ramp takes `ramp_fraction` of a half.
+    Trapezoidal { amplitude_nm: f64, duration_s: f64, ramp_fraction: f64 },
+    /// Linear between (times, values), zero outside; times strictly increasing.
+    Table { times_s: Vec<f64>, values_nm: Vec<f64> },
+}
+
+impl TorqueProfile {
+    /// The profile name as written in problem files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Sine { .. } => "sine",
+            Self::BangBang { .. } => "bang-bang",
+            Self::Triangular { .. } => "triangular",
+            Self::Trapezoidal { .. } => "trapezoidal",
+            Self::Table { .. } => "table",
+        }
+    }
+
+    /// τ(t) in N·m.
+    pub fn torque_nm(&self, t: f64) -> f64 {
+        match *self {
+            Self::None => 0.0,
+            Self::Sine { amplitude_nm, duration_s } => {
+                if (0.0..=duration_s).contains(&t) {
+                    amplitude_nm * (TAU * t / duration_s).sin()
+                } else {
+                    0.0
+                }
+            }
+            Self::BangBang { amplitude_nm, duration_s } => halves(t, duration_s, amplitude_nm, |_| 1.0),
+            Self::Triangular { amplitude_nm, duration_s } => {
+                halves(t, duration_s, amplitude_nm, |u| 1.0 - (2.0 * u - 1.0).abs())
+            }
+            Self::Trapezoidal { amplitude_nm, duration_s, ramp_fraction } => {
+                halves(t, duration_s, amplitude_nm, |u| (u / ramp_fraction).min((1.0 - u) / ramp_fraction).min(1.0))
+            }
+            Self::Table { ref times_s, ref values_nm } => table(times_s, values_nm, t),
+        }
+    }
+
+    /// End of the excitation window T_e (0 for `none`).
+    pub fn end_s(&self) -> f64 {
+        match self {
+            Self::None => 0.0,
+            Self::Sine { duration_s, .. }
+            | Self::BangBang { duration_s, .. }
+            | Self::Triangular { duration_s, .. }
+            | Self::Trapezoidal { duration_s, .. } => *duration_s,
+            Self::Table { times_s, .. } => *times_s.last().unwrap_or(&0.0),
+        }
+    }
+
+    /// The largest |τ| the profile reaches.
+    pub fn peak_nm(&self) -> f64 {
+        match self {
+            Self::None => 0.0,
+            Self::Sine { amplitude_nm, .. }
+            | Self::BangBang { amplitude_nm, .. }
+            | Self::Triangular { amplitude_nm, .. }
+            | Self::Trapezoidal { amplitude_nm, .. } => amplitude_nm.abs(),
+            Self::Table { values_nm, .. } => values_nm.iter().fold(0.0, |m, v| m.max(v.abs())),
+        }
+    }
+}
+
+/// `amplitude · shape(u)` on the first half, its negative on the second,
+/// u ∈ [0, 1] the position within the half; zero outside [0, T_e].
+fn halves(t: f64, duration_s: f64, amplitude_nm: f64, shape: impl Fn(f64) -> f64) -> f64 {
+    if !(0.0..=duration_s).contains(&t) {
+        return 0.0;
+    }
+    let half = duration_s / 2.0;
+    if t < half {
+        amplitude_nm * shape(t / half)
+    } else {
+        -amplitude_nm * shape((t - half) / half)
+    }
+}
+
+fn table(times_s: &[f64], values_nm: &[f64], t: f64) -> f64 {
+    let (Some(&first), Some(&last)) = (times_s.first(), times_s.last()) else {
+        return 0.0;
+    };
+    if t < first || t > last {
+        return 0.0;
+    }
+    let i = times_s.partition_point(|&ti| ti <= t).clamp(1, times_s.len() - 1);
+    let (t0, t1) = (times_s[i - 1], times_s[i]);
+    let (v0, v1) = (values_nm[i - 1], values_nm[i]);
+    if t1 > t0 { v0 + (v1 - v0) * (t - t0) / (t1 - t0) } else { v1 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ∫τ dt over the window by the composite trapezoid rule on 2·10⁵
+    /// intervals; for piecewise-linear and sine shapes the rule's error is
+    /// below 1e-9 τ_m T_e (kinks fall on grid points).
+    fn impulse(p: &TorqueProfile, t_end: f64) -> f64 {
+        let n = 200_000;
+        let dt = t_end / n as f64;
+        (0..n)
+            .map(|i| 0.5 * dt * (p.torque_nm(i as f64 * dt) + p.torque_nm((i + 1) as f64 * dt)))
+            .sum()
+    }
+
+    fn rest_to_rest() -> Vec<TorqueProfile> {
+        let (a, d) = (0.3, 2.0);
+        vec![
+            TorqueProfile::Sine { amplitude_nm: a, duration_s: d },
+            TorqueProfile::BangBang { amplitude_nm: a, duration_s: d },
+            TorqueProfile::Triangular { amplitude_nm: a, duration_s: d },
+            TorqueProfile::Trapezoidal { amplitude_nm: a, duration_s: d, ramp_fraction: 0.25 },
+        ]
+    }
+
+    #[test]
+    fn rest_to_rest_profiles_have_zero_net_impulse_and_their_amplitude() {
+        for p in rest_to_rest() {
+            assert!(impulse(&p, 2.0).abs() < 1e-9, "{}: {}", p.name(), impulse(&p, 2.0));
+            let peak = (0..=20_000).map(|i| p.torque_nm(i as f64 * 1e-4).abs()).fold(0.0, f64::max);
+            assert!((peak - 0.3).abs() < 1e-6, "{}: peak {peak}", p.name());
+            assert!(p.torque_nm(2.5).abs() < 1e-300 && p.torque_nm(-0.1).abs() < 1e-300);
+        }
+    }
+
+    /// Shapes at known points: quarter window, half of the first ramp.
+    #[test]
+    fn profiles_take_their_shape() {
+        let [sine, bang, tri, trap] = rest_to_rest().try_into().unwrap();
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(sine.torque_nm(0.5), 0.3) && close(sine.torque_nm(1.5), -0.3));
+        assert!(close(bang.torque_nm(0.2), 0.3) && close(bang.torque_nm(1.2), -0.3));
+        assert!(close(tri.torque_nm(0.25), 0.15) && close(tri.torque_nm(0.5), 0.3) && close(tri.torque_nm(1.5), -0.3));
+        // Ramp fraction 0.25 of a 1-s half: up by 0.25 s, flat to 0.75 s.
+        assert!(close(trap.torque_nm(0.125), 0.15) && close(trap.torque_nm(0.5), 0.3) && close(trap.torque_nm(0.875), 0.15));
+        assert!(close(trap.torque_nm(1.5), -0.3));
+        // First-half impulses: τ_m T_e/2, τ_m T_e/4, τ_m T_e/2 · (1 − r).
+        assert!(close(impulse(&bang, 1.0), 0.3));
+        assert!(close(impulse(&tri, 1.0), 0.15));
+        assert!(close(impulse(&trap, 1.0), 0.3 * 0.75));
+    }
+
+    #[test]
+    fn table_interpolates_linearly_and_is_zero_outside() {
+        let p = TorqueProfile::Table { times_s: vec![0.0, 1.0, 3.0], values_nm: vec![0.0, 2.0, -2.0] };
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(p.torque_nm(0.5), 1.0) && close(p.torque_nm(2.0), 0.0) && close(p.torque_nm(3.0), -2.0));
+        assert!(close(p.torque_nm(3.01), 0.0) && close(p.torque_nm(-0.01), 0.0));
+        assert!(close(p.end_s(), 3.0) && close(p.peak_nm(), 2.0));
+    }
+}

@@ -1,0 +1,24 @@
+//! `flexarm modes FILE`: natural frequencies and mode shapes.
+
+use std::path::Path;
+
+use super::{CommandError, Options, analyze, frequency_table, output_dir, write};
+use crate::report::{mode_shape_table, modes_figure, modes_table};
+
+pub fn modes(path: &Path, opts: &Options) -> Result<String, CommandError> {
+    let a = analyze("modes", path)?;
+    let dir = output_dir(opts, &a.problem.name)?;
+    let count = a.problem.mode_count;
+    write(&dir, "modes.csv", modes_table(&a.basis, count))?;
+    write(&dir, "mode_shapes.csv", mode_shape_table(&a.model, &a.basis, count))?;
+    write(&dir, "modes.svg", modes_figure(&a.problem.name, &a.model, &a.basis).to_svg())?;
+    let json = a.summary.to_json();
+    write(&dir, "summary.json", &json)?;
+    Ok(if opts.json {
+        json
+    } else if opts.quiet {
+        String::new()
+    } else {
+        format!("{}results in {}\n", frequency_table(&a), dir.path().display())
+    })
+}

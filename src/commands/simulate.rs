@@ -1,0 +1,46 @@
+//! `flexarm simulate FILE`: Newmark response to the joint torques.
+
+use std::path::Path;
+use std::time::Instant;
+
+use super::progress::bar;
+use super::{CommandError, Options, analyze, frequency_table, output_dir, write};
+use crate::analysis::{ResponseMetrics, simulate as integrate};
+use crate::report::{response_figure, response_table};
+
+pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
+    let mut a = analyze("simulate", path)?;
+    let dir = output_dir(opts, &a.problem.name)?;
+    let sim = a.problem.simulation;
+    let progress = bar(sim.steps() as u64, opts.quiet || opts.json, "simulate");
+    let t0 = Instant::now();
+    let response = integrate(&a.model, &a.basis, &a.problem.torques, &sim, &mut |done, _| progress.set_position(done as u64));
+    a.summary.timings_s.insert("simulate".into(), t0.elapsed().as_secs_f64());
+    progress.finish_and_clear();
+    let metrics = ResponseMetrics::of(&response);
+    write(&dir, "response.csv", response_table(&response))?;
+    let title = format!("{}: response", a.problem.name);
+    write(&dir, "response.svg", response_figure(&title, &[(String::new(), &response)]).to_svg())?;
+    a.summary.response = Some(metrics.clone());
+    let json = a.summary.to_json();
+    write(&dir, "summary.json", &json)?;
+    if opts.json {
+        return Ok(json);
+    }
+    if opts.quiet {
+        return Ok(String::new());
+    }
+    let mut s = frequency_table(&a);
+    s.push_str(&format!("  {} steps of {} s to t = {} s\n", sim.steps(), sim.time_step_s, sim.end_time_s));
+    s.push_str("  actuator  final_theta_rad  peak_theta_rad\n");
+    for (k, (f, p)) in metrics.final_theta_rad.iter().zip(&metrics.peak_theta_rad).enumerate() {
+        s.push_str(&format!("  {:>8}  {:>15.6e}  {:>14.6e}\n", k + 1, f, p));
+    }
+    s.push_str(&format!("  residual after t = {} s:\n  tip   peak_m        rms_m         dominant_hz\n", metrics.excitation_end_s));
+    for (k, r) in metrics.residual.iter().enumerate() {
+        let f = r.dominant_hz.map_or("-".to_string(), |f| format!("{f:.4}"));
+        s.push_str(&format!("  {:>3}   {:<12.6e}  {:<12.6e}  {f}\n", k + 1, r.peak_m, r.rms_m));
+    }
+    s.push_str(&format!("results in {}\n", dir.path().display()));
+    Ok(s)
+}

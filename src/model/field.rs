@@ -1,0 +1,30 @@
+//! The displacement field of a configuration q at a point of a link:
+//! w_k(x) (flexural, moving frame) and y_k(x) = P_k + x A_k + w_k(x)
+//! (absolute lateral, linearized).
+
+use super::assembly::Model;
+use super::dofs::evaluate;
+use super::hermite;
+
+/// Deflection at one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Deflection {
+    /// Flexural deflection in the link's moving frame, m.
+    pub w_m: f64,
+    /// Absolute lateral position (Y), m.
+    pub y_m: f64,
+}
+
+/// The field of `q` at `x_m` ∈ [0, L_k] along link `k`.
+pub fn deflection(model: &Model, q: &[f64], k: usize, x_m: f64) -> Deflection {
+    let link = &model.arm.links[k];
+    let h = link.element_length_m();
+    let e = ((x_m / h).floor() as usize).min(link.elements() - 1);
+    let s = (x_m / h - e as f64).clamp(0.0, 1.0);
+    let n = hermite::values(s, h);
+    let dofs = model.dofs.element_dofs(k, e);
+    let w_m: f64 = (0..4).map(|j| dofs[j].map_or(0.0, |i| n[j] * q[i])).sum();
+    let kin = &model.kinematics;
+    let y_m = evaluate(&kin.base_position[k], q) + x_m * evaluate(&kin.base_angle[k], q) + w_m;
+    Deflection { w_m, y_m }
+}

@@ -1,0 +1,85 @@
+//! Range checks on spanned values, each failing with a located error that
+//! names the key, the allowed range and the value found.
+
+use toml::Spanned;
+
+use super::error::{InputError, SourceMap};
+
+/// An allowed range for a number.
+#[derive(Debug, Clone, Copy)]
+pub enum Allowed {
+    Positive,
+    NonNegative,
+    /// Closed interval [lo, hi].
+    Within(f64, f64),
+    /// Integer interval [lo, hi].
+    Count(i64, i64),
+}
+
+impl std::fmt::Display for Allowed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Allowed::Positive => write!(f, "> 0"),
+            Allowed::NonNegative => write!(f, "≥ 0"),
+            Allowed::Within(lo, hi) => write!(f, "in [{lo}, {hi}]"),
+            Allowed::Count(lo, hi) if *hi == i64::MAX => write!(f, "≥ {lo}"),
+            Allowed::Count(lo, hi) => write!(f, "in {lo}..={hi}"),
+        }
+    }
+}
+
+/// The context of one file's checks.
+pub struct Checker<'a> {
+    pub map: SourceMap<'a>,
+}
+
+impl Checker<'_> {
+    /// A finite number within `allowed`.
+    pub fn real(&self, v: &Spanned<f64>, key: &str, allowed: Allowed) -> Result<f64, InputError> {
+        let x = *v.get_ref();
+        let ok = x.is_finite()
+            && match allowed {
+                Allowed::Positive => x > 0.0,
+                Allowed::NonNegative => x >= 0.0,
+                Allowed::Within(lo, hi) => (lo..=hi).contains(&x),
+                Allowed::Count(..) => unreachable!("counts are integers"),
+            };
+        if ok {
+            Ok(x)
+        } else {
+            Err(self.map.error(v.span(), key, format!("must be {allowed}, got {x}")))
+        }
+    }
+
+    /// An optional number, `default` when absent.
+    pub fn real_or(&self, v: &Option<Spanned<f64>>, key: &str, allowed: Allowed, default: f64) -> Result<f64, InputError> {
+        v.as_ref().map_or(Ok(default), |v| self.real(v, key, allowed))
+    }
+
+    /// An integer within `allowed` (a `Count`).
+    pub fn count(&self, v: &Spanned<i64>, key: &str, allowed: Allowed) -> Result<usize, InputError> {
+        let Allowed::Count(lo, hi) = allowed else {
+            unreachable!("counts take Allowed::Count")
+        };
+        let x = *v.get_ref();
+        if (lo..=hi).contains(&x) {
+            Ok(x as usize)
+        } else {
+            Err(self.map.error(v.span(), key, format!("must be {allowed}, got {x}")))
+        }
+    }
+
+    /// A list of finite numbers each within `allowed`.
+    pub fn reals(&self, v: &Spanned<Vec<Spanned<f64>>>, key: &str, allowed: Allowed) -> Result<Vec<f64>, InputError> {
+        v.get_ref()
+            .iter()
+            .enumerate()
+            .map(|(i, x)| self.real(x, &format!("{key}[{}]", i + 1), allowed))
+            .collect()
+    }
+
+    /// An error at `span` about `key`.
+    pub fn error(&self, span: std::ops::Range<usize>, key: &str, message: impl Into<String>) -> InputError {
+        self.map.error(span, key, message)
+    }
+}

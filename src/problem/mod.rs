@@ -1,0 +1,83 @@
+//! Problem files (SPEC §3): TOML → raw serde structs ([`raw`]) → a
+//! validated [`Problem`] whose every value is in range. Errors name the
+//! file, line, column, key, allowed range and the value found.
+
+mod check;
+mod error;
+mod raw;
+mod validate;
+
+use std::path::Path;
+
+pub use error::{InputError, ProblemError, SourceMap};
+
+use crate::analysis::{Simulation, TorqueProfile};
+use crate::model::Arm;
+
+/// One validated study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// Results go to `results/<name>/`. Defaults to the file stem.
+    pub name: String,
+    pub description: String,
+    /// The arm, lumped masses resolved to kg from the ratios in the file.
+    pub arm: Arm,
+    /// How many natural frequencies to report (`[modes] count`, default 6).
+    pub mode_count: usize,
+    /// One profile per actuator: hub, then each joint.
+    pub torques: Vec<TorqueProfile>,
+    pub simulation: Simulation,
+}
+
+impl Problem {
+    /// Reads and validates a problem file.
+    pub fn load(path: &Path) -> Result<Self, ProblemError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ProblemError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok(Self::parse(path, &text)?)
+    }
+
+    /// Validates the text of a problem file; `path` names it in errors and
+    /// gives the default name.
+    pub fn parse(path: &Path, text: &str) -> Result<Self, InputError> {
+        let map = SourceMap::new(path, text);
+        let raw: raw::RawProblem = deserialize(&map, text)?;
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
+        validate::problem(&check::Checker { map }, raw, stem)
+    }
+}
+
+/// serde with the path of the failing key, located by toml's span.
+fn deserialize<T: serde::de::DeserializeOwned>(map: &SourceMap, text: &str) -> Result<T, InputError> {
+    let de = toml::de::Deserializer::parse(text).map_err(|e| located(map, &e, "(syntax)".into()))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let key = e
+            .path()
+            .iter()
+            .fold(String::new(), |mut key, seg| {
+                use serde_path_to_error::Segment;
+                match seg {
+                    Segment::Seq { index } => key.push_str(&format!("[{}]", index + 1)),
+                    // Spanned<T> wraps values in a private map key: not the user's key.
+                    Segment::Map { key: k } if k.starts_with("$__serde_spanned_private") => {}
+                    Segment::Map { key: k } => {
+                        if !key.is_empty() {
+                            key.push('.');
+                        }
+                        key.push_str(k);
+                    }
+                    Segment::Enum { variant } => key.push_str(&format!("::{variant}")),
+                    Segment::Unknown => key.push_str(".?"),
+                }
+                key
+            });
+        located(map, e.inner(), if key.is_empty() { "(top level)".into() } else { key })
+    })
+}
+
+fn located(map: &SourceMap, e: &toml::de::Error, key: String) -> InputError {
+    let message = e.message().trim().to_string();
+    map.error(e.span().unwrap_or(0..0), &key, message)
+}

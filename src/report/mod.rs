@@ -1,0 +1,16 @@
+//! Results (SPEC §5): the results folder, CSV tables, SVG plots and the
+//! JSON summary. Sees only result types, never a problem file.
+
+mod files;
+mod modes;
+mod plot;
+mod response;
+mod summary;
+mod table;
+
+pub use files::OutputDir;
+pub use modes::{mode_shape_table, modes_figure, modes_table};
+pub use response::{response_figure, response_table};
+pub use plot::{Figure, Panel, Series};
+pub use summary::{LinkSummary, Summary};
+pub use table::Table;
