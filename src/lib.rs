@@ -6,7 +6,7 @@
 #![deny(clippy::float_cmp)]
 
 pub mod analysis;
+pub mod commands;
 pub mod model;
 pub mod problem;
 pub mod report;
-pub mod commands;

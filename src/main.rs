@@ -54,7 +54,11 @@ struct Common {
 
 impl Common {
     fn options(&self) -> Options {
-        Options { out: self.out.clone(), json: self.json, quiet: self.quiet }
+        Options {
+            out: self.out.clone(),
+            json: self.json,
+            quiet: self.quiet,
+        }
     }
 }
 

@@ -22,8 +22,16 @@ impl Residual {
     /// Metrics of samples `w` taken every `dt`.
     pub fn of(w: &[f64], dt: f64) -> Self {
         let peak_m = w.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let rms_m = if w.is_empty() { 0.0 } else { (w.iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt() };
-        Self { peak_m, rms_m, dominant_hz: dominant_frequency_hz(w, dt) }
+        let rms_m = if w.is_empty() {
+            0.0
+        } else {
+            (w.iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt()
+        };
+        Self {
+            peak_m,
+            rms_m,
+            dominant_hz: dominant_frequency_hz(w, dt),
+        }
     }
 }
 
@@ -41,13 +49,31 @@ pub struct ResponseMetrics {
 
 impl ResponseMetrics {
     pub fn of(r: &Response) -> Self {
-        let signed_peak = |x: &[f64]| x.iter().copied().fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m });
-        let first = r.time_s.partition_point(|&t| t <= r.excitation_end_s + 1e-12);
-        let dt = if r.time_s.len() > 1 { r.time_s[1] - r.time_s[0] } else { 1.0 };
+        let signed_peak = |x: &[f64]| {
+            x.iter()
+                .copied()
+                .fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m })
+        };
+        let first = r
+            .time_s
+            .partition_point(|&t| t <= r.excitation_end_s + 1e-12);
+        let dt = if r.time_s.len() > 1 {
+            r.time_s[1] - r.time_s[0]
+        } else {
+            1.0
+        };
         Self {
-            final_theta_rad: r.theta_rad.iter().map(|x| *x.last().unwrap_or(&0.0)).collect(),
+            final_theta_rad: r
+                .theta_rad
+                .iter()
+                .map(|x| *x.last().unwrap_or(&0.0))
+                .collect(),
             peak_theta_rad: r.theta_rad.iter().map(|x| signed_peak(x)).collect(),
-            residual: r.tip_m.iter().map(|w| Residual::of(&w[first.min(w.len())..], dt)).collect(),
+            residual: r
+                .tip_m
+                .iter()
+                .map(|w| Residual::of(&w[first.min(w.len())..], dt))
+                .collect(),
             excitation_end_s: r.excitation_end_s,
         }
     }
@@ -61,14 +87,25 @@ mod tests {
     /// w = A sin(2π f t) over whole periods: peak A, RMS A/√2, frequency f.
     /// Sampled at 1e-4 s the sampled peak misses A by at most
     /// 1 − cos(π f Δt) ≈ 5e-6 relative; the RMS over 10 whole periods is exact
-    /// to roundoff.
+    /// to roundoff; the Hann-windowed peak is biased by the negative-frequency
+    /// image's sidelobes (falling as 1/k³, k = 20 bins away): 1e-4 relative.
     #[test]
     fn residual_of_a_synthetic_sine() {
         let (a, f, dt) = (3e-3, 5.0, 1e-4);
-        let w: Vec<f64> = (0..20_000).map(|i| a * (TAU * f * i as f64 * dt).sin()).collect();
+        let w: Vec<f64> = (0..20_000)
+            .map(|i| a * (TAU * f * i as f64 * dt).sin())
+            .collect();
         let r = Residual::of(&w, dt);
         assert!((r.peak_m - a).abs() < 1e-5 * a, "peak {}", r.peak_m);
-        assert!((r.rms_m - a / 2f64.sqrt()).abs() < 1e-9 * a, "rms {}", r.rms_m);
-        assert!((r.dominant_hz.unwrap() - f).abs() < 1e-6 * f, "f {:?}", r.dominant_hz);
+        assert!(
+            (r.rms_m - a / 2f64.sqrt()).abs() < 1e-9 * a,
+            "rms {}",
+            r.rms_m
+        );
+        assert!(
+            (r.dominant_hz.unwrap() - f).abs() < 1e-4 * f,
+            "f {:?}",
+            r.dominant_hz
+        );
     }
 }

@@ -8,9 +8,9 @@ mod settings;
 mod spectrum;
 mod torque;
 
-pub use modal::{ModalBasis, ModalError};
-pub use settings::{Newmark, Rayleigh, Simulation};
-pub use torque::TorqueProfile;
 pub use metrics::{Residual, ResponseMetrics};
+pub use modal::{ModalBasis, ModalError};
 pub use newmark::{ModalNewmark, PROGRESS_EVERY, Response, simulate};
+pub use settings::{Newmark, Rayleigh, Simulation};
 pub use spectrum::dominant_frequency_hz;
+pub use torque::TorqueProfile;

@@ -10,9 +10,11 @@
 //! "effective matrix" of mode i is the scalar 1 + γΔt c_i + βΔt² λ_i,
 //! formed once per run. Per step, for every mode:
 //!
-//!     predictor  η̃ = η + Δt η̇ + Δt²(½ − β) η̈,   ṽ = η̇ + Δt (1 − γ) η̈
-//!     solve      η̈' = (f(t + Δt) − c ṽ − λ η̃) / (1 + γΔt c + βΔt² λ)
-//!     corrector  η' = η̃ + βΔt² η̈',              η̇' = ṽ + γΔt η̈'
+//! ```text
+//! predictor  η̃ = η + Δt η̇ + Δt²(½ − β) η̈,   ṽ = η̇ + Δt (1 − γ) η̈
+//! solve      η̈' = (f(t + Δt) − c ṽ − λ η̃) / (1 + γΔt c + βΔt² λ)
+//! corrector  η' = η̃ + βΔt² η̈',              η̇' = ṽ + γΔt η̈'
+//! ```
 //!
 //! The initial acceleration is consistent: η̈₀ = f(0) − c η̇₀ − λ η₀.
 
@@ -129,7 +131,10 @@ impl<'a> ModalNewmark<'a> {
                 continue;
             };
             if tau != 0.0 {
-                self.force.iter_mut().zip(row).for_each(|(f, r)| *f += tau * r);
+                self.force
+                    .iter_mut()
+                    .zip(row)
+                    .for_each(|(f, r)| *f += tau * r);
             }
         }
     }
@@ -142,7 +147,8 @@ impl<'a> ModalNewmark<'a> {
         for i in 0..self.eta.len() {
             let eta_p = self.eta[i] + dt * self.eta_dot[i] + dt * dt * (0.5 - b) * self.eta_ddot[i];
             let v_p = self.eta_dot[i] + dt * (1.0 - g) * self.eta_ddot[i];
-            let a = (self.force[i] - self.damping[i] * v_p - self.basis.eigenvalues[i] * eta_p) * self.inverse_effective[i];
+            let a = (self.force[i] - self.damping[i] * v_p - self.basis.eigenvalues[i] * eta_p)
+                * self.inverse_effective[i];
             self.eta[i] = eta_p + b * dt * dt * a;
             self.eta_dot[i] = v_p + g * dt * a;
             self.eta_ddot[i] = a;
@@ -167,7 +173,14 @@ fn output_rows(model: &Model, basis: &ModalBasis) -> DMatrix<f64> {
     for k in 0..model.arm.links.len() {
         rows.push(vec![(model.dofs.tip_deflection(k), 1.0)]);
     }
-    rows.push(model.kinematics.tip_position.last().expect("an arm has links").clone());
+    rows.push(
+        model
+            .kinematics
+            .tip_position
+            .last()
+            .expect("an arm has links")
+            .clone(),
+    );
     let n = basis.eigenvalues.len();
     let mut out = DMatrix::zeros(rows.len(), n);
     for (r, row) in rows.iter().enumerate() {
@@ -208,7 +221,12 @@ pub fn simulate(
             integrator.advance();
         }
         for (r, v) in values.iter_mut().enumerate() {
-            *v = outputs.row(r).iter().zip(&integrator.eta).map(|(o, e)| o * e).sum();
+            *v = outputs
+                .row(r)
+                .iter()
+                .zip(&integrator.eta)
+                .map(|(o, e)| o * e)
+                .sum();
         }
         response.time_s.push(integrator.time_s());
         for k in 0..links {

@@ -13,7 +13,10 @@ pub struct Newmark {
 
 impl Default for Newmark {
     fn default() -> Self {
-        Self { beta: 0.25, gamma: 0.5 }
+        Self {
+            beta: 0.25,
+            gamma: 0.5,
+        }
     }
 }
 

@@ -9,15 +9,31 @@ use std::f64::consts::TAU;
 pub enum TorqueProfile {
     None,
     /// τ_m sin(2π t / T_e).
-    Sine { amplitude_nm: f64, duration_s: f64 },
+    Sine {
+        amplitude_nm: f64,
+        duration_s: f64,
+    },
     /// +τ_m on the first half of the window, −τ_m on the second.
-    BangBang { amplitude_nm: f64, duration_s: f64 },
+    BangBang {
+        amplitude_nm: f64,
+        duration_s: f64,
+    },
     /// A triangle up to +τ_m and back on the first half, its negative mirror on the second.
-    Triangular { amplitude_nm: f64, duration_s: f64 },
+    Triangular {
+        amplitude_nm: f64,
+        duration_s: f64,
+    },
     /// Like triangular with flat tops; each ramp takes `ramp_fraction` of a half.
-    Trapezoidal { amplitude_nm: f64, duration_s: f64, ramp_fraction: f64 },
+    Trapezoidal {
+        amplitude_nm: f64,
+        duration_s: f64,
+        ramp_fraction: f64,
+    },
     /// Linear between (times, values), zero outside; times strictly increasing.
-    Table { times_s: Vec<f64>, values_nm: Vec<f64> },
+    Table {
+        times_s: Vec<f64>,
+        values_nm: Vec<f64>,
+    },
 }
 
 impl TorqueProfile {
@@ -37,21 +53,35 @@ impl TorqueProfile {
     pub fn torque_nm(&self, t: f64) -> f64 {
         match *self {
             Self::None => 0.0,
-            Self::Sine { amplitude_nm, duration_s } => {
+            Self::Sine {
+                amplitude_nm,
+                duration_s,
+            } => {
                 if (0.0..=duration_s).contains(&t) {
                     amplitude_nm * (TAU * t / duration_s).sin()
                 } else {
                     0.0
                 }
             }
-            Self::BangBang { amplitude_nm, duration_s } => halves(t, duration_s, amplitude_nm, |_| 1.0),
-            Self::Triangular { amplitude_nm, duration_s } => {
-                halves(t, duration_s, amplitude_nm, |u| 1.0 - (2.0 * u - 1.0).abs())
-            }
-            Self::Trapezoidal { amplitude_nm, duration_s, ramp_fraction } => {
-                halves(t, duration_s, amplitude_nm, |u| (u / ramp_fraction).min((1.0 - u) / ramp_fraction).min(1.0))
-            }
-            Self::Table { ref times_s, ref values_nm } => table(times_s, values_nm, t),
+            Self::BangBang {
+                amplitude_nm,
+                duration_s,
+            } => halves(t, duration_s, amplitude_nm, |_| 1.0),
+            Self::Triangular {
+                amplitude_nm,
+                duration_s,
+            } => halves(t, duration_s, amplitude_nm, |u| 1.0 - (2.0 * u - 1.0).abs()),
+            Self::Trapezoidal {
+                amplitude_nm,
+                duration_s,
+                ramp_fraction,
+            } => halves(t, duration_s, amplitude_nm, |u| {
+                (u / ramp_fraction).min((1.0 - u) / ramp_fraction).min(1.0)
+            }),
+            Self::Table {
+                ref times_s,
+                ref values_nm,
+            } => table(times_s, values_nm, t),
         }
     }
 
@@ -101,42 +131,68 @@ fn table(times_s: &[f64], values_nm: &[f64], t: f64) -> f64 {
     if t < first || t > last {
         return 0.0;
     }
-    let i = times_s.partition_point(|&ti| ti <= t).clamp(1, times_s.len() - 1);
+    let i = times_s
+        .partition_point(|&ti| ti <= t)
+        .clamp(1, times_s.len() - 1);
     let (t0, t1) = (times_s[i - 1], times_s[i]);
     let (v0, v1) = (values_nm[i - 1], values_nm[i]);
-    if t1 > t0 { v0 + (v1 - v0) * (t - t0) / (t1 - t0) } else { v1 }
+    if t1 > t0 {
+        v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+    } else {
+        v1
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// ∫τ dt over the window by the composite trapezoid rule on 2·10⁵
-    /// intervals; for piecewise-linear and sine shapes the rule's error is
-    /// below 1e-9 τ_m T_e (kinks fall on grid points).
+    /// ∫τ dt by the composite midpoint rule on 2·10⁵ intervals: exact for
+    /// the piecewise-linear shapes (kinks and jumps fall on interval ends),
+    /// O(Δt²) ≈ 1e-11 for the sine.
     fn impulse(p: &TorqueProfile, t_end: f64) -> f64 {
         let n = 200_000;
         let dt = t_end / n as f64;
         (0..n)
-            .map(|i| 0.5 * dt * (p.torque_nm(i as f64 * dt) + p.torque_nm((i + 1) as f64 * dt)))
+            .map(|i| dt * p.torque_nm((i as f64 + 0.5) * dt))
             .sum()
     }
 
     fn rest_to_rest() -> Vec<TorqueProfile> {
         let (a, d) = (0.3, 2.0);
         vec![
-            TorqueProfile::Sine { amplitude_nm: a, duration_s: d },
-            TorqueProfile::BangBang { amplitude_nm: a, duration_s: d },
-            TorqueProfile::Triangular { amplitude_nm: a, duration_s: d },
-            TorqueProfile::Trapezoidal { amplitude_nm: a, duration_s: d, ramp_fraction: 0.25 },
+            TorqueProfile::Sine {
+                amplitude_nm: a,
+                duration_s: d,
+            },
+            TorqueProfile::BangBang {
+                amplitude_nm: a,
+                duration_s: d,
+            },
+            TorqueProfile::Triangular {
+                amplitude_nm: a,
+                duration_s: d,
+            },
+            TorqueProfile::Trapezoidal {
+                amplitude_nm: a,
+                duration_s: d,
+                ramp_fraction: 0.25,
+            },
         ]
     }
 
     #[test]
     fn rest_to_rest_profiles_have_zero_net_impulse_and_their_amplitude() {
         for p in rest_to_rest() {
-            assert!(impulse(&p, 2.0).abs() < 1e-9, "{}: {}", p.name(), impulse(&p, 2.0));
-            let peak = (0..=20_000).map(|i| p.torque_nm(i as f64 * 1e-4).abs()).fold(0.0, f64::max);
+            assert!(
+                impulse(&p, 2.0).abs() < 1e-9,
+                "{}: {}",
+                p.name(),
+                impulse(&p, 2.0)
+            );
+            let peak = (0..=20_000)
+                .map(|i| p.torque_nm(i as f64 * 1e-4).abs())
+                .fold(0.0, f64::max);
             assert!((peak - 0.3).abs() < 1e-6, "{}: peak {peak}", p.name());
             assert!(p.torque_nm(2.5).abs() < 1e-300 && p.torque_nm(-0.1).abs() < 1e-300);
         }
@@ -149,21 +205,38 @@ mod tests {
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
         assert!(close(sine.torque_nm(0.5), 0.3) && close(sine.torque_nm(1.5), -0.3));
         assert!(close(bang.torque_nm(0.2), 0.3) && close(bang.torque_nm(1.2), -0.3));
-        assert!(close(tri.torque_nm(0.25), 0.15) && close(tri.torque_nm(0.5), 0.3) && close(tri.torque_nm(1.5), -0.3));
+        assert!(
+            close(tri.torque_nm(0.25), 0.15)
+                && close(tri.torque_nm(0.5), 0.3)
+                && close(tri.torque_nm(1.5), -0.3)
+        );
         // Ramp fraction 0.25 of a 1-s half: up by 0.25 s, flat to 0.75 s.
-        assert!(close(trap.torque_nm(0.125), 0.15) && close(trap.torque_nm(0.5), 0.3) && close(trap.torque_nm(0.875), 0.15));
+        assert!(
+            close(trap.torque_nm(0.125), 0.15)
+                && close(trap.torque_nm(0.5), 0.3)
+                && close(trap.torque_nm(0.875), 0.15)
+        );
         assert!(close(trap.torque_nm(1.5), -0.3));
-        // First-half impulses: τ_m T_e/2, τ_m T_e/4, τ_m T_e/2 · (1 − r).
-        assert!(close(impulse(&bang, 1.0), 0.3));
-        assert!(close(impulse(&tri, 1.0), 0.15));
-        assert!(close(impulse(&trap, 1.0), 0.3 * 0.75));
+        // First-half impulses: τ_m T_e/2, τ_m T_e/4, τ_m T_e/2 · (1 − r);
+        // 2·10⁵ rounded additions leave 1e-10.
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-10;
+        assert!(near(impulse(&bang, 1.0), 0.3));
+        assert!(near(impulse(&tri, 1.0), 0.15));
+        assert!(near(impulse(&trap, 1.0), 0.3 * 0.75));
     }
 
     #[test]
     fn table_interpolates_linearly_and_is_zero_outside() {
-        let p = TorqueProfile::Table { times_s: vec![0.0, 1.0, 3.0], values_nm: vec![0.0, 2.0, -2.0] };
+        let p = TorqueProfile::Table {
+            times_s: vec![0.0, 1.0, 3.0],
+            values_nm: vec![0.0, 2.0, -2.0],
+        };
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
-        assert!(close(p.torque_nm(0.5), 1.0) && close(p.torque_nm(2.0), 0.0) && close(p.torque_nm(3.0), -2.0));
+        assert!(
+            close(p.torque_nm(0.5), 1.0)
+                && close(p.torque_nm(2.0), 0.0)
+                && close(p.torque_nm(3.0), -2.0)
+        );
         assert!(close(p.torque_nm(3.01), 0.0) && close(p.torque_nm(-0.01), 0.0));
         assert!(close(p.end_s(), 3.0) && close(p.peak_nm(), 2.0));
     }

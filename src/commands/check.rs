@@ -13,10 +13,20 @@ pub fn check(paths: &[PathBuf]) -> Result<String, Vec<ProblemError>> {
         match Problem::load(path) {
             Ok(p) => {
                 let dofs = DofMap::new(&p.arm).len;
-                ok.push_str(&format!("ok {}: {} ({} links, {} DOFs)\n", path.display(), p.name, p.arm.links.len(), dofs));
+                ok.push_str(&format!(
+                    "ok {}: {} ({} links, {} DOFs)\n",
+                    path.display(),
+                    p.name,
+                    p.arm.links.len(),
+                    dofs
+                ));
             }
             Err(e) => errors.push(e),
         }
     }
-    if errors.is_empty() { Ok(ok) } else { Err(errors) }
+    if errors.is_empty() {
+        Ok(ok)
+    } else {
+        Err(errors)
+    }
 }

@@ -73,20 +73,46 @@ pub(crate) fn analyze(command: &str, path: &Path) -> Result<Analyzed, CommandErr
     let t1 = Instant::now();
     let basis = ModalBasis::dense(&model)?;
     let t2 = Instant::now();
-    let mut summary = Summary::new(command, &problem.name, &problem.arm, &basis, problem.mode_count);
-    summary.timings_s.insert("assemble".into(), (t1 - t0).as_secs_f64());
-    summary.timings_s.insert("modes".into(), (t2 - t1).as_secs_f64());
-    Ok(Analyzed { problem, model, basis, summary })
+    let mut summary = Summary::new(
+        command,
+        &problem.name,
+        &problem.arm,
+        &basis,
+        problem.mode_count,
+    );
+    summary
+        .timings_s
+        .insert("assemble".into(), (t1 - t0).as_secs_f64());
+    summary
+        .timings_s
+        .insert("modes".into(), (t2 - t1).as_secs_f64());
+    Ok(Analyzed {
+        problem,
+        model,
+        basis,
+        summary,
+    })
 }
 
 pub(crate) fn output_dir(opts: &Options, name: &str) -> Result<OutputDir, CommandError> {
-    let path = opts.out.clone().unwrap_or_else(|| Path::new("results").join(name));
+    let path = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("results").join(name));
     OutputDir::create(&path).map_err(|source| CommandError::Output { path, source })
 }
 
 /// Writes one file of the results, mapping the error to its path.
-pub(crate) fn write(dir: &OutputDir, name: &str, contents: impl AsRef<[u8]>) -> Result<(), CommandError> {
-    dir.write(name, contents).map_err(|source| CommandError::Output { path: dir.path().join(name), source })
+pub(crate) fn write(
+    dir: &OutputDir,
+    name: &str,
+    contents: impl AsRef<[u8]>,
+) -> Result<(), CommandError> {
+    dir.write(name, contents)
+        .map_err(|source| CommandError::Output {
+            path: dir.path().join(name),
+            source,
+        })
 }
 
 /// The frequency table printed by `modes` and `simulate`.
@@ -100,7 +126,13 @@ pub(crate) fn frequency_table(a: &Analyzed) -> String {
         a.model.len(),
         p.arm.total_link_mass_kg()
     );
-    for (i, (f, w)) in a.summary.frequencies_hz.iter().zip(&a.summary.omega_rad_s).enumerate() {
+    for (i, (f, w)) in a
+        .summary
+        .frequencies_hz
+        .iter()
+        .zip(&a.summary.omega_rad_s)
+        .enumerate()
+    {
         s.push_str(&format!("  {:>4}  {:>12.6}  {:>13.6}\n", i + 1, f, w));
     }
     s

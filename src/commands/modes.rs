@@ -10,8 +10,16 @@ pub fn modes(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let dir = output_dir(opts, &a.problem.name)?;
     let count = a.problem.mode_count;
     write(&dir, "modes.csv", modes_table(&a.basis, count))?;
-    write(&dir, "mode_shapes.csv", mode_shape_table(&a.model, &a.basis, count))?;
-    write(&dir, "modes.svg", modes_figure(&a.problem.name, &a.model, &a.basis).to_svg())?;
+    write(
+        &dir,
+        "mode_shapes.csv",
+        mode_shape_table(&a.model, &a.basis, count),
+    )?;
+    write(
+        &dir,
+        "modes.svg",
+        modes_figure(&a.problem.name, &a.model, &a.basis).to_svg(),
+    )?;
     let json = a.summary.to_json();
     write(&dir, "summary.json", &json)?;
     Ok(if opts.json {
@@ -19,6 +27,10 @@ pub fn modes(path: &Path, opts: &Options) -> Result<String, CommandError> {
     } else if opts.quiet {
         String::new()
     } else {
-        format!("{}results in {}\n", frequency_table(&a), dir.path().display())
+        format!(
+            "{}results in {}\n",
+            frequency_table(&a),
+            dir.path().display()
+        )
     })
 }

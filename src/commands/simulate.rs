@@ -14,13 +14,25 @@ pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let sim = a.problem.simulation;
     let progress = bar(sim.steps() as u64, opts.quiet || opts.json, "simulate");
     let t0 = Instant::now();
-    let response = integrate(&a.model, &a.basis, &a.problem.torques, &sim, &mut |done, _| progress.set_position(done as u64));
-    a.summary.timings_s.insert("simulate".into(), t0.elapsed().as_secs_f64());
+    let response = integrate(
+        &a.model,
+        &a.basis,
+        &a.problem.torques,
+        &sim,
+        &mut |done, _| progress.set_position(done as u64),
+    );
+    a.summary
+        .timings_s
+        .insert("simulate".into(), t0.elapsed().as_secs_f64());
     progress.finish_and_clear();
     let metrics = ResponseMetrics::of(&response);
     write(&dir, "response.csv", response_table(&response))?;
     let title = format!("{}: response", a.problem.name);
-    write(&dir, "response.svg", response_figure(&title, &[(String::new(), &response)]).to_svg())?;
+    write(
+        &dir,
+        "response.svg",
+        response_figure(&title, &[(String::new(), &response)]).to_svg(),
+    )?;
     a.summary.response = Some(metrics.clone());
     let json = a.summary.to_json();
     write(&dir, "summary.json", &json)?;
@@ -31,15 +43,33 @@ pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
         return Ok(String::new());
     }
     let mut s = frequency_table(&a);
-    s.push_str(&format!("  {} steps of {} s to t = {} s\n", sim.steps(), sim.time_step_s, sim.end_time_s));
+    s.push_str(&format!(
+        "  {} steps of {} s to t = {} s\n",
+        sim.steps(),
+        sim.time_step_s,
+        sim.end_time_s
+    ));
     s.push_str("  actuator  final_theta_rad  peak_theta_rad\n");
-    for (k, (f, p)) in metrics.final_theta_rad.iter().zip(&metrics.peak_theta_rad).enumerate() {
+    for (k, (f, p)) in metrics
+        .final_theta_rad
+        .iter()
+        .zip(&metrics.peak_theta_rad)
+        .enumerate()
+    {
         s.push_str(&format!("  {:>8}  {:>15.6e}  {:>14.6e}\n", k + 1, f, p));
     }
-    s.push_str(&format!("  residual after t = {} s:\n  tip   peak_m        rms_m         dominant_hz\n", metrics.excitation_end_s));
+    s.push_str(&format!(
+        "  residual after t = {} s:\n  tip   peak_m        rms_m         dominant_hz\n",
+        metrics.excitation_end_s
+    ));
     for (k, r) in metrics.residual.iter().enumerate() {
         let f = r.dominant_hz.map_or("-".to_string(), |f| format!("{f:.4}"));
-        s.push_str(&format!("  {:>3}   {:<12.6e}  {:<12.6e}  {f}\n", k + 1, r.peak_m, r.rms_m));
+        s.push_str(&format!(
+            "  {:>3}   {:<12.6e}  {:<12.6e}  {f}\n",
+            k + 1,
+            r.peak_m,
+            r.rms_m
+        ));
     }
     s.push_str(&format!("results in {}\n", dir.path().display()));
     Ok(s)

@@ -18,7 +18,13 @@ pub struct Link {
 
 impl Link {
     /// A link of constant diameter with `elements` elements.
-    pub fn uniform(length_m: f64, elements: usize, youngs_modulus_pa: f64, density_kg_m3: f64, diameter_m: f64) -> Self {
+    pub fn uniform(
+        length_m: f64,
+        elements: usize,
+        youngs_modulus_pa: f64,
+        density_kg_m3: f64,
+        diameter_m: f64,
+    ) -> Self {
         Self {
             length_m,
             youngs_modulus_pa,

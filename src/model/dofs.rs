@@ -7,10 +7,12 @@
 //! Every kinematic quantity below is linear in q and stored as a sparse row
 //! (coefficients over q):
 //!
-//!     P_1 = 0,               A_1 = θ₁
-//!     Y_k = P_k + L_k A_k + w_k(L_k)      (tip lateral position)
-//!     S_k = A_k + w_k'(L_k)               (tip absolute slope)
-//!     P_{k+1} = Y_k,         A_{k+1} = S_k + θ_{k+1}
+//! ```text
+//! P_1 = 0,               A_1 = θ₁
+//! Y_k = P_k + L_k A_k + w_k(L_k)      (tip lateral position)
+//! S_k = A_k + w_k'(L_k)               (tip absolute slope)
+//! P_{k+1} = Y_k,         A_{k+1} = S_k + θ_{k+1}
+//! ```
 //!
 //! so that y_k(x) = P_k + x A_k + w_k(x).
 

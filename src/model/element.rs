@@ -3,8 +3,10 @@
 //! Inside link k, y(x) = P + x A + Σ N_j(s) w_j with the element's Hermite
 //! DOFs w_j, so with u(x) = [1, x, N_1, …, N_4]:
 //!
-//!     mass      m_e = ∫ m(x) u uᵀ dx              (6 × 6, over [P, A, w_e])
-//!     stiffness k_e = ∫ EI(x) N''ᵀ N'' dx          (4 × 4, over w_e)
+//! ```text
+//! mass      m_e = ∫ m(x) u uᵀ dx              (6 × 6, over [P, A, w_e])
+//! stiffness k_e = ∫ EI(x) N''ᵀ N'' dx          (4 × 4, over w_e)
+//! ```
 //!
 //! with m = ρπd²/4, EI = Eπd⁴/64 and d linear from d_a to d_b. The same
 //! integrator gives the derivatives with respect to d_a or d_b by replacing
@@ -85,7 +87,7 @@ mod tests {
     #[test]
     fn uniform_element_matches_textbook_matrices() {
         let link = Link::uniform(2.0, 4, 7.0e10, 2700.0, 0.02);
-        let h = 0.5;
+        let h: f64 = 0.5;
         let ei = 7.0e10 * PI * 0.02f64.powi(4) / 64.0;
         let m = 2700.0 * PI * 0.02f64.powi(2) / 4.0;
         let k_ref = [

@@ -47,17 +47,31 @@ impl Checker<'_> {
         if ok {
             Ok(x)
         } else {
-            Err(self.map.error(v.span(), key, format!("must be {allowed}, got {x}")))
+            Err(self
+                .map
+                .error(v.span(), key, format!("must be {allowed}, got {x}")))
         }
     }
 
     /// An optional number, `default` when absent.
-    pub fn real_or(&self, v: &Option<Spanned<f64>>, key: &str, allowed: Allowed, default: f64) -> Result<f64, InputError> {
-        v.as_ref().map_or(Ok(default), |v| self.real(v, key, allowed))
+    pub fn real_or(
+        &self,
+        v: &Option<Spanned<f64>>,
+        key: &str,
+        allowed: Allowed,
+        default: f64,
+    ) -> Result<f64, InputError> {
+        v.as_ref()
+            .map_or(Ok(default), |v| self.real(v, key, allowed))
     }
 
     /// An integer within `allowed` (a `Count`).
-    pub fn count(&self, v: &Spanned<i64>, key: &str, allowed: Allowed) -> Result<usize, InputError> {
+    pub fn count(
+        &self,
+        v: &Spanned<i64>,
+        key: &str,
+        allowed: Allowed,
+    ) -> Result<usize, InputError> {
         let Allowed::Count(lo, hi) = allowed else {
             unreachable!("counts take Allowed::Count")
         };
@@ -65,12 +79,19 @@ impl Checker<'_> {
         if (lo..=hi).contains(&x) {
             Ok(x as usize)
         } else {
-            Err(self.map.error(v.span(), key, format!("must be {allowed}, got {x}")))
+            Err(self
+                .map
+                .error(v.span(), key, format!("must be {allowed}, got {x}")))
         }
     }
 
     /// A list of finite numbers each within `allowed`.
-    pub fn reals(&self, v: &Spanned<Vec<Spanned<f64>>>, key: &str, allowed: Allowed) -> Result<Vec<f64>, InputError> {
+    pub fn reals(
+        &self,
+        v: &Spanned<Vec<Spanned<f64>>>,
+        key: &str,
+        allowed: Allowed,
+    ) -> Result<Vec<f64>, InputError> {
         v.get_ref()
             .iter()
             .enumerate()
@@ -79,7 +100,12 @@ impl Checker<'_> {
     }
 
     /// An error at `span` about `key`.
-    pub fn error(&self, span: std::ops::Range<usize>, key: &str, message: impl Into<String>) -> InputError {
+    pub fn error(
+        &self,
+        span: std::ops::Range<usize>,
+        key: &str,
+        message: impl Into<String>,
+    ) -> InputError {
         self.map.error(span, key, message)
     }
 }

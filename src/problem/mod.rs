@@ -44,36 +44,48 @@ impl Problem {
     pub fn parse(path: &Path, text: &str) -> Result<Self, InputError> {
         let map = SourceMap::new(path, text);
         let raw: raw::RawProblem = deserialize(&map, text)?;
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("problem");
         validate::problem(&check::Checker { map }, raw, stem)
     }
 }
 
 /// serde with the path of the failing key, located by toml's span.
-fn deserialize<T: serde::de::DeserializeOwned>(map: &SourceMap, text: &str) -> Result<T, InputError> {
-    let de = toml::de::Deserializer::parse(text).map_err(|e| located(map, &e, "(syntax)".into()))?;
+fn deserialize<T: serde::de::DeserializeOwned>(
+    map: &SourceMap,
+    text: &str,
+) -> Result<T, InputError> {
+    let de =
+        toml::de::Deserializer::parse(text).map_err(|e| located(map, &e, "(syntax)".into()))?;
     serde_path_to_error::deserialize(de).map_err(|e| {
-        let key = e
-            .path()
-            .iter()
-            .fold(String::new(), |mut key, seg| {
-                use serde_path_to_error::Segment;
-                match seg {
-                    Segment::Seq { index } => key.push_str(&format!("[{}]", index + 1)),
-                    // Spanned<T> wraps values in a private map key: not the user's key.
-                    Segment::Map { key: k } if k.starts_with("$__serde_spanned_private") => {}
-                    Segment::Map { key: k } => {
-                        if !key.is_empty() {
-                            key.push('.');
-                        }
-                        key.push_str(k);
+        let key = e.path().iter().fold(String::new(), |mut key, seg| {
+            use serde_path_to_error::Segment;
+            match seg {
+                Segment::Seq { index } => key.push_str(&format!("[{}]", index + 1)),
+                // Spanned<T> wraps values in a private map key: not the user's key.
+                Segment::Map { key: k } if k.starts_with("$__serde_spanned_private") => {}
+                Segment::Map { key: k } => {
+                    if !key.is_empty() {
+                        key.push('.');
                     }
-                    Segment::Enum { variant } => key.push_str(&format!("::{variant}")),
-                    Segment::Unknown => key.push_str(".?"),
+                    key.push_str(k);
                 }
+                Segment::Enum { variant } => key.push_str(&format!("::{variant}")),
+                Segment::Unknown => key.push_str(".?"),
+            }
+            key
+        });
+        located(
+            map,
+            e.inner(),
+            if key.is_empty() {
+                "(top level)".into()
+            } else {
                 key
-            });
-        located(map, e.inner(), if key.is_empty() { "(top level)".into() } else { key })
+            },
+        )
     })
 }
 

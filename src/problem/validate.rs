@@ -22,7 +22,11 @@ pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, Inpu
         ("optimization", raw.optimization.as_ref().map(Spanned::span)),
     ] {
         if let Some(span) = span {
-            return Err(c.error(span, section, format!("[{section}] is not supported yet by this version of flexarm")));
+            return Err(c.error(
+                span,
+                section,
+                format!("[{section}] is not supported yet by this version of flexarm"),
+            ));
         }
     }
     let name = match &raw.name {
@@ -38,7 +42,11 @@ pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, Inpu
         .map(|(i, l)| link(c, l.get_ref(), l.span(), &format!("links[{}]", i + 1)))
         .collect::<Result<Vec<_>, _>>()?;
     if links.is_empty() {
-        return Err(c.error(links_span, "links", "needs at least one [[links]] entry, got 0"));
+        return Err(c.error(
+            links_span,
+            "links",
+            "needs at least one [[links]] entry, got 0",
+        ));
     }
     let total_mass_kg: f64 = links.iter().map(Link::mass_kg).sum();
     let hub = match &raw.hub {
@@ -60,7 +68,15 @@ pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, Inpu
             js.get_ref()
                 .iter()
                 .enumerate()
-                .map(|(i, j)| lumped(c, j.get_ref(), j.span(), &format!("joints[{}]", i + 1), total_mass_kg))
+                .map(|(i, j)| {
+                    lumped(
+                        c,
+                        j.get_ref(),
+                        j.span(),
+                        &format!("joints[{}]", i + 1),
+                        total_mass_kg,
+                    )
+                })
                 .collect::<Result<_, _>>()?
         }
     };
@@ -74,7 +90,8 @@ pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, Inpu
         joints,
         payload,
     };
-    let elastic = 2 * arm.links.iter().map(Link::elements).sum::<usize>() + arm.links.len() - arm.rigid_modes();
+    let elastic = 2 * arm.links.iter().map(Link::elements).sum::<usize>() + arm.links.len()
+        - arm.rigid_modes();
     let mode_count = match raw.modes.as_ref().and_then(|m| m.count.as_ref()) {
         Some(n) => c.count(n, "modes.count", Allowed::Count(1, elastic as i64))?,
         None => 6.min(elastic),
@@ -100,11 +117,18 @@ pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, Inpu
 /// Names become folder names under results/: keep them to a safe alphabet.
 fn checked_name(c: &Checker, n: &Spanned<String>) -> Result<String, InputError> {
     let s = n.get_ref();
-    let ok = !s.is_empty() && s.chars().all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch)) && !s.starts_with('.');
+    let ok = !s.is_empty()
+        && s.chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch))
+        && !s.starts_with('.');
     if ok {
         Ok(s.clone())
     } else {
-        Err(c.error(n.span(), "name", format!("must be letters, digits, '-', '_' or '.' (a folder name), got {s:?}")))
+        Err(c.error(
+            n.span(),
+            "name",
+            format!("must be letters, digits, '-', '_' or '.' (a folder name), got {s:?}"),
+        ))
     }
 }
 
@@ -112,18 +136,34 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
     let k = |name: &str| format!("{key}.{name}");
     let length_m = c.real(&l.length_m, &k("length_m"), Allowed::Positive)?;
     let elements = c.count(&l.elements, &k("elements"), Allowed::Count(1, MAX_ELEMENTS))?;
-    let youngs_modulus_pa = c.real(&l.youngs_modulus_pa, &k("youngs_modulus_pa"), Allowed::Positive)?;
+    let youngs_modulus_pa = c.real(
+        &l.youngs_modulus_pa,
+        &k("youngs_modulus_pa"),
+        Allowed::Positive,
+    )?;
     let density_kg_m3 = c.real(&l.density_kg_m3, &k("density_kg_m3"), Allowed::Positive)?;
-    let given = [l.diameter_m.is_some(), l.diameters_m.is_some(), l.taper.is_some()];
+    let given = [
+        l.diameter_m.is_some(),
+        l.diameters_m.is_some(),
+        l.taper.is_some(),
+    ];
     let diameters_m = match (&l.diameter_m, &l.diameters_m, &l.taper) {
         _ if given.iter().filter(|&&g| g).count() > 1 => {
-            return Err(c.error(span, key, "give exactly one of diameter_m, diameters_m, taper; got more than one"));
+            return Err(c.error(
+                span,
+                key,
+                "give exactly one of diameter_m, diameters_m, taper; got more than one",
+            ));
         }
         (Some(d), _, _) => vec![c.real(d, &k("diameter_m"), Allowed::Positive)?; elements + 1],
         (_, Some(ds), _) => {
             let values = c.reals(ds, &k("diameters_m"), Allowed::Positive)?;
             if values.len() != elements + 1 {
-                let msg = format!("needs elements + 1 = {} nodal values, got {}", elements + 1, values.len());
+                let msg = format!(
+                    "needs elements + 1 = {} nodal values, got {}",
+                    elements + 1,
+                    values.len()
+                );
                 return Err(c.error(ds.span(), &k("diameters_m"), msg));
             }
             values
@@ -136,7 +176,11 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
                 .collect()
         }
         (None, None, None) => {
-            return Err(c.error(span, key, "needs a section: one of diameter_m, diameters_m, taper"));
+            return Err(c.error(
+                span,
+                key,
+                "needs a section: one of diameter_m, diameters_m, taper",
+            ));
         }
     };
     Ok(Link {
@@ -150,13 +194,21 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
 fn hub(c: &Checker, h: &RawHub, span: Range<usize>, total_mass_kg: f64) -> Result<Hub, InputError> {
     if h.clamped.as_ref().is_some_and(|b| *b.get_ref()) {
         if h.inertia_kg_m2.is_some() || h.mass_ratio.is_some() || h.radius_m.is_some() {
-            return Err(c.error(span, "hub", "a clamped hub takes no inertia_kg_m2, mass_ratio or radius_m"));
+            return Err(c.error(
+                span,
+                "hub",
+                "a clamped hub takes no inertia_kg_m2, mass_ratio or radius_m",
+            ));
         }
         return Ok(Hub::Clamped);
     }
     let inertia_kg_m2 = match (&h.inertia_kg_m2, &h.mass_ratio, &h.radius_m) {
         (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
-            return Err(c.error(span, "hub", "give either inertia_kg_m2 or mass_ratio with radius_m, not both"));
+            return Err(c.error(
+                span,
+                "hub",
+                "give either inertia_kg_m2 or mass_ratio with radius_m, not both",
+            ));
         }
         (Some(j), None, None) => c.real(j, "hub.inertia_kg_m2", Allowed::NonNegative)?,
         (None, Some(beta), Some(r)) => {
@@ -165,7 +217,11 @@ fn hub(c: &Checker, h: &RawHub, span: Range<usize>, total_mass_kg: f64) -> Resul
             0.5 * beta * total_mass_kg * r * r
         }
         (None, Some(_), None) => {
-            return Err(c.error(span, "hub", "mass_ratio needs radius_m (the hub is a solid disc: J = ½ m r²)"));
+            return Err(c.error(
+                span,
+                "hub",
+                "mass_ratio needs radius_m (the hub is a solid disc: J = ½ m r²)",
+            ));
         }
         (None, None, Some(_)) => return Err(c.error(span, "hub", "radius_m needs mass_ratio")),
         (None, None, None) => 0.0,
@@ -173,21 +229,46 @@ fn hub(c: &Checker, h: &RawHub, span: Range<usize>, total_mass_kg: f64) -> Resul
     Ok(Hub::Free { inertia_kg_m2 })
 }
 
-fn lumped(c: &Checker, b: &RawLumped, span: Range<usize>, key: &str, total_mass_kg: f64) -> Result<LumpedBody, InputError> {
+fn lumped(
+    c: &Checker,
+    b: &RawLumped,
+    span: Range<usize>,
+    key: &str,
+    total_mass_kg: f64,
+) -> Result<LumpedBody, InputError> {
     let mass_kg = match (&b.mass_ratio, &b.mass_kg) {
-        (Some(_), Some(_)) => return Err(c.error(span, key, "give either mass_ratio or mass_kg, not both")),
-        (Some(r), None) => c.real(r, &format!("{key}.mass_ratio"), Allowed::NonNegative)? * total_mass_kg,
+        (Some(_), Some(_)) => {
+            return Err(c.error(span, key, "give either mass_ratio or mass_kg, not both"));
+        }
+        (Some(r), None) => {
+            c.real(r, &format!("{key}.mass_ratio"), Allowed::NonNegative)? * total_mass_kg
+        }
         (None, Some(m)) => c.real(m, &format!("{key}.mass_kg"), Allowed::NonNegative)?,
         (None, None) => 0.0,
     };
-    let inertia_kg_m2 = c.real_or(&b.inertia_kg_m2, &format!("{key}.inertia_kg_m2"), Allowed::NonNegative, 0.0)?;
-    Ok(LumpedBody { mass_kg, inertia_kg_m2 })
+    let inertia_kg_m2 = c.real_or(
+        &b.inertia_kg_m2,
+        &format!("{key}.inertia_kg_m2"),
+        Allowed::NonNegative,
+        0.0,
+    )?;
+    Ok(LumpedBody {
+        mass_kg,
+        inertia_kg_m2,
+    })
 }
 
-fn torques(c: &Checker, ts: &Spanned<Vec<Spanned<RawTorque>>>, arm: &Arm) -> Result<Vec<TorqueProfile>, InputError> {
+fn torques(
+    c: &Checker,
+    ts: &Spanned<Vec<Spanned<RawTorque>>>,
+    arm: &Arm,
+) -> Result<Vec<TorqueProfile>, InputError> {
     let n = arm.links.len();
     if ts.get_ref().len() != n {
-        let msg = format!("needs {n} entries (hub, then each joint), got {}", ts.get_ref().len());
+        let msg = format!(
+            "needs {n} entries (hub, then each joint), got {}",
+            ts.get_ref().len()
+        );
         return Err(c.error(ts.span(), "torques", msg));
     }
     let profiles = ts
@@ -198,12 +279,21 @@ fn torques(c: &Checker, ts: &Spanned<Vec<Spanned<RawTorque>>>, arm: &Arm) -> Res
         .collect::<Result<Vec<_>, _>>()?;
     if arm.hub == Hub::Clamped && profiles[0] != TorqueProfile::None {
         let t = &ts.get_ref()[0];
-        return Err(c.error(t.span(), "torques[1]", "a clamped hub has no actuator: profile must be \"none\""));
+        return Err(c.error(
+            t.span(),
+            "torques[1]",
+            "a clamped hub has no actuator: profile must be \"none\"",
+        ));
     }
     Ok(profiles)
 }
 
-fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<TorqueProfile, InputError> {
+fn torque(
+    c: &Checker,
+    t: &RawTorque,
+    span: Range<usize>,
+    key: &str,
+) -> Result<TorqueProfile, InputError> {
     let k = |name: &str| format!("{key}.{name}");
     let profile = t.profile.as_ref().map_or("none", |p| p.get_ref().as_str());
     let only = |allowed: &[&str]| -> Result<(), InputError> {
@@ -214,12 +304,26 @@ fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<T
             ("times_s", t.times_s.is_some()),
             ("values_nm", t.values_nm.is_some()),
         ];
-        match present.iter().find(|(name, p)| *p && !allowed.contains(name)) {
-            Some((name, _)) => Err(c.error(span.clone(), &k(name), format!("does not apply to profile \"{profile}\""))),
+        match present
+            .iter()
+            .find(|(name, p)| *p && !allowed.contains(name))
+        {
+            Some((name, _)) => Err(c.error(
+                span.clone(),
+                &k(name),
+                format!("does not apply to profile \"{profile}\""),
+            )),
             None => Ok(()),
         }
     };
-    let amplitude = || c.real_or(&t.amplitude_nm, &k("amplitude_nm"), Allowed::Within(-1e12, 1e12), 0.0);
+    let amplitude = || {
+        c.real_or(
+            &t.amplitude_nm,
+            &k("amplitude_nm"),
+            Allowed::Within(-1e12, 1e12),
+            0.0,
+        )
+    };
     let duration = || c.real_or(&t.duration_s, &k("duration_s"), Allowed::Positive, 2.0);
     let shaped = ["amplitude_nm", "duration_s"];
     Ok(match profile {
@@ -229,76 +333,144 @@ fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<T
         }
         "sine" => {
             only(&shaped)?;
-            TorqueProfile::Sine { amplitude_nm: amplitude()?, duration_s: duration()? }
+            TorqueProfile::Sine {
+                amplitude_nm: amplitude()?,
+                duration_s: duration()?,
+            }
         }
         "bang-bang" => {
             only(&shaped)?;
-            TorqueProfile::BangBang { amplitude_nm: amplitude()?, duration_s: duration()? }
+            TorqueProfile::BangBang {
+                amplitude_nm: amplitude()?,
+                duration_s: duration()?,
+            }
         }
         "triangular" => {
             only(&shaped)?;
-            TorqueProfile::Triangular { amplitude_nm: amplitude()?, duration_s: duration()? }
+            TorqueProfile::Triangular {
+                amplitude_nm: amplitude()?,
+                duration_s: duration()?,
+            }
         }
         "trapezoidal" => {
             only(&["amplitude_nm", "duration_s", "ramp_fraction"])?;
             let ramp_fraction = match &t.ramp_fraction {
                 Some(r) if *r.get_ref() <= 0.0 => {
-                    return Err(c.error(r.span(), &k("ramp_fraction"), format!("must be in (0, 0.5], got {}", r.get_ref())));
+                    return Err(c.error(
+                        r.span(),
+                        &k("ramp_fraction"),
+                        format!("must be in (0, 0.5], got {}", r.get_ref()),
+                    ));
                 }
                 r => c.real_or(r, &k("ramp_fraction"), Allowed::Within(0.0, 0.5), 0.25)?,
             };
-            TorqueProfile::Trapezoidal { amplitude_nm: amplitude()?, duration_s: duration()?, ramp_fraction }
+            TorqueProfile::Trapezoidal {
+                amplitude_nm: amplitude()?,
+                duration_s: duration()?,
+                ramp_fraction,
+            }
         }
         "table" => {
             only(&["times_s", "values_nm"])?;
             table(c, t, span, key)?
         }
         other => {
-            let p = t.profile.as_ref().expect("a profile other than none was written");
-            let msg = format!("must be one of sine, bang-bang, triangular, trapezoidal, table, none; got {other:?}");
+            let p = t
+                .profile
+                .as_ref()
+                .expect("a profile other than none was written");
+            let msg = format!(
+                "must be one of sine, bang-bang, triangular, trapezoidal, table, none; got {other:?}"
+            );
             return Err(c.error(p.span(), &k("profile"), msg));
         }
     })
 }
 
-fn table(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<TorqueProfile, InputError> {
+fn table(
+    c: &Checker,
+    t: &RawTorque,
+    span: Range<usize>,
+    key: &str,
+) -> Result<TorqueProfile, InputError> {
     let (Some(times), Some(values)) = (&t.times_s, &t.values_nm) else {
         return Err(c.error(span, key, "profile \"table\" needs times_s and values_nm"));
     };
     let times_s = c.reals(times, &format!("{key}.times_s"), Allowed::NonNegative)?;
-    let values_nm = c.reals(values, &format!("{key}.values_nm"), Allowed::Within(-1e12, 1e12))?;
+    let values_nm = c.reals(
+        values,
+        &format!("{key}.values_nm"),
+        Allowed::Within(-1e12, 1e12),
+    )?;
     if times_s.len() < 2 || times_s.len() != values_nm.len() {
-        let msg = format!("needs as many values as times_s ({}, at least 2), got {}", times_s.len(), values_nm.len());
+        let msg = format!(
+            "needs as many values as times_s ({}, at least 2), got {}",
+            times_s.len(),
+            values_nm.len()
+        );
         return Err(c.error(values.span(), &format!("{key}.values_nm"), msg));
     }
     if let Some(i) = (1..times_s.len()).find(|&i| times_s[i] <= times_s[i - 1]) {
-        let msg = format!("must be strictly increasing, got {} after {}", times_s[i], times_s[i - 1]);
-        return Err(c.error(times.get_ref()[i].span(), &format!("{key}.times_s[{}]", i + 1), msg));
+        let msg = format!(
+            "must be strictly increasing, got {} after {}",
+            times_s[i],
+            times_s[i - 1]
+        );
+        return Err(c.error(
+            times.get_ref()[i].span(),
+            &format!("{key}.times_s[{}]", i + 1),
+            msg,
+        ));
     }
     Ok(TorqueProfile::Table { times_s, values_nm })
 }
 
 fn simulation(c: &Checker, s: &RawSimulation) -> Result<Simulation, InputError> {
     let d = Simulation::default();
-    let end_time_s = c.real_or(&s.end_time_s, "simulation.end_time_s", Allowed::Positive, d.end_time_s)?;
-    let time_step_s = c.real_or(&s.time_step_s, "simulation.time_step_s", Allowed::Within(1e-9, end_time_s), d.time_step_s)?;
+    let end_time_s = c.real_or(
+        &s.end_time_s,
+        "simulation.end_time_s",
+        Allowed::Positive,
+        d.end_time_s,
+    )?;
+    let time_step_s = c.real_or(
+        &s.time_step_s,
+        "simulation.time_step_s",
+        Allowed::Within(1e-9, end_time_s),
+        d.time_step_s,
+    )?;
     if let Some(dt) = &s.time_step_s {
         let steps = end_time_s / time_step_s;
         if steps > 1e8 {
-            let msg = format!("gives {steps:.3e} steps for end_time_s = {end_time_s}; at most 1e8 allowed");
+            let msg = format!(
+                "gives {steps:.3e} steps for end_time_s = {end_time_s}; at most 1e8 allowed"
+            );
             return Err(c.error(dt.span(), "simulation.time_step_s", msg));
         }
     }
     let newmark = match &s.newmark {
         None => d.newmark,
         Some(n) => {
-            let gamma = c.real_or(&n.gamma, "simulation.newmark.gamma", Allowed::Within(0.5, 1.0), 0.5)?;
+            let gamma = c.real_or(
+                &n.gamma,
+                "simulation.newmark.gamma",
+                Allowed::Within(0.5, 1.0),
+                0.5,
+            )?;
             let beta_key = "simulation.newmark.beta";
             let beta = c.real_or(&n.beta, beta_key, Allowed::Within(0.0, 1.0), 0.25)?;
             let nm = Newmark { beta, gamma };
             if !nm.is_unconditionally_stable() {
-                let span = n.beta.as_ref().or(n.gamma.as_ref()).map(Spanned::span).unwrap_or_default();
-                let msg = format!("must be ≥ γ/2 = {} for unconditional stability (2β ≥ γ ≥ ½), got {beta}", gamma / 2.0);
+                let span = n
+                    .beta
+                    .as_ref()
+                    .or(n.gamma.as_ref())
+                    .map(Spanned::span)
+                    .unwrap_or_default();
+                let msg = format!(
+                    "must be ≥ γ/2 = {} for unconditional stability (2β ≥ γ ≥ ½), got {beta}",
+                    gamma / 2.0
+                );
                 return Err(c.error(span, beta_key, msg));
             }
             nm
@@ -307,8 +479,18 @@ fn simulation(c: &Checker, s: &RawSimulation) -> Result<Simulation, InputError> 
     let rayleigh = match &s.rayleigh {
         None => d.rayleigh,
         Some(r) => Rayleigh {
-            alpha: c.real_or(&r.alpha, "simulation.rayleigh.alpha", Allowed::NonNegative, 0.0)?,
-            beta: c.real_or(&r.beta, "simulation.rayleigh.beta", Allowed::NonNegative, 0.0)?,
+            alpha: c.real_or(
+                &r.alpha,
+                "simulation.rayleigh.alpha",
+                Allowed::NonNegative,
+                0.0,
+            )?,
+            beta: c.real_or(
+                &r.beta,
+                "simulation.rayleigh.beta",
+                Allowed::NonNegative,
+                0.0,
+            )?,
         },
     };
     Ok(Simulation {

@@ -15,7 +15,9 @@ impl OutputDir {
     /// Creates the folder (and its parents) if needed.
     pub fn create(path: &Path) -> io::Result<Self> {
         std::fs::create_dir_all(path)?;
-        Ok(Self { path: path.to_path_buf() })
+        Ok(Self {
+            path: path.to_path_buf(),
+        })
     }
 
     pub fn path(&self) -> &Path {
@@ -29,7 +31,9 @@ impl OutputDir {
 
     /// Writes `name` atomically: temporary file, then rename.
     pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> io::Result<()> {
-        let tmp = self.path.join(format!(".{name}.tmp-{}", std::process::id()));
+        let tmp = self
+            .path
+            .join(format!(".{name}.tmp-{}", std::process::id()));
         std::fs::write(&tmp, contents)?;
         std::fs::rename(&tmp, self.path.join(name)).inspect_err(|_| {
             let _ = std::fs::remove_file(&tmp);

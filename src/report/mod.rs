@@ -10,7 +10,7 @@ mod table;
 
 pub use files::OutputDir;
 pub use modes::{mode_shape_table, modes_figure, modes_table};
-pub use response::{response_figure, response_table};
 pub use plot::{Figure, Panel, Series};
+pub use response::{response_figure, response_table};
 pub use summary::{LinkSummary, Summary};
 pub use table::Table;

@@ -16,7 +16,11 @@ pub fn modes_table(modes: &ModalBasis, count: usize) -> String {
     let mut t = Table::new(&["mode", "freq_hz", "omega_rad_s"]);
     let omega = modes.omega_rad_s();
     for (i, w) in omega.iter().take(count).enumerate() {
-        t.row(&[(i + 1).to_string(), (w / std::f64::consts::TAU).to_string(), w.to_string()]);
+        t.row(&[
+            (i + 1).to_string(),
+            (w / std::f64::consts::TAU).to_string(),
+            w.to_string(),
+        ]);
     }
     t.into_string()
 }
@@ -39,7 +43,13 @@ fn samples(model: &Model, phi: &[f64]) -> Vec<Sample> {
         for i in 0..=n {
             let x_m = link.length_m * i as f64 / n as f64;
             let d = deflection(model, phi, k, x_m);
-            out.push(Sample { link: k + 1, x_m, s_m: base + x_m, w_m: d.w_m, y_m: d.y_m });
+            out.push(Sample {
+                link: k + 1,
+                x_m,
+                s_m: base + x_m,
+                w_m: d.w_m,
+                y_m: d.y_m,
+            });
         }
         base += link.length_m;
     }
@@ -74,11 +84,24 @@ pub fn modes_figure(title: &str, model: &Model, modes: &ModalBasis) -> Figure {
     for (i, f) in freqs.iter().take(PLOTTED_MODES).enumerate() {
         let phi: Vec<f64> = modes.elastic_shape(i).iter().copied().collect();
         let pts = samples(model, &phi);
-        let peak = pts.iter().fold(0.0f64, |m, p| m.max(p.y_m.abs())).max(1e-300);
-        let sign = if pts.last().map_or(1.0, |p| p.y_m) < 0.0 { -1.0 } else { 1.0 };
+        let peak = pts
+            .iter()
+            .fold(0.0f64, |m, p| m.max(p.y_m.abs()))
+            .max(1e-300);
+        let sign = if pts.last().map_or(1.0, |p| p.y_m) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         let label = format!("mode {} ({f:.3} Hz)", i + 1);
-        lateral.push(Series { label: label.clone(), points: pts.iter().map(|p| (p.s_m, sign * p.y_m / peak)).collect() });
-        flexural.push(Series { label, points: pts.iter().map(|p| (p.s_m, sign * p.w_m / peak)).collect() });
+        lateral.push(Series {
+            label: label.clone(),
+            points: pts.iter().map(|p| (p.s_m, sign * p.y_m / peak)).collect(),
+        });
+        flexural.push(Series {
+            label,
+            points: pts.iter().map(|p| (p.s_m, sign * p.w_m / peak)).collect(),
+        });
     }
     Figure {
         title: format!("{title}: lowest mode shapes"),

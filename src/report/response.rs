@@ -32,19 +32,35 @@ pub fn response_table(r: &Response) -> String {
 /// excitation window, where it has one), one curve per response.
 pub fn response_figure(title: &str, runs: &[(String, &Response)]) -> Figure {
     let Some((_, first)) = runs.first() else {
-        return Figure { title: title.to_string(), columns: 2, panels: vec![] };
+        return Figure {
+            title: title.to_string(),
+            columns: 2,
+            panels: vec![],
+        };
     };
     let n = first.theta_rad.len();
     let mut panels = Vec::new();
     for k in 0..n {
-        let what = if k == 0 { "hub angle θ1".to_string() } else { format!("joint angle θ{}", k + 1) };
+        let what = if k == 0 {
+            "hub angle θ1".to_string()
+        } else {
+            format!("joint angle θ{}", k + 1)
+        };
         panels.push(Panel {
             title: what,
             x_label: "time t (s)".into(),
             y_label: format!("θ{} (rad)", k + 1),
             series: runs
                 .iter()
-                .map(|(label, r)| Series { label: label.clone(), points: r.time_s.iter().copied().zip(r.theta_rad[k].iter().copied()).collect() })
+                .map(|(label, r)| Series {
+                    label: label.clone(),
+                    points: r
+                        .time_s
+                        .iter()
+                        .copied()
+                        .zip(r.theta_rad[k].iter().copied())
+                        .collect(),
+                })
                 .collect(),
         });
     }
@@ -75,5 +91,9 @@ pub fn response_figure(title: &str, runs: &[(String, &Response)]) -> Figure {
         });
     }
     // The seed's layout for N = 2: angles on the top row, tips below.
-    Figure { title: title.to_string(), columns: n.max(2), panels }
+    Figure {
+        title: title.to_string(),
+        columns: n.max(2),
+        panels,
+    }
 }

@@ -64,7 +64,7 @@ pub fn determinant(arm: &Arm, omega: f64) -> f64 {
     let mut a = DMatrix::<f64>::zeros(4 * n, 4 * n);
     let mut row = 0;
     // Adds Σ coef · Y_k^(deriv)(x) to the current row.
-    let mut put = |a: &mut DMatrix<f64>, row: usize, k: usize, x: f64, deriv: u32, coef: f64| {
+    let put = |a: &mut DMatrix<f64>, row: usize, k: usize, x: f64, deriv: u32, coef: f64| {
         let b = basis(sec[k].kappa, sec[k].length, x, deriv);
         for j in 0..4 {
             a[(row, 4 * k + j)] += coef * b[j];

@@ -1,5 +1,8 @@
 //! The one integration-test binary: physics oracles, invariants, problem
 //! files, and the real binary end to end.
 
+mod bad_input;
+mod cli;
 mod exact;
+mod invariants;
 mod modes;

@@ -28,7 +28,9 @@ fn beam_omega(beta_l: f64, link: &Link) -> f64 {
 }
 
 fn omegas(arm: &Arm) -> Vec<f64> {
-    ModalBasis::dense(&Model::new(arm.clone())).unwrap().omega_rad_s()
+    ModalBasis::dense(&Model::new(arm.clone()))
+        .unwrap()
+        .omega_rad_s()
 }
 
 /// βL recovered from an FE frequency: βL = L (ω² m / EI)^{1/4}.
@@ -47,36 +49,53 @@ fn assert_beta_l(arm: &Arm, roots: &[f64]) {
     for (i, exact) in roots.iter().enumerate() {
         let fe = beta_l(w[i], &arm.links[0]);
         let rel = (fe - exact).abs() / exact;
-        assert!(rel < BETA_L_TOL, "mode {}: βL {fe} vs {exact} ({rel:e})", i + 1);
+        assert!(
+            rel < BETA_L_TOL,
+            "mode {}: βL {fe} vs {exact} ({rel:e})",
+            i + 1
+        );
     }
 }
 
 #[test]
 fn clamped_cantilever_matches_beta_l_roots() {
-    assert_beta_l(&single(40, Hub::Clamped), &[1.875_104_07, 4.694_091_13, 7.854_757_44]);
+    assert_beta_l(
+        &single(40, Hub::Clamped),
+        &[1.875_104_07, 4.694_091_13, 7.854_757_44],
+    );
 }
 
 #[test]
 fn pinned_free_link_matches_tan_equals_tanh_roots() {
-    assert_beta_l(&single(40, Hub::Free { inertia_kg_m2: 0.0 }), &[3.926_602_31, 7.068_582_75]);
+    assert_beta_l(
+        &single(40, Hub::Free { inertia_kg_m2: 0.0 }),
+        &[3.926_602_31, 7.068_582_75],
+    );
 }
 
 /// Two-link arms different in every respect the model has: hub inertia,
 /// joint mass and rotor, payload mass and inertia, lengths, diameters.
 fn two_link_configurations(elements: usize) -> Vec<Arm> {
     let link = |l: f64, d: f64| Link::uniform(l, elements, E, RHO, d);
-    let body = |m: f64, j: f64| LumpedBody { mass_kg: m, inertia_kg_m2: j };
+    let body = |m: f64, j: f64| LumpedBody {
+        mass_kg: m,
+        inertia_kg_m2: j,
+    };
     vec![
         // The paper arm: β = 5 (hub disc r = 0.05 m), μ1 = 0.01, μ2 = 0.02.
         Arm {
             links: vec![link(1.0, 0.01), link(1.0, 0.01)],
-            hub: Hub::Free { inertia_kg_m2: 0.5 * 5.0 * 0.43460 * 0.05f64.powi(2) },
+            hub: Hub::Free {
+                inertia_kg_m2: 0.5 * 5.0 * 0.43460 * 0.05f64.powi(2),
+            },
             joints: vec![body(0.01 * 0.43460, 0.0)],
             payload: body(0.02 * 0.43460, 0.0),
         },
         Arm {
             links: vec![link(0.8, 0.012), link(0.5, 0.008)],
-            hub: Hub::Free { inertia_kg_m2: 0.02 },
+            hub: Hub::Free {
+                inertia_kg_m2: 0.02,
+            },
             joints: vec![body(0.3, 2.0e-4)],
             payload: body(0.1, 1.0e-4),
         },
@@ -94,7 +113,9 @@ fn two_link_configurations(elements: usize) -> Vec<Arm> {
         },
         Arm {
             links: vec![link(0.5, 0.01), link(0.4, 0.009), link(0.3, 0.008)],
-            hub: Hub::Free { inertia_kg_m2: 0.01 },
+            hub: Hub::Free {
+                inertia_kg_m2: 0.01,
+            },
             joints: vec![body(0.1, 1.0e-5), body(0.05, 2.0e-5)],
             payload: body(0.02, 1.0e-6),
         },
@@ -113,7 +134,13 @@ fn multi_link_arms_match_exact_characteristic_determinant() {
         let exact = exact::natural_omegas(arm, 4, 0.05 * fe[0]);
         for i in 0..4 {
             let rel = (fe[i] - exact[i]).abs() / exact[i];
-            assert!(rel < TWO_LINK_TOL, "config {c} mode {}: FE {} exact {} ({rel:e})", i + 1, fe[i], exact[i]);
+            assert!(
+                rel < TWO_LINK_TOL,
+                "config {c} mode {}: FE {} exact {} ({rel:e})",
+                i + 1,
+                fe[i],
+                exact[i]
+            );
         }
     }
 }
@@ -147,8 +174,14 @@ const ORDER_TOL: f64 = 0.1;
 #[test]
 fn fundamental_frequency_converges_at_fourth_order() {
     for c in 0..5 {
-        let w: Vec<f64> = [4, 8, 16].iter().map(|&n| omegas(&two_link_configurations(n)[c])[0]).collect();
+        let w: Vec<f64> = [4, 8, 16]
+            .iter()
+            .map(|&n| omegas(&two_link_configurations(n)[c])[0])
+            .collect();
         let p = ((w[0] - w[1]) / (w[1] - w[2])).log2();
-        assert!((p - 4.0).abs() < ORDER_TOL, "config {c}: observed order {p}");
+        assert!(
+            (p - 4.0).abs() < ORDER_TOL,
+            "config {c}: observed order {p}"
+        );
     }
 }

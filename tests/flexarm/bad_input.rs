@@ -1,0 +1,235 @@
+//! Every kind of bad input gives one located message: file, line, column,
+//! key, allowed range or expectation, value found. Exact texts.
+
+use std::path::Path;
+
+use flexarm::problem::Problem;
+
+const LINK: &str = "[[links]]\nlength_m = 1.0\nelements = 4\nyoungs_modulus_pa = 69.0e9\ndensity_kg_m3 = 2766.7\ndiameter_m = 0.01\n";
+
+/// The first line of the error for `text` read as `bad.toml`.
+fn error(text: &str) -> String {
+    let e = Problem::parse(Path::new("bad.toml"), text).expect_err("must be rejected");
+    e.to_string().lines().next().unwrap().to_string()
+}
+
+fn with(find: &str, replace: &str) -> String {
+    assert!(LINK.contains(find));
+    LINK.replacen(find, replace, 1)
+}
+
+#[test]
+fn fixtures_give_their_exact_messages() {
+    let two = format!("{LINK}{LINK}");
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "unknown key",
+            format!("{LINK}colour = \"red\"\n"),
+            "bad.toml:7:1: links[1].colour: unknown field `colour`, expected one of `length_m`, `elements`, `youngs_modulus_pa`, `density_kg_m3`, `diameter_m`, `diameters_m`, `taper`",
+        ),
+        (
+            "unknown section",
+            format!("{LINK}[gravity]\ng = 9.81\n"),
+            "bad.toml:7:2: gravity: unknown field `gravity`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `simulation`, `sweep`, `optimization`",
+        ),
+        (
+            "wrong type",
+            with("elements = 4", "elements = \"four\""),
+            "bad.toml:3:12: links[1].elements: invalid type: string \"four\", expected i64",
+        ),
+        (
+            "negative length",
+            with("length_m = 1.0", "length_m = -1.0"),
+            "bad.toml:2:12: links[1].length_m: must be > 0, got -1",
+        ),
+        (
+            "zero diameter",
+            with("diameter_m = 0.01", "diameter_m = 0.0"),
+            "bad.toml:6:14: links[1].diameter_m: must be > 0, got 0",
+        ),
+        (
+            "zero density (an integer is a number too)",
+            with("density_kg_m3 = 2766.7", "density_kg_m3 = 0"),
+            "bad.toml:5:17: links[1].density_kg_m3: must be > 0, got 0",
+        ),
+        (
+            "zero modulus",
+            with("youngs_modulus_pa = 69.0e9", "youngs_modulus_pa = 0.0"),
+            "bad.toml:4:21: links[1].youngs_modulus_pa: must be > 0, got 0",
+        ),
+        (
+            "zero elements",
+            with("elements = 4", "elements = 0"),
+            "bad.toml:3:12: links[1].elements: must be in 1..=100000, got 0",
+        ),
+        (
+            "NaN",
+            with("length_m = 1.0", "length_m = nan"),
+            "bad.toml:2:12: links[1].length_m: must be > 0, got NaN",
+        ),
+        (
+            "infinity",
+            with("youngs_modulus_pa = 69.0e9", "youngs_modulus_pa = inf"),
+            "bad.toml:4:21: links[1].youngs_modulus_pa: must be > 0, got inf",
+        ),
+        (
+            "wrong number of nodal diameters",
+            with("diameter_m = 0.01", "diameters_m = [0.01, 0.01, 0.01]"),
+            "bad.toml:6:15: links[1].diameters_m: needs elements + 1 = 5 nodal values, got 3",
+        ),
+        (
+            "bad nodal diameter",
+            with(
+                "diameter_m = 0.01",
+                "diameters_m = [0.01, 0.01, -0.01, 0.01, 0.01]",
+            ),
+            "bad.toml:6:28: links[1].diameters_m[3]: must be > 0, got -0.01",
+        ),
+        (
+            "two section kinds",
+            format!("{LINK}taper = {{ root_m = 0.01, tip_m = 0.005 }}\n"),
+            "bad.toml:1:1: links[1]: give exactly one of diameter_m, diameters_m, taper; got more than one",
+        ),
+        (
+            "no section",
+            with("diameter_m = 0.01\n", ""),
+            "bad.toml:1:1: links[1]: needs a section: one of diameter_m, diameters_m, taper",
+        ),
+        (
+            "missing key",
+            with("length_m = 1.0\n", ""),
+            "bad.toml:1:1: links[1]: missing field `length_m`",
+        ),
+        (
+            "wrong joint count",
+            format!("{two}[[joints]]\nmass_kg = 0.1\n[[joints]]\nmass_kg = 0.1\n"),
+            "bad.toml:13:1: joints: needs 1 entries (one per joint between 2 links), got 2",
+        ),
+        (
+            "hub ratio without radius",
+            format!("{LINK}[hub]\nmass_ratio = 5.0\n"),
+            "bad.toml:7:1: hub: mass_ratio needs radius_m (the hub is a solid disc: J = ½ m r²)",
+        ),
+        (
+            "clamped hub with inertia",
+            format!("{LINK}[hub]\nclamped = true\ninertia_kg_m2 = 0.1\n"),
+            "bad.toml:7:1: hub: a clamped hub takes no inertia_kg_m2, mass_ratio or radius_m",
+        ),
+        (
+            "negative payload",
+            format!("{LINK}[payload]\nmass_kg = -0.1\n"),
+            "bad.toml:8:11: payload.mass_kg: must be ≥ 0, got -0.1",
+        ),
+        (
+            "payload ratio and mass",
+            format!("{LINK}[payload]\nmass_kg = 0.1\nmass_ratio = 0.1\n"),
+            "bad.toml:7:1: payload: give either mass_ratio or mass_kg, not both",
+        ),
+        (
+            "mode count",
+            format!("{LINK}[modes]\ncount = 0\n"),
+            "bad.toml:8:9: modes.count: must be in 1..=8, got 0",
+        ),
+        (
+            "torque count",
+            format!("{two}[[torques]]\nprofile = \"sine\"\n"),
+            "bad.toml:13:1: torques: needs 2 entries (hub, then each joint), got 1",
+        ),
+        (
+            "unknown profile",
+            format!("{LINK}[[torques]]\nprofile = \"square\"\n"),
+            "bad.toml:8:11: torques[1].profile: must be one of sine, bang-bang, triangular, trapezoidal, table, none; got \"square\"",
+        ),
+        (
+            "zero duration",
+            format!("{LINK}[[torques]]\nprofile = \"sine\"\nduration_s = 0.0\n"),
+            "bad.toml:9:14: torques[1].duration_s: must be > 0, got 0",
+        ),
+        (
+            "key of another profile",
+            format!("{LINK}[[torques]]\nprofile = \"sine\"\nramp_fraction = 0.2\n"),
+            "bad.toml:7:1: torques[1].ramp_fraction: does not apply to profile \"sine\"",
+        ),
+        (
+            "ramp fraction",
+            format!("{LINK}[[torques]]\nprofile = \"trapezoidal\"\nramp_fraction = 0.7\n"),
+            "bad.toml:9:17: torques[1].ramp_fraction: must be in [0, 0.5], got 0.7",
+        ),
+        (
+            "table not increasing",
+            format!(
+                "{LINK}[[torques]]\nprofile = \"table\"\ntimes_s = [0.0, 1.0, 1.0]\nvalues_nm = [0.0, 1.0, 0.0]\n"
+            ),
+            "bad.toml:9:22: torques[1].times_s[3]: must be strictly increasing, got 1 after 1",
+        ),
+        (
+            "table lengths",
+            format!(
+                "{LINK}[[torques]]\nprofile = \"table\"\ntimes_s = [0.0, 1.0]\nvalues_nm = [0.0]\n"
+            ),
+            "bad.toml:10:13: torques[1].values_nm: needs as many values as times_s (2, at least 2), got 1",
+        ),
+        (
+            "clamped hub torque",
+            format!(
+                "{LINK}[hub]\nclamped = true\n[[torques]]\nprofile = \"sine\"\namplitude_nm = 1.0\n"
+            ),
+            "bad.toml:9:1: torques[1]: a clamped hub has no actuator: profile must be \"none\"",
+        ),
+        (
+            "unstable newmark",
+            format!("{LINK}[simulation]\nnewmark = {{ beta = 0.1, gamma = 0.5 }}\n"),
+            "bad.toml:8:20: simulation.newmark.beta: must be ≥ γ/2 = 0.25 for unconditional stability (2β ≥ γ ≥ ½), got 0.1",
+        ),
+        (
+            "time step",
+            format!("{LINK}[simulation]\nend_time_s = 1.0\ntime_step_s = 2.0\n"),
+            "bad.toml:9:15: simulation.time_step_s: must be in [0.000000001, 1], got 2",
+        ),
+        (
+            "negative damping",
+            format!("{LINK}[simulation]\nrayleigh = {{ alpha = -1.0 }}\n"),
+            "bad.toml:8:22: simulation.rayleigh.alpha: must be ≥ 0, got -1",
+        ),
+        (
+            "not supported yet",
+            format!("{LINK}[optimization]\nlinks = [1]\n"),
+            "bad.toml:7:1: optimization: [optimization] is not supported yet by this version of flexarm",
+        ),
+        (
+            "bad name",
+            format!("name = \"../up\"\n{LINK}"),
+            "bad.toml:1:8: name: must be letters, digits, '-', '_' or '.' (a folder name), got \"../up\"",
+        ),
+        (
+            "syntax",
+            format!("{LINK}[hub\n"),
+            "bad.toml:7:5: (syntax): unclosed table, expected `]`",
+        ),
+        (
+            "no links",
+            "[hub]\ninertia_kg_m2 = 1.0\n".to_string(),
+            "bad.toml:1:1: (top level): missing field `links`",
+        ),
+    ];
+    let mut failures = Vec::new();
+    for (kind, text, expected) in &cases {
+        let got = error(text);
+        if got != *expected {
+            failures.push(format!("{kind}:\n  expected {expected}\n  got      {got}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The full message shows the source line and a caret under the value.
+#[test]
+fn message_shows_the_source_line_with_a_caret() {
+    let e = Problem::parse(
+        Path::new("bad.toml"),
+        &with("elements = 4", "elements = -3"),
+    )
+    .unwrap_err();
+    let expected = "bad.toml:3:12: links[1].elements: must be in 1..=100000, got -3\n  |\n3 | elements = -3\n  |            ^";
+    assert_eq!(e.to_string(), expected);
+}

@@ -1,0 +1,225 @@
+//! The real binary, end to end, on every file in problems/ and on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn flexarm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flexarm"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs")
+}
+
+fn problems() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> =
+        std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+    v.sort();
+    assert!(v.len() >= 4, "problems/ holds the studies");
+    v
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// A well-formed SVG: one root element, closed, with drawn content.
+fn assert_svg(path: &Path) {
+    let s = std::fs::read_to_string(path).unwrap();
+    assert!(
+        s.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""),
+        "{}",
+        path.display()
+    );
+    assert!(s.trim_end().ends_with("</svg>"));
+    assert_eq!(s.matches("<svg").count(), 1);
+    assert!(s.contains("<polyline"));
+    assert!(!s.contains("NaN"));
+}
+
+#[test]
+fn check_accepts_every_problem_file() {
+    let files: Vec<String> = problems().iter().map(|p| p.display().to_string()).collect();
+    let mut args = vec!["check"];
+    args.extend(files.iter().map(String::as_str));
+    let out = flexarm(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).lines().count(),
+        files.len()
+    );
+}
+
+#[test]
+fn modes_runs_on_every_problem_file_and_writes_its_results() {
+    for file in problems() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = flexarm(&[
+            "modes",
+            file.to_str().unwrap(),
+            "--out",
+            tmp.path().to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}: {}",
+            file.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(stdout.contains("freq_hz"), "{stdout}");
+        for f in ["summary.json", "modes.csv", "mode_shapes.csv", "modes.svg"] {
+            assert!(tmp.path().join(f).is_file(), "{}: {f}", file.display());
+        }
+        assert_svg(&tmp.path().join("modes.svg"));
+        let s = summary(tmp.path());
+        let f: Vec<f64> = s["frequencies_hz"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert!(!f.is_empty() && f.windows(2).all(|w| w[0] < w[1]) && f[0] > 0.0);
+        let csv = std::fs::read_to_string(tmp.path().join("modes.csv")).unwrap();
+        assert_eq!(csv.lines().next(), Some("mode,freq_hz,omega_rad_s"));
+        assert_eq!(csv.lines().count(), f.len() + 1);
+        // The CSV carries the same numbers as the summary, exactly.
+        let first: f64 = csv
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .nth(1)
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!((first - f[0]).abs() <= f64::EPSILON * f[0]);
+        let mass: f64 = s["links"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|l| l["mass_kg"].as_f64().unwrap())
+            .sum();
+        assert!((mass - s["total_link_mass_kg"].as_f64().unwrap()).abs() < 1e-15);
+    }
+}
+
+#[test]
+fn json_flag_prints_only_the_summary() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = flexarm(&[
+        "modes",
+        "problems/cantilever.toml",
+        "--json",
+        "--out",
+        tmp.path().to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let printed: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("stdout is JSON and nothing else");
+    assert_eq!(printed, summary(tmp.path()));
+    assert_eq!(printed["name"], "cantilever");
+    assert_eq!(printed["tool_version"], env!("CARGO_PKG_VERSION"));
+}
+
+#[test]
+fn simulate_writes_response_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = flexarm(&[
+        "simulate",
+        "problems/paper_sine.toml",
+        "--out",
+        tmp.path().to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in ["summary.json", "response.csv", "response.svg"] {
+        assert!(tmp.path().join(f).is_file(), "{f}");
+    }
+    assert_svg(&tmp.path().join("response.svg"));
+    let svg = std::fs::read_to_string(tmp.path().join("response.svg")).unwrap();
+    for panel in [
+        "hub angle θ1",
+        "joint angle θ2",
+        "residual tip 1",
+        "residual tip 2",
+        "(rad)",
+        "(m)",
+        "time t (s)",
+    ] {
+        assert!(svg.contains(panel), "missing {panel}");
+    }
+    let csv = std::fs::read_to_string(tmp.path().join("response.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next(),
+        Some("t_s,theta1_rad,theta2_rad,tip1_m,tip2_m,y_tip_m")
+    );
+    assert_eq!(csv.lines().count(), 40_002, "header + t = 0, 1e-4, …, 4");
+    let r = &summary(tmp.path())["response"];
+    assert_eq!(r["final_theta_rad"].as_array().unwrap().len(), 2);
+    assert_eq!(r["peak_theta_rad"].as_array().unwrap().len(), 2);
+    for tip in r["residual"].as_array().unwrap() {
+        assert!(tip["peak_m"].as_f64().unwrap() > 0.0);
+        assert!(tip["rms_m"].as_f64().unwrap() < tip["peak_m"].as_f64().unwrap());
+        assert!(tip["dominant_hz"].as_f64().unwrap() > 0.0);
+    }
+}
+
+#[test]
+fn bad_input_exits_2_with_one_message_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("bad.toml");
+    std::fs::write(&bad, "[[links]]\nlength_m = -1.0\nelements = 4\nyoungs_modulus_pa = 1e9\ndensity_kg_m3 = 1e3\ndiameter_m = 0.01\n").unwrap();
+    let out_dir = tmp.path().join("out");
+    for cmd in ["modes", "simulate"] {
+        let out = flexarm(&[
+            cmd,
+            bad.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert_eq!(out.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.starts_with(&format!(
+                "error: {}:2:12: links[1].length_m: must be > 0, got -1",
+                bad.display()
+            )),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked") && !stderr.contains("backtrace"));
+        assert!(out.stdout.is_empty());
+        assert!(!out_dir.exists(), "nothing written for bad input");
+    }
+    let out = flexarm(&["check", bad.to_str().unwrap(), "problems/cantilever.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let missing = flexarm(&["modes", "no/such/file.toml"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&missing.stderr)
+            .contains("no/such/file.toml: cannot read the problem file")
+    );
+    let usage = flexarm(&["modes"]);
+    assert_eq!(usage.status.code(), Some(2));
+}
+
+#[test]
+fn help_shows_an_example() {
+    let out = flexarm(&["--help"]);
+    assert!(out.status.success());
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        help.contains("Examples:") && help.contains("flexarm modes problems/paper_uniform.toml")
+    );
+}
