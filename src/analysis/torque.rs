@@ -1,6 +1,14 @@
 //! Joint torque profiles (SPEC §2). Each acts on one actuator over an
 //! excitation window [0, T_e] and is zero after it. The rest-to-rest shapes
 //! (sine, bang-bang, triangular, trapezoidal) have zero net impulse.
+//!
+//! At a jump (the middle and end of a bang-bang window, the ends of a
+//! table that does not start or end at zero) τ takes the mean of its
+//! one-sided limits; at t = 0, where every run starts, it takes the limit
+//! from the right. The trapezoidal impulse that Newmark's average
+//! acceleration rule applies over a step is then exact for every profile
+//! here whose jumps and kinks fall on step times, so a zero-impulse
+//! profile leaves exactly zero momentum behind.
 
 use std::f64::consts::TAU;
 
@@ -113,21 +121,43 @@ impl TorqueProfile {
 /// `amplitude · shape(u)` on the first half, its negative on the second,
 /// u ∈ [0, 1] the position within the half; zero outside [0, T_e].
 fn halves(t: f64, duration_s: f64, amplitude_nm: f64, shape: impl Fn(f64) -> f64) -> f64 {
-    if !(0.0..=duration_s).contains(&t) {
-        return 0.0;
-    }
     let half = duration_s / 2.0;
-    if t < half {
+    let near = |a: f64| (t - a).abs() <= JUMP_WIDTH * duration_s;
+    let (start, end) = (amplitude_nm * shape(0.0), amplitude_nm * shape(1.0));
+    if near(0.0) {
+        start
+    } else if near(half) {
+        0.5 * (end - start)
+    } else if near(duration_s) {
+        -0.5 * end
+    } else if !(0.0..=duration_s).contains(&t) {
+        0.0
+    } else if t < half {
         amplitude_nm * shape(t / half)
     } else {
         -amplitude_nm * shape((t - half) / half)
     }
 }
 
+/// Times this close to a jump (relative to the window) count as at it:
+/// step times n·Δt carry roundoff of order 1e-16 · n.
+const JUMP_WIDTH: f64 = 1e-9;
+
 fn table(times_s: &[f64], values_nm: &[f64], t: f64) -> f64 {
     let (Some(&first), Some(&last)) = (times_s.first(), times_s.last()) else {
         return 0.0;
     };
+    let near = |a: f64| (t - a).abs() <= JUMP_WIDTH * (last - first);
+    if near(first) {
+        return if first <= 0.0 {
+            values_nm[0]
+        } else {
+            0.5 * values_nm[0]
+        };
+    }
+    if near(last) {
+        return 0.5 * values_nm[values_nm.len() - 1];
+    }
     if t < first || t > last {
         return 0.0;
     }
@@ -235,8 +265,10 @@ mod tests {
         assert!(
             close(p.torque_nm(0.5), 1.0)
                 && close(p.torque_nm(2.0), 0.0)
-                && close(p.torque_nm(3.0), -2.0)
+                && close(p.torque_nm(2.9), -1.8)
         );
+        // The jump back to zero at the last time takes the mean of its limits.
+        assert!(close(p.torque_nm(3.0), -1.0));
         assert!(close(p.torque_nm(3.01), 0.0) && close(p.torque_nm(-0.01), 0.0));
         assert!(close(p.end_s(), 3.0) && close(p.peak_nm(), 2.0));
     }

@@ -3,6 +3,7 @@
 
 mod bad_input;
 mod cli;
+mod dynamics;
 mod exact;
 mod invariants;
 mod modes;
