@@ -182,13 +182,11 @@ fn newmark_error_falls_as_dt_squared() {
                 .collect::<Vec<f64>>(),
         );
     }
-    for i in 0..modes {
-        let ratio = errors[0][i] / errors[1][i];
+    for (i, (coarse, fine)) in errors[0].iter().zip(&errors[1]).enumerate() {
+        let ratio = coarse / fine;
         assert!(
             (3.5..4.5).contains(&ratio),
-            "mode {i}: error ratio {ratio} ({:e} → {:e})",
-            errors[0][i],
-            errors[1][i]
+            "mode {i}: ratio {ratio} ({coarse:e} → {fine:e})"
         );
     }
 }
