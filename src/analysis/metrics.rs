@@ -54,20 +54,14 @@ impl ResponseMetrics {
                 .copied()
                 .fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m })
         };
-        let first = r
-            .time_s
-            .partition_point(|&t| t <= r.excitation_end_s + 1e-12);
+        let first = r.time_s.partition_point(|&t| t <= r.excitation_end_s + 1e-12);
         let dt = if r.time_s.len() > 1 {
             r.time_s[1] - r.time_s[0]
         } else {
             1.0
         };
         Self {
-            final_theta_rad: r
-                .theta_rad
-                .iter()
-                .map(|x| *x.last().unwrap_or(&0.0))
-                .collect(),
+            final_theta_rad: r.theta_rad.iter().map(|x| *x.last().unwrap_or(&0.0)).collect(),
             peak_theta_rad: r.theta_rad.iter().map(|x| signed_peak(x)).collect(),
             residual: r
                 .tip_m
@@ -92,16 +86,10 @@ mod tests {
     #[test]
     fn residual_of_a_synthetic_sine() {
         let (a, f, dt) = (3e-3, 5.0, 1e-4);
-        let w: Vec<f64> = (0..20_000)
-            .map(|i| a * (TAU * f * i as f64 * dt).sin())
-            .collect();
+        let w: Vec<f64> = (0..20_000).map(|i| a * (TAU * f * i as f64 * dt).sin()).collect();
         let r = Residual::of(&w, dt);
         assert!((r.peak_m - a).abs() < 1e-5 * a, "peak {}", r.peak_m);
-        assert!(
-            (r.rms_m - a / 2f64.sqrt()).abs() < 1e-9 * a,
-            "rms {}",
-            r.rms_m
-        );
+        assert!((r.rms_m - a / 2f64.sqrt()).abs() < 1e-9 * a, "rms {}", r.rms_m);
         assert!(
             (r.dominant_hz.unwrap() - f).abs() < 1e-4 * f,
             "f {:?}",

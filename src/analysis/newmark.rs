@@ -131,10 +131,7 @@ impl<'a> ModalNewmark<'a> {
                 continue;
             };
             if tau != 0.0 {
-                self.force
-                    .iter_mut()
-                    .zip(row)
-                    .for_each(|(f, r)| *f += tau * r);
+                self.force.iter_mut().zip(row).for_each(|(f, r)| *f += tau * r);
             }
         }
     }

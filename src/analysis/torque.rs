@@ -161,9 +161,7 @@ fn table(times_s: &[f64], values_nm: &[f64], t: f64) -> f64 {
     if t < first || t > last {
         return 0.0;
     }
-    let i = times_s
-        .partition_point(|&ti| ti <= t)
-        .clamp(1, times_s.len() - 1);
+    let i = times_s.partition_point(|&ti| ti <= t).clamp(1, times_s.len() - 1);
     let (t0, t1) = (times_s[i - 1], times_s[i]);
     let (v0, v1) = (values_nm[i - 1], values_nm[i]);
     if t1 > t0 {
@@ -183,9 +181,7 @@ mod tests {
     fn impulse(p: &TorqueProfile, t_end: f64) -> f64 {
         let n = 200_000;
         let dt = t_end / n as f64;
-        (0..n)
-            .map(|i| dt * p.torque_nm((i as f64 + 0.5) * dt))
-            .sum()
+        (0..n).map(|i| dt * p.torque_nm((i as f64 + 0.5) * dt)).sum()
     }
 
     fn rest_to_rest() -> Vec<TorqueProfile> {
@@ -263,9 +259,7 @@ mod tests {
         };
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
         assert!(
-            close(p.torque_nm(0.5), 1.0)
-                && close(p.torque_nm(2.0), 0.0)
-                && close(p.torque_nm(2.9), -1.8)
+            close(p.torque_nm(0.5), 1.0) && close(p.torque_nm(2.0), 0.0) && close(p.torque_nm(2.9), -1.8)
         );
         // The jump back to zero at the last time takes the mean of its limits.
         assert!(close(p.torque_nm(3.0), -1.0));

@@ -24,9 +24,5 @@ pub fn check(paths: &[PathBuf]) -> Result<String, Vec<ProblemError>> {
             Err(e) => errors.push(e),
         }
     }
-    if errors.is_empty() {
-        Ok(ok)
-    } else {
-        Err(errors)
-    }
+    if errors.is_empty() { Ok(ok) } else { Err(errors) }
 }

@@ -73,19 +73,11 @@ pub(crate) fn analyze(command: &str, path: &Path) -> Result<Analyzed, CommandErr
     let t1 = Instant::now();
     let basis = ModalBasis::dense(&model)?;
     let t2 = Instant::now();
-    let mut summary = Summary::new(
-        command,
-        &problem.name,
-        &problem.arm,
-        &basis,
-        problem.mode_count,
-    );
+    let mut summary = Summary::new(command, &problem.name, &problem.arm, &basis, problem.mode_count);
     summary
         .timings_s
         .insert("assemble".into(), (t1 - t0).as_secs_f64());
-    summary
-        .timings_s
-        .insert("modes".into(), (t2 - t1).as_secs_f64());
+    summary.timings_s.insert("modes".into(), (t2 - t1).as_secs_f64());
     Ok(Analyzed {
         problem,
         model,
@@ -103,16 +95,11 @@ pub(crate) fn output_dir(opts: &Options, name: &str) -> Result<OutputDir, Comman
 }
 
 /// Writes one file of the results, mapping the error to its path.
-pub(crate) fn write(
-    dir: &OutputDir,
-    name: &str,
-    contents: impl AsRef<[u8]>,
-) -> Result<(), CommandError> {
-    dir.write(name, contents)
-        .map_err(|source| CommandError::Output {
-            path: dir.path().join(name),
-            source,
-        })
+pub(crate) fn write(dir: &OutputDir, name: &str, contents: impl AsRef<[u8]>) -> Result<(), CommandError> {
+    dir.write(name, contents).map_err(|source| CommandError::Output {
+        path: dir.path().join(name),
+        source,
+    })
 }
 
 /// The frequency table printed by `modes` and `simulate`.

@@ -27,10 +27,6 @@ pub fn modes(path: &Path, opts: &Options) -> Result<String, CommandError> {
     } else if opts.quiet {
         String::new()
     } else {
-        format!(
-            "{}results in {}\n",
-            frequency_table(&a),
-            dir.path().display()
-        )
+        format!("{}results in {}\n", frequency_table(&a), dir.path().display())
     })
 }

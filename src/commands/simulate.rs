@@ -14,13 +14,9 @@ pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let sim = a.problem.simulation;
     let progress = bar(sim.steps() as u64, opts.quiet || opts.json, "simulate");
     let t0 = Instant::now();
-    let response = integrate(
-        &a.model,
-        &a.basis,
-        &a.problem.torques,
-        &sim,
-        &mut |done, _| progress.set_position(done as u64),
-    );
+    let response = integrate(&a.model, &a.basis, &a.problem.torques, &sim, &mut |done, _| {
+        progress.set_position(done as u64)
+    });
     a.summary
         .timings_s
         .insert("simulate".into(), t0.elapsed().as_secs_f64());

@@ -98,12 +98,7 @@ fn add_lumped(arm: &Arm, dofs: &DofMap, kin: &Kinematics, mass: &mut DMatrix<f64
         mass[(t1, t1)] += inertia_kg_m2;
     }
     for (k, joint) in arm.joints.iter().enumerate() {
-        add_outer(
-            mass,
-            joint.mass_kg,
-            &kin.tip_position[k],
-            &kin.tip_position[k],
-        );
+        add_outer(mass, joint.mass_kg, &kin.tip_position[k], &kin.tip_position[k]);
         add_outer(
             mass,
             joint.inertia_kg_m2,

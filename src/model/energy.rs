@@ -19,10 +19,7 @@ use super::quadrature::GAUSS6;
 
 /// The nodal Hermite values of element `e` of link `k` in `q` (root node 0).
 fn element_values(model: &Model, k: usize, e: usize, q: &[f64]) -> [f64; 4] {
-    model
-        .dofs
-        .element_dofs(k, e)
-        .map(|i| i.map_or(0.0, |i| q[i]))
+    model.dofs.element_dofs(k, e).map(|i| i.map_or(0.0, |i| q[i]))
 }
 
 /// ½ ∫ EI w''² dx over every link: the strain energy of q.

@@ -40,10 +40,7 @@ mod tests {
             let k = curvatures(s, h);
             for j in 0..4 {
                 let fd = (a[j] - 2.0 * b[j] + c[j]) / (ds * h).powi(2);
-                assert!(
-                    (fd - k[j]).abs() < 1e-5 * (1.0 + k[j].abs()),
-                    "N{j}'' at {s}"
-                );
+                assert!((fd - k[j]).abs() < 1e-5 * (1.0 + k[j].abs()), "N{j}'' at {s}");
             }
         }
     }

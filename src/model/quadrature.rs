@@ -36,10 +36,7 @@ mod tests {
     fn integrates_monomials_up_to_degree_eleven() {
         for p in 0..=11 {
             let q: f64 = GAUSS6.iter().map(|&(s, w)| w * s.powi(p)).sum();
-            assert!(
-                (q - 1.0 / f64::from(p + 1)).abs() < 1e-14,
-                "degree {p}: {q}"
-            );
+            assert!((q - 1.0 / f64::from(p + 1)).abs() < 1e-14, "degree {p}: {q}");
         }
     }
 }

@@ -61,17 +61,11 @@ impl Checker<'_> {
         allowed: Allowed,
         default: f64,
     ) -> Result<f64, InputError> {
-        v.as_ref()
-            .map_or(Ok(default), |v| self.real(v, key, allowed))
+        v.as_ref().map_or(Ok(default), |v| self.real(v, key, allowed))
     }
 
     /// An integer within `allowed` (a `Count`).
-    pub fn count(
-        &self,
-        v: &Spanned<i64>,
-        key: &str,
-        allowed: Allowed,
-    ) -> Result<usize, InputError> {
+    pub fn count(&self, v: &Spanned<i64>, key: &str, allowed: Allowed) -> Result<usize, InputError> {
         let Allowed::Count(lo, hi) = allowed else {
             unreachable!("counts take Allowed::Count")
         };
@@ -100,12 +94,7 @@ impl Checker<'_> {
     }
 
     /// An error at `span` about `key`.
-    pub fn error(
-        &self,
-        span: std::ops::Range<usize>,
-        key: &str,
-        message: impl Into<String>,
-    ) -> InputError {
+    pub fn error(&self, span: std::ops::Range<usize>, key: &str, message: impl Into<String>) -> InputError {
         self.map.error(span, key, message)
     }
 }

@@ -4,7 +4,7 @@
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-/// A problem file could not be turned into a valid [`crate::Problem`].
+/// A problem file could not be turned into a valid [`crate::problem::Problem`].
 #[derive(Debug, thiserror::Error)]
 pub enum ProblemError {
     /// The file could not be read at all.

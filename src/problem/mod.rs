@@ -1,4 +1,4 @@
-//! Problem files (SPEC §3): TOML → raw serde structs ([`raw`]) → a
+//! Problem files (SPEC §3): TOML → raw serde structs (`raw.rs`) → a
 //! validated [`Problem`] whose every value is in range. Errors name the
 //! file, line, column, key, allowed range and the value found.
 
@@ -44,21 +44,14 @@ impl Problem {
     pub fn parse(path: &Path, text: &str) -> Result<Self, InputError> {
         let map = SourceMap::new(path, text);
         let raw: raw::RawProblem = deserialize(&map, text)?;
-        let stem = path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("problem");
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
         validate::problem(&check::Checker { map }, raw, stem)
     }
 }
 
 /// serde with the path of the failing key, located by toml's span.
-fn deserialize<T: serde::de::DeserializeOwned>(
-    map: &SourceMap,
-    text: &str,
-) -> Result<T, InputError> {
-    let de =
-        toml::de::Deserializer::parse(text).map_err(|e| located(map, &e, "(syntax)".into()))?;
+fn deserialize<T: serde::de::DeserializeOwned>(map: &SourceMap, text: &str) -> Result<T, InputError> {
+    let de = toml::de::Deserializer::parse(text).map_err(|e| located(map, &e, "(syntax)".into()))?;
     serde_path_to_error::deserialize(de).map_err(|e| {
         let key = e.path().iter().fold(String::new(), |mut key, seg| {
             use serde_path_to_error::Segment;
@@ -80,11 +73,7 @@ fn deserialize<T: serde::de::DeserializeOwned>(
         located(
             map,
             e.inner(),
-            if key.is_empty() {
-                "(top level)".into()
-            } else {
-                key
-            },
+            if key.is_empty() { "(top level)".into() } else { key },
         )
     })
 }

@@ -42,11 +42,7 @@ pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, Inpu
         .map(|(i, l)| link(c, l.get_ref(), l.span(), &format!("links[{}]", i + 1)))
         .collect::<Result<Vec<_>, _>>()?;
     if links.is_empty() {
-        return Err(c.error(
-            links_span,
-            "links",
-            "needs at least one [[links]] entry, got 0",
-        ));
+        return Err(c.error(links_span, "links", "needs at least one [[links]] entry, got 0"));
     }
     let total_mass_kg: f64 = links.iter().map(Link::mass_kg).sum();
     let hub = match &raw.hub {
@@ -90,8 +86,8 @@ pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, Inpu
         joints,
         payload,
     };
-    let elastic = 2 * arm.links.iter().map(Link::elements).sum::<usize>() + arm.links.len()
-        - arm.rigid_modes();
+    let elastic =
+        2 * arm.links.iter().map(Link::elements).sum::<usize>() + arm.links.len() - arm.rigid_modes();
     let mode_count = match raw.modes.as_ref().and_then(|m| m.count.as_ref()) {
         Some(n) => c.count(n, "modes.count", Allowed::Count(1, elastic as i64))?,
         None => 6.min(elastic),
@@ -136,17 +132,9 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
     let k = |name: &str| format!("{key}.{name}");
     let length_m = c.real(&l.length_m, &k("length_m"), Allowed::Positive)?;
     let elements = c.count(&l.elements, &k("elements"), Allowed::Count(1, MAX_ELEMENTS))?;
-    let youngs_modulus_pa = c.real(
-        &l.youngs_modulus_pa,
-        &k("youngs_modulus_pa"),
-        Allowed::Positive,
-    )?;
+    let youngs_modulus_pa = c.real(&l.youngs_modulus_pa, &k("youngs_modulus_pa"), Allowed::Positive)?;
     let density_kg_m3 = c.real(&l.density_kg_m3, &k("density_kg_m3"), Allowed::Positive)?;
-    let given = [
-        l.diameter_m.is_some(),
-        l.diameters_m.is_some(),
-        l.taper.is_some(),
-    ];
+    let given = [l.diameter_m.is_some(), l.diameters_m.is_some(), l.taper.is_some()];
     let diameters_m = match (&l.diameter_m, &l.diameters_m, &l.taper) {
         _ if given.iter().filter(|&&g| g).count() > 1 => {
             return Err(c.error(
@@ -240,9 +228,7 @@ fn lumped(
         (Some(_), Some(_)) => {
             return Err(c.error(span, key, "give either mass_ratio or mass_kg, not both"));
         }
-        (Some(r), None) => {
-            c.real(r, &format!("{key}.mass_ratio"), Allowed::NonNegative)? * total_mass_kg
-        }
+        (Some(r), None) => c.real(r, &format!("{key}.mass_ratio"), Allowed::NonNegative)? * total_mass_kg,
         (None, Some(m)) => c.real(m, &format!("{key}.mass_kg"), Allowed::NonNegative)?,
         (None, None) => 0.0,
     };
@@ -288,12 +274,7 @@ fn torques(
     Ok(profiles)
 }
 
-fn torque(
-    c: &Checker,
-    t: &RawTorque,
-    span: Range<usize>,
-    key: &str,
-) -> Result<TorqueProfile, InputError> {
+fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<TorqueProfile, InputError> {
     let k = |name: &str| format!("{key}.{name}");
     let profile = t.profile.as_ref().map_or("none", |p| p.get_ref().as_str());
     let only = |allowed: &[&str]| -> Result<(), InputError> {
@@ -304,10 +285,7 @@ fn torque(
             ("times_s", t.times_s.is_some()),
             ("values_nm", t.values_nm.is_some()),
         ];
-        match present
-            .iter()
-            .find(|(name, p)| *p && !allowed.contains(name))
-        {
+        match present.iter().find(|(name, p)| *p && !allowed.contains(name)) {
             Some((name, _)) => Err(c.error(
                 span.clone(),
                 &k(name),
@@ -375,10 +353,7 @@ fn torque(
             table(c, t, span, key)?
         }
         other => {
-            let p = t
-                .profile
-                .as_ref()
-                .expect("a profile other than none was written");
+            let p = t.profile.as_ref().expect("a profile other than none was written");
             let msg = format!(
                 "must be one of sine, bang-bang, triangular, trapezoidal, table, none; got {other:?}"
             );
@@ -387,21 +362,12 @@ fn torque(
     })
 }
 
-fn table(
-    c: &Checker,
-    t: &RawTorque,
-    span: Range<usize>,
-    key: &str,
-) -> Result<TorqueProfile, InputError> {
+fn table(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<TorqueProfile, InputError> {
     let (Some(times), Some(values)) = (&t.times_s, &t.values_nm) else {
         return Err(c.error(span, key, "profile \"table\" needs times_s and values_nm"));
     };
     let times_s = c.reals(times, &format!("{key}.times_s"), Allowed::NonNegative)?;
-    let values_nm = c.reals(
-        values,
-        &format!("{key}.values_nm"),
-        Allowed::Within(-1e12, 1e12),
-    )?;
+    let values_nm = c.reals(values, &format!("{key}.values_nm"), Allowed::Within(-1e12, 1e12))?;
     if times_s.len() < 2 || times_s.len() != values_nm.len() {
         let msg = format!(
             "needs as many values as times_s ({}, at least 2), got {}",
@@ -442,9 +408,7 @@ fn simulation(c: &Checker, s: &RawSimulation) -> Result<Simulation, InputError> 
     if let Some(dt) = &s.time_step_s {
         let steps = end_time_s / time_step_s;
         if steps > 1e8 {
-            let msg = format!(
-                "gives {steps:.3e} steps for end_time_s = {end_time_s}; at most 1e8 allowed"
-            );
+            let msg = format!("gives {steps:.3e} steps for end_time_s = {end_time_s}; at most 1e8 allowed");
             return Err(c.error(dt.span(), "simulation.time_step_s", msg));
         }
     }
@@ -479,18 +443,8 @@ fn simulation(c: &Checker, s: &RawSimulation) -> Result<Simulation, InputError> 
     let rayleigh = match &s.rayleigh {
         None => d.rayleigh,
         Some(r) => Rayleigh {
-            alpha: c.real_or(
-                &r.alpha,
-                "simulation.rayleigh.alpha",
-                Allowed::NonNegative,
-                0.0,
-            )?,
-            beta: c.real_or(
-                &r.beta,
-                "simulation.rayleigh.beta",
-                Allowed::NonNegative,
-                0.0,
-            )?,
+            alpha: c.real_or(&r.alpha, "simulation.rayleigh.alpha", Allowed::NonNegative, 0.0)?,
+            beta: c.real_or(&r.beta, "simulation.rayleigh.beta", Allowed::NonNegative, 0.0)?,
         },
     };
     Ok(Simulation {

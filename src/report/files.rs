@@ -31,9 +31,7 @@ impl OutputDir {
 
     /// Writes `name` atomically: temporary file, then rename.
     pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> io::Result<()> {
-        let tmp = self
-            .path
-            .join(format!(".{name}.tmp-{}", std::process::id()));
+        let tmp = self.path.join(format!(".{name}.tmp-{}", std::process::id()));
         std::fs::write(&tmp, contents)?;
         std::fs::rename(&tmp, self.path.join(name)).inspect_err(|_| {
             let _ = std::fs::remove_file(&tmp);

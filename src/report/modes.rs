@@ -84,10 +84,7 @@ pub fn modes_figure(title: &str, model: &Model, modes: &ModalBasis) -> Figure {
     for (i, f) in freqs.iter().take(PLOTTED_MODES).enumerate() {
         let phi: Vec<f64> = modes.elastic_shape(i).iter().copied().collect();
         let pts = samples(model, &phi);
-        let peak = pts
-            .iter()
-            .fold(0.0f64, |m, p| m.max(p.y_m.abs()))
-            .max(1e-300);
+        let peak = pts.iter().fold(0.0f64, |m, p| m.max(p.y_m.abs())).max(1e-300);
         let sign = if pts.last().map_or(1.0, |p| p.y_m) < 0.0 {
             -1.0
         } else {

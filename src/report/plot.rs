@@ -41,7 +41,7 @@ const COLORS: [&str; 8] = [
 ];
 /// Most vertices drawn per series; longer series are decimated keeping
 /// each bucket's extremes, so peaks survive.
-const MAX_VERTICES: usize = 4000;
+const MAX_VERTICES: usize = 1500;
 
 impl Figure {
     pub fn to_svg(&self) -> String {

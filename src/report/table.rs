@@ -13,12 +13,7 @@ pub struct Table {
 
 impl Table {
     pub fn new<S: AsRef<str>>(header: &[S]) -> Self {
-        let text = header
-            .iter()
-            .map(AsRef::as_ref)
-            .collect::<Vec<_>>()
-            .join(",")
-            + "\n";
+        let text = header.iter().map(AsRef::as_ref).collect::<Vec<_>>().join(",") + "\n";
         Self {
             columns: header.len(),
             text,

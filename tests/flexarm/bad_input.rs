@@ -164,16 +164,12 @@ fn fixtures_give_their_exact_messages() {
         ),
         (
             "table lengths",
-            format!(
-                "{LINK}[[torques]]\nprofile = \"table\"\ntimes_s = [0.0, 1.0]\nvalues_nm = [0.0]\n"
-            ),
+            format!("{LINK}[[torques]]\nprofile = \"table\"\ntimes_s = [0.0, 1.0]\nvalues_nm = [0.0]\n"),
             "bad.toml:10:13: torques[1].values_nm: needs as many values as times_s (2, at least 2), got 1",
         ),
         (
             "clamped hub torque",
-            format!(
-                "{LINK}[hub]\nclamped = true\n[[torques]]\nprofile = \"sine\"\namplitude_nm = 1.0\n"
-            ),
+            format!("{LINK}[hub]\nclamped = true\n[[torques]]\nprofile = \"sine\"\namplitude_nm = 1.0\n"),
             "bad.toml:9:1: torques[1]: a clamped hub has no actuator: profile must be \"none\"",
         ),
         (
@@ -225,11 +221,7 @@ fn fixtures_give_their_exact_messages() {
 /// The full message shows the source line and a caret under the value.
 #[test]
 fn message_shows_the_source_line_with_a_caret() {
-    let e = Problem::parse(
-        Path::new("bad.toml"),
-        &with("elements = 4", "elements = -3"),
-    )
-    .unwrap_err();
+    let e = Problem::parse(Path::new("bad.toml"), &with("elements = 4", "elements = -3")).unwrap_err();
     let expected = "bad.toml:3:12: links[1].elements: must be in 1..=100000, got -3\n  |\n3 | elements = -3\n  |            ^";
     assert_eq!(e.to_string(), expected);
 }

@@ -12,12 +12,11 @@ fn flexarm(args: &[&str]) -> Output {
 }
 
 fn problems() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> =
-        std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems"))
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-            .collect();
+    let mut v: Vec<PathBuf> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
     v.sort();
     assert!(v.len() >= 4, "problems/ holds the studies");
     v
@@ -47,15 +46,8 @@ fn check_accepts_every_problem_file() {
     let mut args = vec!["check"];
     args.extend(files.iter().map(String::as_str));
     let out = flexarm(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_eq!(
-        String::from_utf8_lossy(&out.stdout).lines().count(),
-        files.len()
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), files.len());
 }
 
 #[test]
@@ -139,11 +131,7 @@ fn simulate_writes_response_files() {
         "--out",
         tmp.path().to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     for f in ["summary.json", "response.csv", "response.svg"] {
         assert!(tmp.path().join(f).is_file(), "{f}");
     }
@@ -183,12 +171,7 @@ fn bad_input_exits_2_with_one_message_and_writes_nothing() {
     std::fs::write(&bad, "[[links]]\nlength_m = -1.0\nelements = 4\nyoungs_modulus_pa = 1e9\ndensity_kg_m3 = 1e3\ndiameter_m = 0.01\n").unwrap();
     let out_dir = tmp.path().join("out");
     for cmd in ["modes", "simulate"] {
-        let out = flexarm(&[
-            cmd,
-            bad.to_str().unwrap(),
-            "--out",
-            out_dir.to_str().unwrap(),
-        ]);
+        let out = flexarm(&[cmd, bad.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
         assert_eq!(out.status.code(), Some(2));
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(
@@ -207,8 +190,7 @@ fn bad_input_exits_2_with_one_message_and_writes_nothing() {
     let missing = flexarm(&["modes", "no/such/file.toml"]);
     assert_eq!(missing.status.code(), Some(2));
     assert!(
-        String::from_utf8_lossy(&missing.stderr)
-            .contains("no/such/file.toml: cannot read the problem file")
+        String::from_utf8_lossy(&missing.stderr).contains("no/such/file.toml: cannot read the problem file")
     );
     let usage = flexarm(&["modes"]);
     assert_eq!(usage.status.code(), Some(2));
@@ -219,7 +201,5 @@ fn help_shows_an_example() {
     let out = flexarm(&["--help"]);
     assert!(out.status.success());
     let help = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        help.contains("Examples:") && help.contains("flexarm modes problems/paper_uniform.toml")
-    );
+    assert!(help.contains("Examples:") && help.contains("flexarm modes problems/paper_uniform.toml"));
 }

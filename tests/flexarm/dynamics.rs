@@ -4,9 +4,7 @@
 use std::f64::consts::TAU;
 use std::path::Path;
 
-use flexarm::analysis::{
-    ModalBasis, ModalNewmark, Rayleigh, Response, Simulation, TorqueProfile, simulate,
-};
+use flexarm::analysis::{ModalBasis, ModalNewmark, Rayleigh, Response, Simulation, TorqueProfile, simulate};
 use flexarm::model::{Model, kinetic_energy, strain_energy};
 use flexarm::problem::Problem;
 use nalgebra::{DMatrix, DVector};
@@ -34,12 +32,7 @@ fn run(p: &Problem, dt: f64) -> (Model, ModalBasis, Response) {
 /// - λ = ω²: η = F/(ω² − Ω²) (sin Ωt − (Ω/ω) sin ωt);
 ///
 /// and after T free motion from η(T), η̇(T).
-fn exact_sine_outputs(
-    model: &Model,
-    basis: &ModalBasis,
-    torques: &[TorqueProfile],
-    t: f64,
-) -> Vec<f64> {
+fn exact_sine_outputs(model: &Model, basis: &ModalBasis, torques: &[TorqueProfile], t: f64) -> Vec<f64> {
     let mut period = 0.0;
     let amps: Vec<f64> = torques
         .iter()
@@ -175,12 +168,7 @@ fn newmark_error_falls_as_dt_squared() {
                 peak[i] = peak[i].max(exact.abs());
             }
         }
-        errors.push(
-            err.iter()
-                .zip(&peak)
-                .map(|(e, p)| e / p)
-                .collect::<Vec<f64>>(),
-        );
+        errors.push(err.iter().zip(&peak).map(|(e, p)| e / p).collect::<Vec<f64>>());
     }
     for (i, (coarse, fine)) in errors[0].iter().zip(&errors[1]).enumerate() {
         let ratio = coarse / fine;
@@ -298,10 +286,7 @@ fn average_acceleration_conserves_energy_of_free_vibration() {
 #[test]
 fn very_stiff_links_follow_the_rigid_body_solution() {
     let mut p = paper_sine();
-    p.arm
-        .links
-        .iter_mut()
-        .for_each(|l| l.youngs_modulus_pa *= 1e6);
+    p.arm.links.iter_mut().for_each(|l| l.youngs_modulus_pa *= 1e6);
     let (model, _, r) = run(&p, 1e-4);
     let idx: Vec<usize> = model.dofs.theta.iter().map(|t| t.unwrap()).collect();
     let m_rr = DMatrix::from_fn(2, 2, |i, j| model.mass[(idx[i], idx[j])]);

@@ -33,20 +33,12 @@ fn relative_asymmetry(a: &nalgebra::DMatrix<f64>) -> f64 {
 
 #[test]
 fn mass_and_stiffness_are_symmetric_and_mass_is_positive_definite() {
-    for hub in [
-        Hub::Free {
-            inertia_kg_m2: 0.01,
-        },
-        Hub::Clamped,
-    ] {
+    for hub in [Hub::Free { inertia_kg_m2: 0.01 }, Hub::Clamped] {
         let m = Model::new(arm(hub));
         // Assembly adds the same products in either order: exact symmetry.
         assert!(relative_asymmetry(&m.mass) < 1e-15);
         assert!(relative_asymmetry(&m.stiffness) < 1e-15);
-        assert!(
-            m.mass.clone().cholesky().is_some(),
-            "M not positive definite"
-        );
+        assert!(m.mass.clone().cholesky().is_some(), "M not positive definite");
     }
 }
 
@@ -57,15 +49,7 @@ const ZERO_EIGENVALUE: f64 = 1e-12;
 
 #[test]
 fn stiffness_has_exactly_one_zero_eigenvalue_per_free_joint_angle() {
-    for (hub, zeros) in [
-        (
-            Hub::Free {
-                inertia_kg_m2: 0.01,
-            },
-            2,
-        ),
-        (Hub::Clamped, 1),
-    ] {
+    for (hub, zeros) in [(Hub::Free { inertia_kg_m2: 0.01 }, 2), (Hub::Clamped, 1)] {
         let m = Model::new(arm(hub));
         let eig = m.stiffness.clone().symmetric_eigen();
         let max = eig.eigenvalues.amax();
@@ -91,9 +75,7 @@ const RESIDUAL_TOL: f64 = 1e-10;
 
 #[test]
 fn modes_are_mass_orthonormal_and_satisfy_the_eigen_equation() {
-    let m = Model::new(arm(Hub::Free {
-        inertia_kg_m2: 0.01,
-    }));
+    let m = Model::new(arm(Hub::Free { inertia_kg_m2: 0.01 }));
     let b = ModalBasis::dense(&m).unwrap();
     let gram = b.vectors.transpose() * &m.mass * &b.vectors;
     let identity = nalgebra::DMatrix::<f64>::identity(m.len(), m.len());
@@ -122,9 +104,7 @@ fn rigid_body_kinetic_energy_equals_hand_computed_value() {
             Link::uniform(l1, 7, 69e9, rho, d1),
             Link::uniform(l2, 5, 69e9, rho, d2),
         ],
-        hub: Hub::Free {
-            inertia_kg_m2: 0.03,
-        },
+        hub: Hub::Free { inertia_kg_m2: 0.03 },
         joints: vec![LumpedBody {
             mass_kg: 0.2,
             inertia_kg_m2: 4e-4,
@@ -152,37 +132,23 @@ fn rigid_body_kinetic_energy_equals_hand_computed_value() {
     let from_m = 0.5 * v.dot(&(&model.mass * &v));
     assert!((from_m - hand).abs() < 1e-13 * hand, "{from_m} vs {hand}");
     let from_field = flexarm::model::kinetic_energy(&model, &qd);
-    assert!(
-        (from_field - hand).abs() < 1e-13 * hand,
-        "{from_field} vs {hand}"
-    );
+    assert!((from_field - hand).abs() < 1e-13 * hand, "{from_field} vs {hand}");
 }
 
 /// K ∝ E and M ∝ ρ (with lumped bodies scaled alike), so ω ∝ √(E/ρ)
 /// exactly; roundoff of the dense solve leaves 1e-10.
 #[test]
 fn frequencies_scale_with_square_root_of_modulus_over_density() {
-    let base = arm(Hub::Free {
-        inertia_kg_m2: 0.01,
-    });
+    let base = arm(Hub::Free { inertia_kg_m2: 0.01 });
     let w0 = ModalBasis::dense(&Model::new(base.clone()))
         .unwrap()
         .omega_rad_s();
     let mut stiff = base.clone();
-    stiff
-        .links
-        .iter_mut()
-        .for_each(|l| l.youngs_modulus_pa *= 4.0);
+    stiff.links.iter_mut().for_each(|l| l.youngs_modulus_pa *= 4.0);
     let mut heavy = base;
     heavy.links.iter_mut().for_each(|l| l.density_kg_m3 *= 9.0);
-    heavy.hub = Hub::Free {
-        inertia_kg_m2: 0.09,
-    };
-    for b in heavy
-        .joints
-        .iter_mut()
-        .chain(std::iter::once(&mut heavy.payload))
-    {
+    heavy.hub = Hub::Free { inertia_kg_m2: 0.09 };
+    for b in heavy.joints.iter_mut().chain(std::iter::once(&mut heavy.payload)) {
         b.mass_kg *= 9.0;
         b.inertia_kg_m2 *= 9.0;
     }

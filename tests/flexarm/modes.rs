@@ -28,9 +28,7 @@ fn beam_omega(beta_l: f64, link: &Link) -> f64 {
 }
 
 fn omegas(arm: &Arm) -> Vec<f64> {
-    ModalBasis::dense(&Model::new(arm.clone()))
-        .unwrap()
-        .omega_rad_s()
+    ModalBasis::dense(&Model::new(arm.clone())).unwrap().omega_rad_s()
 }
 
 /// βL recovered from an FE frequency: βL = L (ω² m / EI)^{1/4}.
@@ -49,11 +47,7 @@ fn assert_beta_l(arm: &Arm, roots: &[f64]) {
     for (i, exact) in roots.iter().enumerate() {
         let fe = beta_l(w[i], &arm.links[0]);
         let rel = (fe - exact).abs() / exact;
-        assert!(
-            rel < BETA_L_TOL,
-            "mode {}: βL {fe} vs {exact} ({rel:e})",
-            i + 1
-        );
+        assert!(rel < BETA_L_TOL, "mode {}: βL {fe} vs {exact} ({rel:e})", i + 1);
     }
 }
 
@@ -93,9 +87,7 @@ fn two_link_configurations(elements: usize) -> Vec<Arm> {
         },
         Arm {
             links: vec![link(0.8, 0.012), link(0.5, 0.008)],
-            hub: Hub::Free {
-                inertia_kg_m2: 0.02,
-            },
+            hub: Hub::Free { inertia_kg_m2: 0.02 },
             joints: vec![body(0.3, 2.0e-4)],
             payload: body(0.1, 1.0e-4),
         },
@@ -113,9 +105,7 @@ fn two_link_configurations(elements: usize) -> Vec<Arm> {
         },
         Arm {
             links: vec![link(0.5, 0.01), link(0.4, 0.009), link(0.3, 0.008)],
-            hub: Hub::Free {
-                inertia_kg_m2: 0.01,
-            },
+            hub: Hub::Free { inertia_kg_m2: 0.01 },
             joints: vec![body(0.1, 1.0e-5), body(0.05, 2.0e-5)],
             payload: body(0.02, 1.0e-6),
         },
@@ -179,9 +169,6 @@ fn fundamental_frequency_converges_at_fourth_order() {
             .map(|&n| omegas(&two_link_configurations(n)[c])[0])
             .collect();
         let p = ((w[0] - w[1]) / (w[1] - w[2])).log2();
-        assert!(
-            (p - 4.0).abs() < ORDER_TOL,
-            "config {c}: observed order {p}"
-        );
+        assert!((p - 4.0).abs() < ORDER_TOL, "config {c}: observed order {p}");
     }
 }

@@ -1,0 +1,53 @@
+//! Assembly and modal analysis of the paper arm over mesh sizes.
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use flexarm::analysis::ModalBasis;
+use flexarm::model::{Arm, Hub, Link, LumpedBody, Model};
+
+/// The seed's arm (Sec. 4) with `n` elements per link.
+pub fn paper_arm(n: usize) -> Arm {
+    let link = Link::uniform(1.0, n, 69e9, 2766.7, 0.01);
+    let m = 2.0 * link.mass_kg();
+    Arm {
+        links: vec![link.clone(), link],
+        hub: Hub::Free {
+            inertia_kg_m2: 0.5 * 5.0 * m * 0.05 * 0.05,
+        },
+        joints: vec![LumpedBody {
+            mass_kg: 0.01 * m,
+            inertia_kg_m2: 0.0,
+        }],
+        payload: LumpedBody {
+            mass_kg: 0.02 * m,
+            inertia_kg_m2: 0.0,
+        },
+    }
+}
+
+fn assembly(c: &mut Criterion) {
+    let mut g = c.benchmark_group("assemble");
+    for n in [10, 100, 1000] {
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
+            let arm = paper_arm(n);
+            b.iter(|| Model::new(arm.clone()))
+        });
+    }
+    g.finish();
+}
+
+fn modes(c: &mut Criterion) {
+    let mut g = c.benchmark_group("modes_dense");
+    g.sample_size(10);
+    // Dense is O(n³): 1000 elements per link (4002 DOFs) takes minutes per
+    // solve, so the dense bench stops at 200; larger meshes take the banded path.
+    for n in [10, 100, 200] {
+        let model = Model::new(paper_arm(n));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &model, |b, m| {
+            b.iter(|| ModalBasis::dense(m).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, assembly, modes);
+criterion_main!(benches);
