@@ -8,5 +8,6 @@
 pub mod analysis;
 pub mod commands;
 pub mod model;
+pub mod optimize;
 pub mod problem;
 pub mod report;

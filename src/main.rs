@@ -13,7 +13,7 @@ use flexarm::commands::{self, CommandError, Options};
     name = "flexarm",
     version,
     about = "Design of lightweight flexible robot arms: modes, dynamics, shape optimization",
-    after_help = "Examples:\n  flexarm modes problems/paper_uniform.toml\n  flexarm simulate problems/paper_sine.toml --out /tmp/run\n  flexarm check problems/*.toml"
+    after_help = "Examples:\n  flexarm optimize problems/paper_optimize.toml --require-gain 1.0\n  flexarm modes problems/paper_uniform.toml\n  flexarm simulate problems/paper_sine.toml --out /tmp/run\n  flexarm check problems/*.toml"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -28,6 +28,16 @@ enum Command {
     /// Newmark response to the joint torques.
     #[command(after_help = "Example:\n  flexarm simulate problems/paper_sine.toml")]
     Simulate(Common),
+    /// Shape optimization of the [optimization] study, then the dynamics of
+    /// the initial versus the optimized design.
+    #[command(after_help = "Example:\n  flexarm optimize problems/paper_optimize.toml --require-gain 1.0")]
+    Optimize {
+        #[command(flatten)]
+        common: Common,
+        /// Exit 1 unless f_optimized ≥ G · f_initial (a CI gate).
+        #[arg(long, value_name = "G")]
+        require_gain: Option<f64>,
+    },
     /// Validate problem files, run nothing.
     #[command(after_help = "Example:\n  flexarm check problems/*.toml")]
     Check {
@@ -67,6 +77,9 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Modes(c) => commands::modes(&c.file, &c.options()),
         Command::Simulate(c) => commands::simulate(&c.file, &c.options()),
+        Command::Optimize { common, require_gain } => {
+            commands::optimize(&common.file, &common.options(), *require_gain)
+        }
         Command::Check { files } => {
             return match commands::check(files) {
                 Ok(out) => {

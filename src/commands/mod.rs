@@ -4,6 +4,7 @@
 
 mod check;
 mod modes;
+mod optimize;
 mod progress;
 mod simulate;
 
@@ -12,6 +13,7 @@ use std::time::Instant;
 
 pub use check::check;
 pub use modes::modes;
+pub use optimize::optimize;
 pub use simulate::simulate;
 
 use crate::analysis::{ModalBasis, ModalError};
@@ -43,6 +45,11 @@ pub enum CommandError {
         #[source]
         source: std::io::Error,
     },
+    #[error("optimization failed: {0}")]
+    Optimize(#[from] crate::optimize::OptimizeError),
+    /// The command cannot run on this input (e.g. no `[optimization]`).
+    #[error("{0}")]
+    Usage(String),
     /// The study ran but a requirement (a gate) failed.
     #[error("{0}")]
     Gate(String),
@@ -52,8 +59,8 @@ impl CommandError {
     /// 2 for bad input, 1 for a failed requirement or solver.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Self::Problem(_) => 2,
-            Self::Modal(_) | Self::Output { .. } | Self::Gate(_) => 1,
+            Self::Problem(_) | Self::Usage(_) => 2,
+            Self::Modal(_) | Self::Optimize(_) | Self::Output { .. } | Self::Gate(_) => 1,
         }
     }
 }

@@ -33,6 +33,13 @@ impl Link {
         }
     }
 
+    /// The same link with other nodal diameters (as many as before).
+    pub fn with_diameters(mut self, diameters_m: Vec<f64>) -> Self {
+        debug_assert_eq!(diameters_m.len(), self.diameters_m.len());
+        self.diameters_m = diameters_m;
+        self
+    }
+
     pub fn elements(&self) -> usize {
         self.diameters_m.len() - 1
     }

@@ -10,6 +10,7 @@ mod energy;
 mod field;
 mod hermite;
 mod quadrature;
+mod sensitivity;
 
 pub use arm::{Arm, Hub, Link, LumpedBody};
 pub use assembly::{Model, element_rows};
@@ -19,3 +20,4 @@ pub use energy::{kinetic_energy, rayleigh_quotient, strain_energy};
 pub use field::{Deflection, deflection};
 pub use hermite::{curvatures as hermite_curvatures, values as hermite_values};
 pub use quadrature::GAUSS6;
+pub use sensitivity::eigenvalue_gradient;

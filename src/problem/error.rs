@@ -15,7 +15,7 @@ pub enum ProblemError {
         source: std::io::Error,
     },
     /// The file was read, but something in it is wrong.
-    #[error("{0}")]
+    #[error(transparent)]
     Input(#[from] InputError),
 }
 

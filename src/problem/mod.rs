@@ -4,15 +4,19 @@
 
 mod check;
 mod error;
+mod optimization;
 mod raw;
 mod validate;
+mod write;
 
 use std::path::Path;
 
 pub use error::{InputError, ProblemError, SourceMap};
+pub use write::to_toml;
 
 use crate::analysis::{Simulation, TorqueProfile};
 use crate::model::Arm;
+use crate::optimize::OptimizationSettings;
 
 /// One validated study.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,6 +31,8 @@ pub struct Problem {
     /// One profile per actuator: hub, then each joint.
     pub torques: Vec<TorqueProfile>,
     pub simulation: Simulation,
+    /// The `[optimization]` study, when the file has one.
+    pub optimization: Option<OptimizationSettings>,
 }
 
 impl Problem {

@@ -20,7 +20,7 @@ pub struct RawProblem {
     pub torques: Option<Spanned<Vec<Spanned<RawTorque>>>>,
     pub simulation: Option<RawSimulation>,
     pub sweep: Option<Spanned<toml::Value>>,
-    pub optimization: Option<Spanned<toml::Value>>,
+    pub optimization: Option<Spanned<RawOptimization>>,
 }
 
 /// One `[[links]]` entry.
@@ -106,4 +106,21 @@ pub struct RawNewmark {
 pub struct RawRayleigh {
     pub alpha: Option<Spanned<f64>>,
     pub beta: Option<Spanned<f64>>,
+}
+
+/// `[optimization]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOptimization {
+    pub links: Option<Spanned<Vec<Spanned<i64>>>>,
+    /// `"nodal"`, `"linear"` or `{ bspline = k }`.
+    pub parametrization: Option<Spanned<toml::Value>>,
+    pub diameter_min_m: Spanned<f64>,
+    pub diameter_max_m: Spanned<f64>,
+    pub mass: Option<Spanned<String>>,
+    pub mass_max_kg: Option<Spanned<Vec<Spanned<f64>>>>,
+    pub modes_in_bound: Option<Spanned<i64>>,
+    pub max_iterations: Option<Spanned<i64>>,
+    pub move_limit: Option<Spanned<f64>>,
+    pub tolerance: Option<Spanned<f64>>,
 }

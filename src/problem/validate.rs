@@ -17,17 +17,12 @@ use crate::model::{Arm, Hub, Link, LumpedBody};
 const MAX_ELEMENTS: i64 = 100_000;
 
 pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, InputError> {
-    for (section, span) in [
-        ("sweep", raw.sweep.as_ref().map(Spanned::span)),
-        ("optimization", raw.optimization.as_ref().map(Spanned::span)),
-    ] {
-        if let Some(span) = span {
-            return Err(c.error(
-                span,
-                section,
-                format!("[{section}] is not supported yet by this version of flexarm"),
-            ));
-        }
+    if let Some(s) = &raw.sweep {
+        return Err(c.error(
+            s.span(),
+            "sweep",
+            "[sweep] is not supported yet by this version of flexarm",
+        ));
     }
     let name = match &raw.name {
         Some(n) => checked_name(c, n)?,
@@ -100,7 +95,12 @@ pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, Inpu
         None => Simulation::default(),
         Some(s) => simulation(c, s)?,
     };
+    let optimization = match &raw.optimization {
+        None => None,
+        Some(o) => Some(super::optimization::settings(c, o, &arm)?),
+    };
     Ok(Problem {
+        optimization,
         name,
         description: raw.description.unwrap_or_default(),
         arm,

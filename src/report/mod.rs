@@ -3,6 +3,7 @@
 
 mod files;
 mod modes;
+mod optimization;
 mod plot;
 mod response;
 mod summary;
@@ -10,6 +11,7 @@ mod table;
 
 pub use files::OutputDir;
 pub use modes::{mode_shape_table, modes_figure, modes_table};
+pub use optimization::{Comparison, OptimizationSummary, history_table, shape_figure};
 pub use plot::{Figure, Panel, Series};
 pub use response::{response_figure, response_table};
 pub use summary::{LinkSummary, Summary};

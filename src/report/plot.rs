@@ -141,7 +141,6 @@ impl Panel {
             escape(&self.y_label)
         );
         for (i, c) in self.series.iter().enumerate() {
-            let color = COLORS[i % COLORS.len()];
             let mut path = String::new();
             for &(x, y) in &decimate(&c.points) {
                 if x.is_finite() && y.is_finite() {
@@ -150,21 +149,36 @@ impl Panel {
             }
             let _ = writeln!(
                 s,
-                r#"<polyline fill="none" stroke="{color}" stroke-width="1.5" points="{}"/>"#,
+                r#"<polyline fill="none" stroke="{}" stroke-width="1.5" points="{}"/>"#,
+                COLORS[i % COLORS.len()],
                 path.trim_end()
             );
-            if self.series.len() > 1 || !c.label.is_empty() {
-                let ly = top + 14.0 + 15.0 * i as f64;
-                let _ = writeln!(
-                    s,
-                    r#"<line x1="{:.2}" y1="{ly:.2}" x2="{:.2}" y2="{ly:.2}" stroke="{color}" stroke-width="2"/><text x="{:.2}" y="{:.2}" font-size="11">{}</text>"#,
-                    left + w - 150.0,
-                    left + w - 128.0,
-                    left + w - 122.0,
-                    ly + 4.0,
-                    escape(&c.label)
-                );
-            }
+        }
+        self.legend(s, left + w - 154.0, top + 4.0);
+    }
+
+    /// A boxed legend over the curves, top right; none for one unlabelled curve.
+    fn legend(&self, s: &mut String, x: f64, y: f64) {
+        if self.series.len() < 2 && self.series.iter().all(|c| c.label.is_empty()) {
+            return;
+        }
+        let _ = writeln!(
+            s,
+            r##"<rect x="{x:.2}" y="{y:.2}" width="146" height="{:.2}" fill="white" fill-opacity="0.85" stroke="#bbbbbb"/>"##,
+            15.0 * self.series.len() as f64 + 6.0
+        );
+        for (i, c) in self.series.iter().enumerate() {
+            let ly = y + 10.0 + 15.0 * i as f64;
+            let _ = writeln!(
+                s,
+                r#"<line x1="{:.2}" y1="{ly:.2}" x2="{:.2}" y2="{ly:.2}" stroke="{}" stroke-width="2"/><text x="{:.2}" y="{:.2}" font-size="11">{}</text>"#,
+                x + 4.0,
+                x + 26.0,
+                COLORS[i % COLORS.len()],
+                x + 32.0,
+                ly + 4.0,
+                escape(&c.label)
+            );
         }
     }
 }

@@ -33,6 +33,8 @@ pub struct Summary {
     pub timings_s: BTreeMap<String, f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub response: Option<ResponseMetrics>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub optimization: Option<super::optimization::OptimizationSummary>,
 }
 
 impl Summary {
@@ -63,6 +65,7 @@ impl Summary {
             omega_rad_s,
             timings_s: BTreeMap::new(),
             response: None,
+            optimization: None,
         }
     }
 

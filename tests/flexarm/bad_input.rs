@@ -189,8 +189,49 @@ fn fixtures_give_their_exact_messages() {
         ),
         (
             "not supported yet",
+            format!("{LINK}[sweep]\nparameter = \"payload.mass_kg\"\n"),
+            "bad.toml:7:1: sweep: [sweep] is not supported yet by this version of flexarm",
+        ),
+        (
+            "optimization bounds missing",
             format!("{LINK}[optimization]\nlinks = [1]\n"),
-            "bad.toml:7:1: optimization: [optimization] is not supported yet by this version of flexarm",
+            "bad.toml:7:1: optimization: missing field `diameter_min_m`",
+        ),
+        (
+            "optimization link out of range",
+            format!("{LINK}[optimization]\nlinks = [2]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\n"),
+            "bad.toml:8:10: optimization.links[1]: must be in 1..=1, got 2",
+        ),
+        (
+            "optimization bounds reversed",
+            format!("{LINK}[optimization]\ndiameter_min_m = 0.02\ndiameter_max_m = 0.005\n"),
+            "bad.toml:9:18: optimization.diameter_max_m: must be > diameter_min_m = 0.02, got 0.005",
+        ),
+        (
+            "optimization initial mass outside bounds",
+            format!("{LINK}[optimization]\ndiameter_min_m = 0.012\ndiameter_max_m = 0.02\n"),
+            "bad.toml:7:1: optimization: link 1 keeps its initial mass 0.217296 kg, but the diameter bounds allow only [0.312906, 0.869184] kg",
+        ),
+        (
+            "optimization parametrization",
+            format!(
+                "{LINK}[optimization]\nparametrization = \"cubic\"\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\n"
+            ),
+            "bad.toml:8:19: optimization.parametrization: must be \"nodal\", \"linear\" or { bspline = k }, got \"cubic\"",
+        ),
+        (
+            "optimization control points",
+            format!(
+                "{LINK}[optimization]\nparametrization = {{ bspline = 9 }}\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\n"
+            ),
+            "bad.toml:8:19: optimization.parametrization.bspline: must be in 2..=5 (control points ≤ nodes), got 9",
+        ),
+        (
+            "optimization move limit",
+            format!(
+                "{LINK}[optimization]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\nmove_limit = 0.0\n"
+            ),
+            "bad.toml:10:14: optimization.move_limit: must be in (0, 1], got 0",
         ),
         (
             "bad name",

@@ -203,3 +203,162 @@ fn help_shows_an_example() {
     let help = String::from_utf8_lossy(&out.stdout);
     assert!(help.contains("Examples:") && help.contains("flexarm modes problems/paper_uniform.toml"));
 }
+
+fn run_in(args: &[&str], out: &Path) -> Output {
+    let mut a: Vec<&str> = args.to_vec();
+    a.extend(["--out", out.to_str().unwrap()]);
+    flexarm(&a)
+}
+
+/// The paper optimization passes the gain-1 gate, writes every file, keeps
+/// the masses, and `optimized.toml` runs as is and reproduces the optimized
+/// frequency (numbers are written in round-trip form: equal to 1e-12).
+#[test]
+fn optimize_passes_the_gate_and_optimized_toml_reproduces_the_frequency() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_in(
+        &[
+            "optimize",
+            "problems/paper_optimize.toml",
+            "--require-gain",
+            "1.0",
+            "--json",
+        ],
+        tmp.path(),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let printed: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for f in [
+        "summary.json",
+        "history.csv",
+        "shape.svg",
+        "optimized.toml",
+        "compare.svg",
+    ] {
+        assert!(tmp.path().join(f).is_file(), "{f}");
+    }
+    assert_svg(&tmp.path().join("shape.svg"));
+    assert_svg(&tmp.path().join("compare.svg"));
+    let o = &printed["optimization"];
+    let f_opt = o["optimized_fundamental_hz"].as_f64().unwrap();
+    let f_init = o["initial_fundamental_hz"].as_f64().unwrap();
+    assert!(f_opt > f_init && (o["gain"].as_f64().unwrap() - f_opt / f_init).abs() < 1e-15);
+    for (a, b) in o["initial_mass_kg"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(o["optimized_mass_kg"].as_array().unwrap())
+    {
+        let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+        assert!((a - b).abs() < 1e-9 * a, "mass {a} → {b}");
+    }
+    assert_eq!(o["diameters_m"].as_array().unwrap().len(), 2);
+    assert!(
+        o["comparison"]["initial"]["residual"].is_array()
+            && o["comparison"]["optimized"]["residual"].is_array()
+    );
+    let history = std::fs::read_to_string(tmp.path().join("history.csv")).unwrap();
+    assert!(history.starts_with("iteration,f1_hz,f2_hz,f3_hz,mass1_kg,mass2_kg,max_violation,move_limit,step_norm,subproblem,accepted,mode_order\n"));
+    assert_eq!(
+        history.lines().count() as u64,
+        o["iterations"].as_u64().unwrap() + 2,
+        "header + start + iterations"
+    );
+
+    let again = tempfile::tempdir().unwrap();
+    let toml = tmp.path().join("optimized.toml");
+    let modes = run_in(&["modes", toml.to_str().unwrap(), "--json"], again.path());
+    assert!(
+        modes.status.success(),
+        "{}",
+        String::from_utf8_lossy(&modes.stderr)
+    );
+    let fresh: serde_json::Value = serde_json::from_slice(&modes.stdout).unwrap();
+    let f_fresh = fresh["frequencies_hz"][0].as_f64().unwrap();
+    assert!(
+        (f_fresh - f_opt).abs() < 1e-12 * f_opt,
+        "fresh modes {f_fresh} vs reported {f_opt}"
+    );
+    let sim = run_in(&["simulate", toml.to_str().unwrap(), "--quiet"], again.path());
+    assert!(sim.status.success());
+}
+
+#[test]
+fn an_unreachable_gain_fails_the_gate_with_exit_1() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_in(
+        &[
+            "optimize",
+            "problems/paper_optimize.toml",
+            "--require-gain",
+            "10",
+            "--quiet",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.starts_with("error: gate failed: gain 1.12") && stderr.contains("< required 10"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    assert!(
+        tmp.path().join("summary.json").is_file(),
+        "the study's results are still written"
+    );
+}
+
+fn write_problem(dir: &Path, body: &str) -> PathBuf {
+    let path = dir.join("study.toml");
+    let link =
+        "[[links]]\nlength_m = 1.0\nelements = 10\nyoungs_modulus_pa = 69.0e9\ndensity_kg_m3 = 2766.7\n";
+    std::fs::write(&path, format!("{link}{body}")).unwrap();
+    path
+}
+
+#[test]
+fn optimize_rejects_infeasible_mass_and_projects_a_start_outside_the_bounds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let infeasible = write_problem(
+        tmp.path(),
+        "diameter_m = 0.01\n[hub]\nclamped = true\n[optimization]\ndiameter_min_m = 0.008\ndiameter_max_m = 0.02\nmass_max_kg = [0.1]\n",
+    );
+    let out = run_in(&["optimize", infeasible.to_str().unwrap()], &tmp.path().join("a"));
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("optimization.mass_max_kg: [1] must be ≥ 0.139070 kg, the mass of link 1 at diameter_min_m everywhere, got 0.1"), "{stderr}");
+    assert!(!tmp.path().join("a").exists());
+
+    let outside = write_problem(
+        tmp.path(),
+        "taper = { root_m = 0.025, tip_m = 0.004 }\n[hub]\nclamped = true\n[optimization]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\n",
+    );
+    let out = run_in(&["optimize", outside.to_str().unwrap()], &tmp.path().join("b"));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(
+        "warning: the start design lies outside [0.005, 0.02] m and was projected into the bounds"
+    ));
+    let s = summary(&tmp.path().join("b"));
+    let d: Vec<f64> = s["optimization"]["diameters_m"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(d.iter().all(|&v| (0.005..=0.02).contains(&v)), "{d:?}");
+    assert!(
+        s["optimization"]["warnings"][0]
+            .as_str()
+            .unwrap()
+            .contains("projected")
+    );
+}
+
+#[test]
+fn optimize_without_an_optimization_section_is_a_usage_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_in(&["optimize", "problems/paper_sine.toml"], tmp.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("has no [optimization] section"));
+}

@@ -7,3 +7,5 @@ mod dynamics;
 mod exact;
 mod invariants;
 mod modes;
+mod optimize;
+mod problem_files;

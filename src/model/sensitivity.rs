@@ -1,0 +1,60 @@
+//! Derivatives of an eigenvalue and of the link masses with respect to the
+//! nodal diameters, element by element (no finite differences).
+//!
+//! For K φ = λ M φ with φ M-normalized, dλ/dd_j = φᵀ(∂K/∂d_j − λ ∂M/∂d_j)φ.
+//! Written through the energies of [`super::energy`] in square-root form,
+//! at the Gauss points of the elements that touch node j:
+//!
+//! ```text
+//! dλ/dd_j = Σ_e Σ_g w_g h [ ∂EI/∂d_j (x_g) w''(x_g)² − λ ∂m/∂d_j (x_g) y(x_g)² ] / (φᵀMφ)
+//! ```
+//!
+//! with ∂m/∂d_a = ρπ/2 · d (1 − s), ∂EI/∂d_a = Eπ/16 · d³ (1 − s) at the
+//! element's root node (s in place of 1 − s at its tip node). Lumped bodies
+//! do not depend on the diameters.
+
+use std::f64::consts::PI;
+
+use super::assembly::Model;
+use super::dofs::evaluate;
+use super::energy::kinetic_energy;
+use super::hermite;
+use super::quadrature::GAUSS6;
+
+/// dλ/dd for every node of every link: `result[k][j]`.
+pub fn eigenvalue_gradient(model: &Model, phi: &[f64], lambda: f64) -> Vec<Vec<f64>> {
+    let norm = 2.0 * kinetic_energy(model, phi);
+    let kin = &model.kinematics;
+    model
+        .arm
+        .links
+        .iter()
+        .enumerate()
+        .map(|(k, link)| {
+            let h = link.element_length_m();
+            let rho = link.density_kg_m3 * PI / 4.0;
+            let ei = link.youngs_modulus_pa * PI / 64.0;
+            let p = evaluate(&kin.base_position[k], phi);
+            let a = evaluate(&kin.base_angle[k], phi);
+            let mut g = vec![0.0; link.diameters_m.len()];
+            for e in 0..link.elements() {
+                let we = model.dofs.element_dofs(k, e).map(|i| i.map_or(0.0, |i| phi[i]));
+                let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
+                for &(s, w) in &GAUSS6 {
+                    let d = da + (db - da) * s;
+                    let c = hermite::curvatures(s, h);
+                    let n = hermite::values(s, h);
+                    let curv: f64 = (0..4).map(|j| c[j] * we[j]).sum();
+                    let x = (e as f64 + s) * h;
+                    let y = p + x * a + (0..4).map(|j| n[j] * we[j]).sum::<f64>();
+                    // ∂(integrand)/∂d at this point, times ∂d/∂d_a = 1 − s, ∂d/∂d_b = s.
+                    let dd = w * h * (4.0 * ei * d.powi(3) * curv * curv - lambda * 2.0 * rho * d * y * y);
+                    g[e] += dd * (1.0 - s);
+                    g[e + 1] += dd * s;
+                }
+            }
+            g.iter_mut().for_each(|v| *v /= norm);
+            g
+        })
+        .collect()
+}

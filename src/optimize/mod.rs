@@ -1,0 +1,18 @@
+//! Shape optimization (SPEC §3 `[optimization]`): maximize the fundamental
+//! frequency over the diameters of the designed links at fixed (or
+//! bounded) link mass, by sequential convex programming driven by argmin
+//! (`solver.rs`) with Clarabel subproblems (`subproblem.rs`).
+
+mod design;
+mod history;
+mod parametrization;
+mod run;
+mod solver;
+mod subproblem;
+
+pub use design::{Block, Design, Evaluation, MassTarget, OptimizationSettings};
+pub use history::IterationRecord;
+pub use parametrization::Parametrization;
+pub use run::{OptimizationOutcome, OptimizeError, fundamental_hz, optimize};
+pub use solver::BoundScp;
+pub use subproblem::{Step, SubproblemError, solve as solve_subproblem};

@@ -1,0 +1,231 @@
+//! Validation of `[optimization]` (SPEC §3), including feasibility: the
+//! mass targets must be reachable within the diameter bounds.
+
+use toml::Spanned;
+
+use super::check::{Allowed, Checker};
+use super::error::InputError;
+use super::raw::RawOptimization;
+use crate::model::{Arm, Link};
+use crate::optimize::{MassTarget, OptimizationSettings, Parametrization};
+
+pub fn settings(
+    c: &Checker,
+    o: &Spanned<RawOptimization>,
+    arm: &Arm,
+) -> Result<OptimizationSettings, InputError> {
+    let span = o.span();
+    let o = o.get_ref();
+    let n = arm.links.len();
+    let links = match &o.links {
+        None => (0..n).collect(),
+        Some(ls) => {
+            let mut links = Vec::new();
+            for (i, l) in ls.get_ref().iter().enumerate() {
+                let k = c.count(
+                    l,
+                    &format!("optimization.links[{}]", i + 1),
+                    Allowed::Count(1, n as i64),
+                )? - 1;
+                if links.contains(&k) {
+                    return Err(c.error(
+                        l.span(),
+                        &format!("optimization.links[{}]", i + 1),
+                        format!("link {} is listed twice", k + 1),
+                    ));
+                }
+                links.push(k);
+            }
+            if links.is_empty() {
+                return Err(c.error(
+                    ls.span(),
+                    "optimization.links",
+                    "needs at least one link, got none",
+                ));
+            }
+            links.sort_unstable();
+            links
+        }
+    };
+    let parametrization = match &o.parametrization {
+        None => Parametrization::Nodal,
+        Some(p) => parametrization(c, p, arm, &links)?,
+    };
+    let diameter_min_m = c.real(
+        &o.diameter_min_m,
+        "optimization.diameter_min_m",
+        Allowed::Positive,
+    )?;
+    let max_key = "optimization.diameter_max_m";
+    let diameter_max_m = c.real(&o.diameter_max_m, max_key, Allowed::Positive)?;
+    if diameter_max_m <= diameter_min_m {
+        let msg = format!("must be > diameter_min_m = {diameter_min_m}, got {diameter_max_m}");
+        return Err(c.error(o.diameter_max_m.span(), max_key, msg));
+    }
+    let mass = match (&o.mass, &o.mass_max_kg) {
+        (Some(_), Some(m)) => {
+            return Err(c.error(
+                m.span(),
+                "optimization.mass_max_kg",
+                "give either mass = \"initial\" or mass_max_kg, not both",
+            ));
+        }
+        (Some(m), None) if m.get_ref() != "initial" => {
+            return Err(c.error(
+                m.span(),
+                "optimization.mass",
+                format!("must be \"initial\" (or give mass_max_kg), got {:?}", m.get_ref()),
+            ));
+        }
+        (_, Some(m)) => {
+            let values = c.reals(m, "optimization.mass_max_kg", Allowed::Positive)?;
+            if values.len() != links.len() {
+                let msg = format!(
+                    "needs one mass per designed link ({}), got {}",
+                    links.len(),
+                    values.len()
+                );
+                return Err(c.error(m.span(), "optimization.mass_max_kg", msg));
+            }
+            MassTarget::Max(values)
+        }
+        _ => MassTarget::Initial,
+    };
+    feasible(
+        c,
+        o,
+        span.clone(),
+        arm,
+        &links,
+        &mass,
+        diameter_min_m,
+        diameter_max_m,
+    )?;
+    let elastic = 2 * arm.links.iter().map(Link::elements).sum::<usize>() + n - arm.rigid_modes();
+    let modes_in_bound = match &o.modes_in_bound {
+        Some(m) => c.count(
+            m,
+            "optimization.modes_in_bound",
+            Allowed::Count(1, elastic.min(20) as i64),
+        )?,
+        None => 3.min(elastic),
+    };
+    let max_iterations = match &o.max_iterations {
+        Some(m) => c.count(m, "optimization.max_iterations", Allowed::Count(1, 100_000))? as u64,
+        None => 100,
+    };
+    let move_limit = match &o.move_limit {
+        Some(m) if *m.get_ref() <= 0.0 => {
+            return Err(c.error(
+                m.span(),
+                "optimization.move_limit",
+                format!("must be in (0, 1], got {}", m.get_ref()),
+            ));
+        }
+        m => c.real_or(m, "optimization.move_limit", Allowed::Within(0.0, 1.0), 0.1)?,
+    };
+    let tolerance = c.real_or(
+        &o.tolerance,
+        "optimization.tolerance",
+        Allowed::Within(1e-15, 0.1),
+        1e-6,
+    )?;
+    Ok(OptimizationSettings {
+        links,
+        parametrization,
+        diameter_min_m,
+        diameter_max_m,
+        mass,
+        modes_in_bound,
+        max_iterations,
+        move_limit,
+        tolerance,
+    })
+}
+
+fn parametrization(
+    c: &Checker,
+    p: &Spanned<toml::Value>,
+    arm: &Arm,
+    links: &[usize],
+) -> Result<Parametrization, InputError> {
+    let key = "optimization.parametrization";
+    let expected = "must be \"nodal\", \"linear\" or { bspline = k }";
+    match p.get_ref() {
+        toml::Value::String(s) if s == "nodal" => Ok(Parametrization::Nodal),
+        toml::Value::String(s) if s == "linear" => Ok(Parametrization::Linear),
+        toml::Value::Table(t) if t.len() == 1 && t.contains_key("bspline") => {
+            let fewest = links
+                .iter()
+                .map(|&k| arm.links[k].elements() + 1)
+                .min()
+                .unwrap_or(2);
+            match t["bspline"].as_integer() {
+                Some(k) if (2..=fewest as i64).contains(&k) => Ok(Parametrization::Bspline(k as usize)),
+                Some(k) => Err(c.error(
+                    p.span(),
+                    &format!("{key}.bspline"),
+                    format!("must be in 2..={fewest} (control points ≤ nodes), got {k}"),
+                )),
+                None => Err(c.error(
+                    p.span(),
+                    &format!("{key}.bspline"),
+                    format!("must be an integer, got {}", t["bspline"]),
+                )),
+            }
+        }
+        other => Err(c.error(p.span(), key, format!("{expected}, got {other}"))),
+    }
+}
+
+/// Each designed link's mass target must lie between the masses at d_min
+/// and d_max everywhere (equality), or above the mass at d_min (bound).
+#[allow(clippy::too_many_arguments)]
+fn feasible(
+    c: &Checker,
+    o: &RawOptimization,
+    span: std::ops::Range<usize>,
+    arm: &Arm,
+    links: &[usize],
+    mass: &MassTarget,
+    lo: f64,
+    hi: f64,
+) -> Result<(), InputError> {
+    for (i, &k) in links.iter().enumerate() {
+        let link = &arm.links[k];
+        let at = |d: f64| {
+            link.clone()
+                .with_diameters(vec![d; link.diameters_m.len()])
+                .mass_kg()
+        };
+        let (min, max) = (at(lo), at(hi));
+        match mass {
+            MassTarget::Initial => {
+                let m = link.mass_kg();
+                if m < min || m > max {
+                    let msg = format!(
+                        "link {} keeps its initial mass {m:.6} kg, but the diameter bounds allow only [{min:.6}, {max:.6}] kg",
+                        k + 1
+                    );
+                    return Err(c.error(span, "optimization", msg));
+                }
+            }
+            MassTarget::Max(values) => {
+                if values[i] < min {
+                    let msg = format!(
+                        "[{}] must be ≥ {min:.6} kg, the mass of link {} at diameter_min_m everywhere, got {}",
+                        i + 1,
+                        k + 1,
+                        values[i]
+                    );
+                    let at_span = o
+                        .mass_max_kg
+                        .as_ref()
+                        .map_or(span.clone(), |m| m.get_ref()[i].span());
+                    return Err(c.error(at_span, "optimization.mass_max_kg", msg));
+                }
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,141 @@
+//! Results of a shape optimization: the `optimization` block of the
+//! summary, `history.csv`, `shape.svg`.
+
+use serde::Serialize;
+
+use super::plot::{Figure, Panel, Series};
+use super::table::Table;
+use crate::analysis::ResponseMetrics;
+use crate::optimize::{IterationRecord, OptimizationOutcome};
+
+/// Responses of the initial and the optimized design.
+#[derive(Debug, Clone, Serialize)]
+pub struct Comparison {
+    pub initial: ResponseMetrics,
+    pub optimized: ResponseMetrics,
+}
+
+/// `summary.json` → `optimization`.
+#[derive(Debug, Clone, Serialize)]
+pub struct OptimizationSummary {
+    /// Designed links, 1-based.
+    pub links: Vec<usize>,
+    pub initial_fundamental_hz: f64,
+    pub optimized_fundamental_hz: f64,
+    pub gain: f64,
+    pub initial_mass_kg: Vec<f64>,
+    pub optimized_mass_kg: Vec<f64>,
+    pub iterations: u64,
+    pub termination: String,
+    /// Present when the run stopped at `max_iterations`, or the start was projected.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+    /// Optimized nodal diameters, one list per designed link.
+    pub diameters_m: Vec<Vec<f64>>,
+    pub comparison: Comparison,
+}
+
+impl OptimizationSummary {
+    pub fn new(out: &OptimizationOutcome, comparison: Comparison) -> Self {
+        let mut warnings = Vec::new();
+        if out.hit_max_iterations {
+            warnings.push(format!(
+                "stopped at max_iterations = {} before converging",
+                out.iterations
+            ));
+        }
+        warnings.extend(out.start_note.clone());
+        Self {
+            links: out.links.iter().map(|k| k + 1).collect(),
+            initial_fundamental_hz: out.initial_fundamental_hz,
+            optimized_fundamental_hz: out.optimized_fundamental_hz,
+            gain: out.gain(),
+            initial_mass_kg: out.initial_mass_kg.clone(),
+            optimized_mass_kg: out.optimized_mass_kg.clone(),
+            iterations: out.iterations,
+            termination: out.termination.clone(),
+            warnings,
+            diameters_m: out
+                .links
+                .iter()
+                .map(|&k| out.optimized_arm.links[k].diameters_m.clone())
+                .collect(),
+            comparison,
+        }
+    }
+}
+
+/// `iteration, f1_hz, …, fm_hz, mass1_kg, …, max_violation, move_limit,
+/// step_norm, subproblem, accepted, mode_order`.
+pub fn history_table(records: &[IterationRecord]) -> String {
+    let modes = records.first().map_or(0, |r| r.frequencies_hz.len());
+    let links = records.first().map_or(0, |r| r.masses_kg.len());
+    let mut header = vec!["iteration".to_string()];
+    header.extend((1..=modes).map(|i| format!("f{i}_hz")));
+    header.extend((1..=links).map(|k| format!("mass{k}_kg")));
+    header.extend(
+        [
+            "max_violation",
+            "move_limit",
+            "step_norm",
+            "subproblem",
+            "accepted",
+            "mode_order",
+        ]
+        .map(String::from),
+    );
+    let mut t = Table::new(&header);
+    for r in records {
+        let mut row = vec![r.iteration.to_string()];
+        row.extend(r.frequencies_hz.iter().map(f64::to_string));
+        row.extend(r.masses_kg.iter().map(f64::to_string));
+        row.extend([
+            r.mass_violation.to_string(),
+            r.move_limit.to_string(),
+            r.step_norm.to_string(),
+            format!("\"{}\"", r.subproblem.replace('"', "'")),
+            r.accepted.to_string(),
+            r.mode_order.clone(),
+        ]);
+        t.row(&row);
+    }
+    t.into_string()
+}
+
+/// Diameter along each designed link, initial vs optimized.
+pub fn shape_figure(title: &str, out: &OptimizationOutcome) -> Figure {
+    let panels = out
+        .links
+        .iter()
+        .map(|&k| {
+            let curve = |label: &str, d: &[f64], length: f64| Series {
+                label: label.into(),
+                points: d
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &v)| (length * j as f64 / (d.len() - 1) as f64, 1e3 * v))
+                    .collect(),
+            };
+            let (a, b) = (&out.initial_arm.links[k], &out.optimized_arm.links[k]);
+            Panel {
+                title: format!("link {}", k + 1),
+                x_label: "position along the link x (m)".into(),
+                y_label: "diameter d (mm)".into(),
+                series: vec![
+                    curve("initial", &a.diameters_m, a.length_m),
+                    curve("optimized", &b.diameters_m, b.length_m),
+                ],
+            }
+        })
+        .collect();
+    Figure {
+        title: format!(
+            "{title}: link shape, f1 {:.4} → {:.4} Hz (×{:.4})",
+            out.initial_fundamental_hz,
+            out.optimized_fundamental_hz,
+            out.gain()
+        ),
+        columns: out.links.len().clamp(1, 3),
+        panels,
+    }
+}

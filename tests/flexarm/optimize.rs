@@ -1,0 +1,148 @@
+//! Shape optimization: sensitivities, the optimal cantilever, optimality.
+
+use flexarm::model::{Arm, Hub, Link, LumpedBody};
+use flexarm::optimize::{
+    Design, MassTarget, OptimizationSettings, Parametrization, optimize, solve_subproblem,
+};
+
+fn settings(links: Vec<usize>, p: Parametrization, lo: f64, hi: f64) -> OptimizationSettings {
+    OptimizationSettings {
+        links,
+        parametrization: p,
+        diameter_min_m: lo,
+        diameter_max_m: hi,
+        mass: MassTarget::Initial,
+        modes_in_bound: 3,
+        max_iterations: 300,
+        move_limit: 0.1,
+        tolerance: 1e-6,
+    }
+}
+
+fn cantilever(elements: usize) -> Arm {
+    Arm {
+        links: vec![Link::uniform(1.0, elements, 69e9, 2766.7, 0.01)],
+        hub: Hub::Clamped,
+        joints: vec![],
+        payload: LumpedBody::default(),
+    }
+}
+
+/// A two-link arm with every lumped body; link 1 tapered when `tapered`.
+fn two_link(tapered: bool) -> Arm {
+    let mut l1 = Link::uniform(0.9, 8, 69e9, 2766.7, 0.011);
+    if tapered {
+        l1.diameters_m = (0..=8)
+            .map(|j| 0.013 - 0.005 * j as f64 / 8.0 + 0.0004 * ((j * 7) % 3) as f64)
+            .collect();
+    }
+    Arm {
+        links: vec![l1, Link::uniform(0.7, 6, 69e9, 2766.7, 0.009)],
+        hub: Hub::Free { inertia_kg_m2: 0.01 },
+        joints: vec![LumpedBody {
+            mass_kg: 0.05,
+            inertia_kg_m2: 1e-5,
+        }],
+        payload: LumpedBody {
+            mass_kg: 0.03,
+            inertia_kg_m2: 2e-6,
+        },
+    }
+}
+
+/// Analytic ∇λ_i and ∇m_k against central differences with step 1e-6 x_j:
+/// truncation O(h²) ≈ 1e-12, roundoff of λ (≈1e-13 relative) over h gives
+/// ≈1e-7; 1e-5 of the gradient's largest entry is the bound.
+#[test]
+fn sensitivities_match_central_differences() {
+    let params = [
+        Parametrization::Nodal,
+        Parametrization::Linear,
+        Parametrization::Bspline(4),
+    ];
+    for tapered in [false, true] {
+        for p in params {
+            let design = Design::new(two_link(tapered), settings(vec![0, 1], p, 0.004, 0.02));
+            let x = design.initial_variables();
+            let e = design.evaluate(&x).unwrap();
+            for j in 0..design.len {
+                let h = 1e-6 * x[j];
+                let (mut up, mut down) = (x.clone(), x.clone());
+                up[j] += h;
+                down[j] -= h;
+                let (eu, ed) = (design.evaluate(&up).unwrap(), design.evaluate(&down).unwrap());
+                for i in 0..3 {
+                    let fd = (eu.eigenvalues[i] - ed.eigenvalues[i]) / (2.0 * h);
+                    let g = &e.eigenvalue_gradients[i];
+                    let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    assert!(
+                        (fd - g[j]).abs() < 1e-5 * scale,
+                        "{p:?} tapered={tapered} λ{} x{j}: {fd} vs {}",
+                        i + 1,
+                        g[j]
+                    );
+                }
+                for k in 0..2 {
+                    let fd = (eu.masses[k] - ed.masses[k]) / (2.0 * h);
+                    let g = &e.mass_gradients[k];
+                    let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    assert!(
+                        (fd - g[j]).abs() < 1e-5 * scale,
+                        "{p:?} mass {k} x{j}: {fd} vs {}",
+                        g[j]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The optimal vibrating cantilever of circular section with a minimum
+/// diameter of a quarter of the uniform one: literature gives a gain of
+/// about 3.6 (Karihaloo & Niordson 1973 unbounded, ≈ 5.8 there; the
+/// bound caps it). Assert ≥ 3.5, the mass kept to 1e-9, the bounds kept,
+/// and a shape decreasing from root to tip down to the bound.
+#[test]
+fn optimal_cantilever_raises_the_fundamental_by_about_3_6() {
+    let arm = cantilever(40);
+    let s = settings(vec![0], Parametrization::Nodal, 0.0025, 0.03);
+    let out = optimize(&arm, &s, false).unwrap();
+    assert!(out.gain() >= 3.5, "gain {}", out.gain());
+    assert!((out.optimized_mass_kg[0] - out.initial_mass_kg[0]).abs() < 1e-9 * out.initial_mass_kg[0]);
+    let d = &out.optimized_arm.links[0].diameters_m;
+    assert!(d.iter().all(|&v| (0.0025..=0.03).contains(&v)));
+    assert!(d.windows(2).all(|w| w[1] <= w[0] + 1e-12), "monotone: {d:?}");
+    assert!((d[40] - 0.0025).abs() < 1e-12, "the tip reaches the bound");
+    assert!(d[0] > 0.015);
+}
+
+/// KKT-type check: at the returned design, the subproblem with a small
+/// move limit finds (almost) no improving step. The predicted relative
+/// gain per unit move limit must be below 1 % of what it is at the start.
+#[test]
+fn returned_design_admits_no_improving_step() {
+    let arm = cantilever(40);
+    let s = settings(vec![0], Parametrization::Nodal, 0.0025, 0.03);
+    let out = optimize(&arm, &s, false).unwrap();
+    let design = Design::new(arm, s);
+    let rate = |x: &[f64]| {
+        let e = design.evaluate(x).unwrap();
+        let mu = 1e-3;
+        let step = solve_subproblem(&design, x, &e, mu).unwrap();
+        (step.bound - 1.0) / mu
+    };
+    let start = rate(&design.initial_variables());
+    // Nodal parametrization: the variables are the optimized diameters.
+    let mut x_end = vec![0.0; design.len];
+    for b in &design.blocks {
+        let d = &out.optimized_arm.links[b.link].diameters_m;
+        x_end[b.offset..b.offset + d.len()].copy_from_slice(d);
+    }
+    let end = rate(&x_end);
+    eprintln!("gain rate: start {start:e}, end {end:e}");
+    assert!(start > 0.1, "the uniform start can improve: {start}");
+    assert!(
+        end < 1e-2 * start,
+        "first-order gain rate at the optimum {end:e} vs start {start:e}"
+    );
+}
