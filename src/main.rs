@@ -28,6 +28,9 @@ enum Command {
     /// Newmark response to the joint torques.
     #[command(after_help = "Example:\n  flexarm simulate problems/paper_sine.toml")]
     Simulate(Common),
+    /// The [sweep] study: one run per value, overlaid plots.
+    #[command(after_help = "Example:\n  flexarm sweep problems/paper_fig4_payload.toml")]
+    Sweep(Common),
     /// Shape optimization of the [optimization] study, then the dynamics of
     /// the initial versus the optimized design.
     #[command(after_help = "Example:\n  flexarm optimize problems/paper_optimize.toml --require-gain 1.0")]
@@ -77,6 +80,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Modes(c) => commands::modes(&c.file, &c.options()),
         Command::Simulate(c) => commands::simulate(&c.file, &c.options()),
+        Command::Sweep(c) => commands::sweep(&c.file, &c.options()),
         Command::Optimize { common, require_gain } => {
             commands::optimize(&common.file, &common.options(), *require_gain)
         }

@@ -7,6 +7,7 @@ mod modes;
 mod optimize;
 mod progress;
 mod simulate;
+mod sweep;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -14,7 +15,9 @@ use std::time::Instant;
 pub use check::check;
 pub use modes::modes;
 pub use optimize::optimize;
+pub use simulate::Run;
 pub use simulate::simulate;
+pub use sweep::{run_variants, sweep};
 
 use crate::analysis::{ModalBasis, ModalError};
 use crate::model::Model;
@@ -66,15 +69,15 @@ impl CommandError {
 }
 
 /// A problem assembled and solved for its modes, with stage timings.
-pub(crate) struct Analyzed {
+pub struct Analyzed {
     pub problem: Problem,
     pub model: Model,
     pub basis: ModalBasis,
     pub summary: Summary,
 }
 
-pub(crate) fn analyze(command: &str, path: &Path) -> Result<Analyzed, CommandError> {
-    let problem = Problem::load(path)?;
+/// Assembles and solves `problem` for its modes.
+pub(crate) fn analyze(command: &str, problem: Problem) -> Result<Analyzed, CommandError> {
     let t0 = Instant::now();
     let model = Model::new(problem.arm.clone());
     let t1 = Instant::now();

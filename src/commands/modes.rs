@@ -3,10 +3,11 @@
 use std::path::Path;
 
 use super::{CommandError, Options, analyze, frequency_table, output_dir, write};
+use crate::problem::Problem;
 use crate::report::{mode_shape_table, modes_figure, modes_table};
 
 pub fn modes(path: &Path, opts: &Options) -> Result<String, CommandError> {
-    let a = analyze("modes", path)?;
+    let a = analyze("modes", Problem::load(path)?)?;
     let dir = output_dir(opts, &a.problem.name)?;
     let count = a.problem.mode_count;
     write(&dir, "modes.csv", modes_table(&a.basis, count))?;

@@ -34,6 +34,7 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
         description: format!("Optimized design of {} (flexarm optimize)", problem.name),
         arm: out.optimized_arm.clone(),
         optimization: None,
+        sweep: None,
         ..problem.clone()
     };
     let (model, basis) = modes_of(&optimized.arm)?;

@@ -4,41 +4,73 @@ use std::path::Path;
 use std::time::Instant;
 
 use super::progress::bar;
-use super::{CommandError, Options, analyze, frequency_table, output_dir, write};
-use crate::analysis::{ResponseMetrics, simulate as integrate};
-use crate::report::{response_figure, response_table};
+use super::{Analyzed, CommandError, Options, analyze, frequency_table, output_dir, write};
+use crate::analysis::{Response, ResponseMetrics, simulate as integrate};
+use crate::problem::Problem;
+use crate::report::{OutputDir, modes_table, response_figure, response_table};
 
-pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
-    let mut a = analyze("simulate", path)?;
-    let dir = output_dir(opts, &a.problem.name)?;
+/// A problem analyzed and simulated; the summary holds the response block.
+pub struct Run {
+    pub analyzed: Analyzed,
+    pub response: Response,
+}
+
+/// Modes, then the Newmark response; `progress(done, total)` per chunk of steps.
+pub(crate) fn run(
+    command: &str,
+    problem: Problem,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Run, CommandError> {
+    let mut a = analyze(command, problem)?;
     let sim = a.problem.simulation;
-    let progress = bar(sim.steps() as u64, opts.quiet || opts.json, "simulate");
     let t0 = Instant::now();
-    let response = integrate(&a.model, &a.basis, &a.problem.torques, &sim, &mut |done, _| {
-        progress.set_position(done as u64)
-    });
+    let response = integrate(&a.model, &a.basis, &a.problem.torques, &sim, progress);
     a.summary
         .timings_s
         .insert("simulate".into(), t0.elapsed().as_secs_f64());
-    progress.finish_and_clear();
-    let metrics = ResponseMetrics::of(&response);
-    write(&dir, "response.csv", response_table(&response))?;
+    a.summary.response = Some(ResponseMetrics::of(&response));
+    Ok(Run {
+        analyzed: a,
+        response,
+    })
+}
+
+/// Writes `response.csv`, `response.svg`, `modes.csv` and `summary.json`;
+/// returns the summary's JSON.
+pub(crate) fn write_run(dir: &OutputDir, run: &Run) -> Result<String, CommandError> {
+    let a = &run.analyzed;
+    write(dir, "response.csv", response_table(&run.response))?;
     let title = format!("{}: response", a.problem.name);
     write(
-        &dir,
+        dir,
         "response.svg",
-        response_figure(&title, &[(String::new(), &response)]).to_svg(),
+        response_figure(&title, &[(String::new(), &run.response)]).to_svg(),
     )?;
-    a.summary.response = Some(metrics.clone());
+    write(dir, "modes.csv", modes_table(&a.basis, a.problem.mode_count))?;
     let json = a.summary.to_json();
-    write(&dir, "summary.json", &json)?;
+    write(dir, "summary.json", &json)?;
+    Ok(json)
+}
+
+pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
+    let problem = Problem::load(path)?;
+    let dir = output_dir(opts, &problem.name)?;
+    let sim = problem.simulation;
+    let progress = bar(sim.steps() as u64, opts.quiet || opts.json, "simulate");
+    let r = run("simulate", problem, &mut |done, _| {
+        progress.set_position(done as u64)
+    })?;
+    progress.finish_and_clear();
+    let json = write_run(&dir, &r)?;
     if opts.json {
         return Ok(json);
     }
     if opts.quiet {
         return Ok(String::new());
     }
-    let mut s = frequency_table(&a);
+    let a = &r.analyzed;
+    let metrics = a.summary.response.as_ref().expect("run fills the response");
+    let mut s = frequency_table(a);
     s.push_str(&format!(
         "  {} steps of {} s to t = {} s\n",
         sim.steps(),

@@ -6,12 +6,14 @@ mod check;
 mod error;
 mod optimization;
 mod raw;
+mod sweep;
 mod validate;
 mod write;
 
 use std::path::Path;
 
 pub use error::{InputError, ProblemError, SourceMap};
+pub use sweep::{Sweep, SweepValue};
 pub use write::to_toml;
 
 use crate::analysis::{Simulation, TorqueProfile};
@@ -33,6 +35,8 @@ pub struct Problem {
     pub simulation: Simulation,
     /// The `[optimization]` study, when the file has one.
     pub optimization: Option<OptimizationSettings>,
+    /// The `[sweep]` study, every variant validated, when the file has one.
+    pub sweep: Option<Sweep>,
 }
 
 impl Problem {
@@ -51,7 +55,7 @@ impl Problem {
         let map = SourceMap::new(path, text);
         let raw: raw::RawProblem = deserialize(&map, text)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
-        validate::problem(&check::Checker { map }, raw, stem)
+        validate::problem(&check::Checker { map }, raw, stem, path, text)
     }
 }
 

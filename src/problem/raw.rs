@@ -19,7 +19,7 @@ pub struct RawProblem {
     pub modes: Option<RawModes>,
     pub torques: Option<Spanned<Vec<Spanned<RawTorque>>>>,
     pub simulation: Option<RawSimulation>,
-    pub sweep: Option<Spanned<toml::Value>>,
+    pub sweep: Option<Spanned<RawSweep>>,
     pub optimization: Option<Spanned<RawOptimization>>,
 }
 
@@ -123,4 +123,12 @@ pub struct RawOptimization {
     pub max_iterations: Option<Spanned<i64>>,
     pub move_limit: Option<Spanned<f64>>,
     pub tolerance: Option<Spanned<f64>>,
+}
+
+/// `[sweep]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSweep {
+    pub parameter: Spanned<String>,
+    pub values: Spanned<Vec<Spanned<toml::Value>>>,
 }

@@ -16,14 +16,13 @@ use crate::model::{Arm, Hub, Link, LumpedBody};
 /// the assembled model would not fit in memory anyway.
 const MAX_ELEMENTS: i64 = 100_000;
 
-pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, InputError> {
-    if let Some(s) = &raw.sweep {
-        return Err(c.error(
-            s.span(),
-            "sweep",
-            "[sweep] is not supported yet by this version of flexarm",
-        ));
-    }
+pub fn problem(
+    c: &Checker,
+    raw: RawProblem,
+    stem: &str,
+    path: &std::path::Path,
+    text: &str,
+) -> Result<Problem, InputError> {
     let name = match &raw.name {
         Some(n) => checked_name(c, n)?,
         None => stem.to_string(),
@@ -99,7 +98,12 @@ pub fn problem(c: &Checker, raw: RawProblem, stem: &str) -> Result<Problem, Inpu
         None => None,
         Some(o) => Some(super::optimization::settings(c, o, &arm)?),
     };
+    let sweep = match &raw.sweep {
+        None => None,
+        Some(sw) => Some(super::sweep::sweep(c, path, text, sw)?),
+    };
     Ok(Problem {
+        sweep,
         optimization,
         name,
         description: raw.description.unwrap_or_default(),

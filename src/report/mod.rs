@@ -7,6 +7,7 @@ mod optimization;
 mod plot;
 mod response;
 mod summary;
+mod sweep;
 mod table;
 
 pub use files::OutputDir;
@@ -15,4 +16,5 @@ pub use optimization::{Comparison, OptimizationSummary, history_table, shape_fig
 pub use plot::{Figure, Panel, Series};
 pub use response::{response_figure, response_table};
 pub use summary::{LinkSummary, Summary};
+pub use sweep::{SweepRow, metrics_figure, sweep_table};
 pub use table::Table;

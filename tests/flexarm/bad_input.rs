@@ -188,9 +188,34 @@ fn fixtures_give_their_exact_messages() {
             "bad.toml:8:22: simulation.rayleigh.alpha: must be ≥ 0, got -1",
         ),
         (
-            "not supported yet",
-            format!("{LINK}[sweep]\nparameter = \"payload.mass_kg\"\n"),
-            "bad.toml:7:1: sweep: [sweep] is not supported yet by this version of flexarm",
+            "sweep key unknown",
+            format!("{LINK}[sweep]\nparameter = \"payload.mass\"\nvalues = [0.1]\n"),
+            "bad.toml:9:11: sweep.values[1]: payload.mass = 0.1 gives an invalid problem: payload.mass: unknown field `mass`, expected one of `mass_ratio`, `mass_kg`, `inertia_kg_m2`",
+        ),
+        (
+            "sweep index out of range",
+            format!("{LINK}[sweep]\nparameter = \"links.3.length_m\"\nvalues = [0.1]\n"),
+            "bad.toml:8:13: sweep.parameter: links has 1 entries (1-based), got index \"3\"",
+        ),
+        (
+            "sweep value out of range",
+            format!("{LINK}[sweep]\nparameter = \"links.1.length_m\"\nvalues = [0.5, -1.0]\n"),
+            "bad.toml:9:16: sweep.values[2]: links.1.length_m = -1 gives an invalid problem: links[1].length_m: must be > 0, got -1",
+        ),
+        (
+            "sweep value type",
+            format!("{LINK}[sweep]\nparameter = \"links.1.length_m\"\nvalues = [[1.0]]\n"),
+            "bad.toml:9:11: sweep.values[1]: must be a number or a string, got array",
+        ),
+        (
+            "sweep no values",
+            format!("{LINK}[sweep]\nparameter = \"links.1.length_m\"\nvalues = []\n"),
+            "bad.toml:9:10: sweep.values: needs at least one value, got none",
+        ),
+        (
+            "sweep path through a value",
+            format!("{LINK}[sweep]\nparameter = \"links.1.length_m.x\"\nvalues = [1]\n"),
+            "bad.toml:8:13: sweep.parameter: length_m is a value, not a table or list: cannot set x",
         ),
         (
             "optimization bounds missing",

@@ -9,3 +9,4 @@ mod invariants;
 mod modes;
 mod optimize;
 mod problem_files;
+mod sweeps;

@@ -146,3 +146,34 @@ fn returned_design_admits_no_improving_step() {
         "first-order gain rate at the optimum {end:e} vs start {start:e}"
     );
 }
+
+/// The coarser parametrizations also raise f₁ at fixed mass, keep every
+/// node in the bounds, and gain less than (or as much as) the nodal one,
+/// whose design space contains theirs.
+#[test]
+fn linear_and_bspline_parametrizations_optimize_within_the_bounds() {
+    let arm = two_link(false);
+    let run = |p| optimize(&arm, &settings(vec![0, 1], p, 0.005, 0.02), false).unwrap();
+    let nodal = run(Parametrization::Nodal);
+    for p in [Parametrization::Linear, Parametrization::Bspline(4)] {
+        let out = run(p);
+        assert!(out.gain() > 1.01, "{p:?}: gain {}", out.gain());
+        assert!(
+            out.gain() <= nodal.gain() * (1.0 + 1e-6),
+            "{p:?}: {} > nodal {}",
+            out.gain(),
+            nodal.gain()
+        );
+        for (k, (a, b)) in out.initial_mass_kg.iter().zip(&out.optimized_mass_kg).enumerate() {
+            assert!((a - b).abs() < 1e-9 * a, "{p:?}: mass of link {k}");
+        }
+        for l in &out.optimized_arm.links {
+            assert!(
+                l.diameters_m
+                    .iter()
+                    .all(|&d| (0.005 - 1e-15..=0.02 + 1e-15).contains(&d)),
+                "{p:?}"
+            );
+        }
+    }
+}

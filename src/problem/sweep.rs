@@ -1,0 +1,147 @@
+//! `[sweep]` (SPEC §3): one full problem per value. Each variant is the
+//! problem file's own TOML with the swept key set, validated exactly like a
+//! file of its own, so a variant can never be something a file could not.
+//!
+//! Paths are dotted, list indices 1-based: `payload.mass_ratio`,
+//! `links.2.length_m`, `torques.*.profile` (every actuator at once).
+
+use std::path::Path;
+
+use toml::{Spanned, Table, Value};
+
+use super::Problem;
+use super::check::Checker;
+use super::error::InputError;
+use super::raw::RawSweep;
+
+/// One swept value as written.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SweepValue {
+    Number(f64),
+    Text(String),
+}
+
+impl std::fmt::Display for SweepValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Number(x) => write!(f, "{x}"),
+            Self::Text(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+/// A validated sweep: the parameter, its values and one problem per value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sweep {
+    pub parameter: String,
+    pub values: Vec<SweepValue>,
+    pub variants: Vec<Problem>,
+}
+
+impl Sweep {
+    /// Whether every value is a number (a metrics-vs-value plot makes sense).
+    pub fn is_numeric(&self) -> bool {
+        self.values.iter().all(|v| matches!(v, SweepValue::Number(_)))
+    }
+}
+
+/// Builds and validates every variant of `raw` over the file's `text`.
+pub fn sweep(c: &Checker, path: &Path, text: &str, raw: &Spanned<RawSweep>) -> Result<Sweep, InputError> {
+    let r = raw.get_ref();
+    let parameter = r.parameter.get_ref().clone();
+    let mut document: Table = text
+        .parse()
+        .map_err(|_| c.error(raw.span(), "sweep", "the file does not parse as a table"))?;
+    document.remove("sweep");
+    if r.values.get_ref().is_empty() {
+        return Err(c.error(
+            r.values.span(),
+            "sweep.values",
+            "needs at least one value, got none",
+        ));
+    }
+    let segments: Vec<&str> = parameter.split('.').collect();
+    if segments.iter().any(|s| s.is_empty()) || segments.first() == Some(&"sweep") {
+        let msg = format!("must be a dotted path to a key of the problem, got {parameter:?}");
+        return Err(c.error(r.parameter.span(), "sweep.parameter", msg));
+    }
+    let mut values = Vec::new();
+    let mut variants = Vec::new();
+    for (i, v) in r.values.get_ref().iter().enumerate() {
+        let key = format!("sweep.values[{}]", i + 1);
+        let value = match v.get_ref() {
+            Value::Float(x) => SweepValue::Number(*x),
+            Value::Integer(n) => SweepValue::Number(*n as f64),
+            Value::String(s) => SweepValue::Text(s.clone()),
+            other => {
+                let msg = format!("must be a number or a string, got {}", other.type_str());
+                return Err(c.error(v.span(), &key, msg));
+            }
+        };
+        let mut doc = document.clone();
+        set(&mut doc, &segments, v.get_ref())
+            .map_err(|msg| c.error(r.parameter.span(), "sweep.parameter", msg))?;
+        let variant_text = toml::to_string(&doc).expect("a TOML table serializes");
+        let variant = Problem::parse(path, &variant_text).map_err(|e| {
+            let msg = format!(
+                "{parameter} = {value} gives an invalid problem: {}: {}",
+                e.key, e.message
+            );
+            c.error(v.span(), &key, msg)
+        })?;
+        values.push(value);
+        variants.push(variant);
+    }
+    Ok(Sweep {
+        parameter,
+        values,
+        variants,
+    })
+}
+
+/// Sets the value at `path` in `doc`, creating missing tables; `*` stands
+/// for every entry of a list.
+fn set(doc: &mut Table, path: &[&str], value: &Value) -> Result<(), String> {
+    let (head, rest) = path.split_first().expect("a path has a segment");
+    if rest.is_empty() {
+        doc.insert(head.to_string(), value.clone());
+        return Ok(());
+    }
+    let entry = doc
+        .entry(head.to_string())
+        .or_insert_with(|| Value::Table(Table::new()));
+    set_in(entry, head, rest, value)
+}
+
+fn set_in(node: &mut Value, name: &str, path: &[&str], value: &Value) -> Result<(), String> {
+    match node {
+        Value::Table(t) => set(t, path, value),
+        Value::Array(items) => {
+            let (index, rest) = path.split_first().expect("a path has a segment");
+            if rest.is_empty() {
+                return Err(format!("{name}.{index} names a list entry, not a key in it"));
+            }
+            let targets: Vec<usize> = if *index == "*" {
+                (0..items.len()).collect()
+            } else {
+                match index.parse::<usize>() {
+                    Ok(k) if (1..=items.len()).contains(&k) => vec![k - 1],
+                    _ => {
+                        return Err(format!(
+                            "{name} has {} entries (1-based), got index {index:?}",
+                            items.len()
+                        ));
+                    }
+                }
+            };
+            for k in targets {
+                set_in(&mut items[k], name, rest, value)?;
+            }
+            Ok(())
+        }
+        _ => Err(format!(
+            "{name} is a value, not a table or list: cannot set {}",
+            path.join(".")
+        )),
+    }
+}

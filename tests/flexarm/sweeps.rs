@@ -1,0 +1,155 @@
+//! Parametric sweeps: the seed's trends from real `sweep.csv` files, and a
+//! one-value sweep equal to a plain `simulate`.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::Command;
+
+/// Runs `flexarm sweep FILE` into a temp dir; sweep.csv as column → values.
+fn sweep_csv(file: &str) -> (Vec<String>, HashMap<String, Vec<f64>>) {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_flexarm"))
+        .args(["sweep", file, "--quiet", "--out", tmp.path().to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["sweep.csv", "sweep.svg", "summary.json"] {
+        assert!(tmp.path().join(f).is_file(), "{f}");
+    }
+    let text = std::fs::read_to_string(tmp.path().join("sweep.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut values = Vec::new();
+    let mut cols: HashMap<String, Vec<f64>> = HashMap::new();
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        values.push(cells[0].to_string());
+        for (h, c) in header.iter().zip(&cells).skip(1) {
+            cols.entry(h.clone()).or_default().push(c.parse().unwrap());
+        }
+    }
+    let runs = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().is_dir())
+        .count();
+    assert_eq!(runs, values.len(), "one subfolder per run");
+    (values, cols)
+}
+
+fn increasing(x: &[f64]) -> bool {
+    x.windows(2).all(|w| w[1] > w[0])
+}
+
+fn decreasing(x: &[f64]) -> bool {
+    x.windows(2).all(|w| w[1] < w[0])
+}
+
+/// Fig. 4: as the payload rises, the hub and joint angles fall (in
+/// magnitude: the hub, driven only by the joint's reaction, turns backwards).
+#[test]
+fn fig4_heavier_payload_gives_smaller_angles() {
+    let (_, c) = sweep_csv("problems/paper_fig4_payload.toml");
+    let (t1, t2) = (&c["final_theta1_rad"], &c["final_theta2_rad"]);
+    assert!(t1.iter().all(|&v| v < 0.0) && increasing(t1), "θ1 {t1:?}");
+    assert!(t2.iter().all(|&v| v > 0.0) && decreasing(t2), "θ2 {t2:?}");
+}
+
+/// Fig. 5: a shorter second link gives less residual vibration of tip 2
+/// (reproduced); the seed's larger hub and joint angles for a shorter link
+/// are not (see the README's table).
+#[test]
+fn fig5_shorter_second_link_gives_less_residual_vibration_at_the_tip() {
+    let (_, c) = sweep_csv("problems/paper_fig5_length_ratio.toml");
+    assert!(
+        increasing(&c["residual_peak_tip2_m"]),
+        "{:?}",
+        c["residual_peak_tip2_m"]
+    );
+    assert!(
+        increasing(&c["residual_rms_tip2_m"]),
+        "{:?}",
+        c["residual_rms_tip2_m"]
+    );
+    assert!(decreasing(&c["fundamental_hz"]));
+}
+
+/// Fig. 6: raising τ2 lowers the hub angle, raises the joint angle (signed)
+/// and raises the residual vibration of tip 2.
+#[test]
+fn fig6_larger_joint_torque_lowers_hub_angle_and_raises_joint_angle_and_tip2_vibration() {
+    let (_, c) = sweep_csv("problems/paper_fig6_joint_torque.toml");
+    assert!(decreasing(&c["final_theta1_rad"]), "{:?}", c["final_theta1_rad"]);
+    assert!(increasing(&c["final_theta2_rad"]), "{:?}", c["final_theta2_rad"]);
+    assert!(increasing(&c["residual_peak_tip2_m"]) && increasing(&c["residual_rms_tip2_m"]));
+}
+
+/// Fig. 8: bang-bang gives the largest angles and by far (≥ 10×) the
+/// largest residual vibration; triangular the smallest hub angle.
+#[test]
+fn fig8_bang_bang_is_largest_and_triangular_smallest() {
+    let (values, c) = sweep_csv("problems/paper_fig8_profiles.toml");
+    let at = |name: &str| values.iter().position(|v| v == name).unwrap();
+    let (bang, tri) = (at("bang-bang"), at("triangular"));
+    for col in ["peak_theta1_rad", "peak_theta2_rad"] {
+        let x: Vec<f64> = c[col].iter().map(|v| v.abs()).collect();
+        assert!((0..x.len()).all(|i| i == bang || x[i] < x[bang]), "{col}: {x:?}");
+    }
+    for tip in [
+        "residual_peak_tip1_m",
+        "residual_peak_tip2_m",
+        "residual_rms_tip1_m",
+        "residual_rms_tip2_m",
+    ] {
+        let x = &c[tip];
+        assert!(
+            (0..x.len()).all(|i| i == bang || 10.0 * x[i] < x[bang]),
+            "{tip}: {x:?}"
+        );
+    }
+    let hub: Vec<f64> = c["peak_theta1_rad"].iter().map(|v| v.abs()).collect();
+    assert!(
+        (0..hub.len()).all(|i| i == tri || hub[i] > hub[tri]),
+        "hub {hub:?}"
+    );
+}
+
+/// A sweep of one value runs exactly the problem a plain `simulate` runs.
+#[test]
+fn one_value_sweep_equals_simulate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_sine.toml"))
+            .unwrap();
+    let file = tmp.path().join("one.toml");
+    std::fs::write(
+        &file,
+        format!("{base}\n[sweep]\nparameter = \"payload.mass_ratio\"\nvalues = [0.02]\n"),
+    )
+    .unwrap();
+    let run = |cmd: &str, out: &Path| {
+        let o = Command::new(env!("CARGO_BIN_EXE_flexarm"))
+            .args([
+                cmd,
+                file.to_str().unwrap(),
+                "--quiet",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run("sweep", &tmp.path().join("sweep"));
+    run("simulate", &tmp.path().join("simulate"));
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let a = read(&tmp.path().join("sweep/01-0.02/summary.json"));
+    let b = read(&tmp.path().join("simulate/summary.json"));
+    assert_eq!(a["response"], b["response"]);
+    assert_eq!(a["frequencies_hz"], b["frequencies_hz"]);
+    let ra = std::fs::read(tmp.path().join("sweep/01-0.02/response.csv")).unwrap();
+    let rb = std::fs::read(tmp.path().join("simulate/response.csv")).unwrap();
+    assert!(ra == rb, "identical response.csv");
+}
