@@ -5,7 +5,7 @@ use std::path::Path;
 use flexarm::problem::{Problem, to_toml};
 
 /// Every study in problems/ survives a write and a read unchanged (apart
-/// from the optimization study, which optimized.toml does not carry).
+/// from the optimization and sweep studies, which a written file does not carry).
 #[test]
 fn written_problem_files_read_back_identically() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
@@ -16,6 +16,7 @@ fn written_problem_files_read_back_identically() {
         let back = Problem::parse(Path::new("back.toml"), &text).unwrap();
         let expected = Problem {
             optimization: None,
+            sweep: None,
             ..p
         };
         assert_eq!(back, expected, "{}:\n{text}", path.display());
