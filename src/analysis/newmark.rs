@@ -212,18 +212,16 @@ pub fn simulate(
         y_tip_m: Vec::with_capacity(steps + 1),
         excitation_end_s: torques.iter().map(TorqueProfile::end_s).fold(0.0, f64::max),
     };
-    let mut values = vec![0.0; outputs.nrows()];
+    // Row-major copy: each output is one contiguous dot product per step.
+    let n_modes = outputs.ncols();
+    let outputs: Vec<f64> = outputs.transpose().iter().copied().collect();
+    let mut values = vec![0.0; outputs.len() / n_modes.max(1)];
     for step in 0..=steps {
         if step > 0 {
             integrator.advance();
         }
-        for (r, v) in values.iter_mut().enumerate() {
-            *v = outputs
-                .row(r)
-                .iter()
-                .zip(&integrator.eta)
-                .map(|(o, e)| o * e)
-                .sum();
+        for (v, row) in values.iter_mut().zip(outputs.chunks_exact(n_modes)) {
+            *v = row.iter().zip(&integrator.eta).map(|(o, e)| o * e).sum();
         }
         response.time_s.push(integrator.time_s());
         for k in 0..links {

@@ -5,10 +5,10 @@
 
 use std::f64::consts::TAU;
 
-/// Zero-padding factor of the coarse FFT: bins 4× finer than 1/T.
-const PADDING: usize = 4;
-/// Golden-section iterations: shrink the bracket by 0.618⁶⁰ ≈ 3e-13.
-const REFINE_ITERATIONS: usize = 60;
+/// Zero-padding factor of the coarse FFT: bins 2× finer than 1/T.
+const PADDING: usize = 2;
+/// Golden-section iterations: shrink the two-bin bracket by 0.618⁴⁵ ≈ 4e-10.
+const REFINE_ITERATIONS: usize = 45;
 
 /// Frequency (Hz) of the largest spectral peak of `x` sampled every `dt`
 /// (mean removed). `None` for fewer than 8 samples or a constant signal.
@@ -35,12 +35,16 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
         .max_by(|&a, &b| (re[a].hypot(im[a])).total_cmp(&re[b].hypot(im[b])))
         .unwrap_or(1);
     let df = 1.0 / (size as f64 * dt);
+    // |X(f)| with e^{-iωnΔt} by repeated rotation (roundoff n·eps ≈ 1e-12
+    // over 10⁴ samples) instead of a sine and cosine per sample.
     let magnitude = |f: f64| -> f64 {
+        let (wr, wi) = ((TAU * f * dt).cos(), -(TAU * f * dt).sin());
+        let (mut zr, mut zi) = (1.0, 0.0);
         let (mut sr, mut si) = (0.0, 0.0);
-        for (i, v) in windowed.iter().enumerate() {
-            let a = TAU * f * i as f64 * dt;
-            sr += v * a.cos();
-            si -= v * a.sin();
+        for v in &windowed {
+            sr += v * zr;
+            si += v * zi;
+            (zr, zi) = (zr * wr - zi * wi, zr * wi + zi * wr);
         }
         sr.hypot(si)
     };
@@ -82,12 +86,19 @@ fn fft(re: &mut [f64], im: &mut [f64]) {
             im.swap(i, j);
         }
     }
+    // Twiddles e^{-2πik/n} once; stage `len` uses every (n/len)-th.
+    let twiddles: Vec<(f64, f64)> = (0..n / 2)
+        .map(|k| {
+            let a = -TAU * k as f64 / n as f64;
+            (a.cos(), a.sin())
+        })
+        .collect();
     let mut len = 2;
     while len <= n {
-        let ang = -TAU / len as f64;
+        let stride = n / len;
         for start in (0..n).step_by(len) {
             for k in 0..len / 2 {
-                let (wr, wi) = ((ang * k as f64).cos(), (ang * k as f64).sin());
+                let (wr, wi) = twiddles[k * stride];
                 let (a, b) = (start + k, start + k + len / 2);
                 let (xr, xi) = (re[b] * wr - im[b] * wi, re[b] * wi + im[b] * wr);
                 re[b] = re[a] - xr;

@@ -23,7 +23,7 @@ pub fn response_table(r: &Response) -> String {
         row.extend(r.theta_rad.iter().map(|x| x[i]));
         row.extend(r.tip_m.iter().map(|x| x[i]));
         row.push(r.y_tip_m[i]);
-        t.row(&row);
+        t.numbers(&row);
     }
     t.into_string()
 }
