@@ -1,28 +1,36 @@
 //! Modal analysis: K φ = λ M φ, λ = ω², for M symmetric positive definite.
 //!
-//! Dense path: M = L Lᵀ (Cholesky), the standard symmetric problem
-//! (L⁻¹ K L⁻ᵀ) v = λ v, φ = L⁻ᵀ v, so that Φᵀ M Φ = I and Φᵀ K Φ = Λ.
-//! The rigid-body eigenvalues (one per free joint angle) are removed by
-//! count, not by a threshold, and set to exactly zero. Each elastic
-//! eigenvalue is then re-evaluated as the Rayleigh quotient of its vector in
-//! square-root form ([`rayleigh_quotient`]): the quotient's error is the
-//! square of the vector's, so it removes the roundoff of the reduced dense
-//! problem (about eps · λ_max / λ relative), which grows as h⁻⁴.
+//! Two paths, chosen by size ([`ModalBasis::solve`]):
+//! - dense (every eigenpair, needed by modal Newmark): M = L Lᵀ, the
+//!   standard problem (L⁻¹ K L⁻ᵀ) v = λ v, φ = L⁻ᵀ v, so Φᵀ M Φ = I;
+//! - sparse (the lowest few): subspace iteration with the fill-free profile
+//!   Cholesky of K − σM (σ < 0, so it is positive definite despite the
+//!   rigid modes) and Rayleigh–Ritz (Bathe, *Finite Element Procedures*,
+//!   §11.6). The rigid modes are known exactly — the unit vectors of the
+//!   joint angles, since w is measured in moving frames — and are deflated
+//!   M-orthogonally at every step.
+//!
+//! The rigid eigenvalues are removed by count, not by threshold, and set to
+//! exactly zero. Elastic eigenvalues are Rayleigh quotients in square-root
+//! form ([`rayleigh_quotient`], [`energy_matrices`]): the quotient's error
+//! is the square of the vector's, which removes the roundoff that the
+//! pencil's spectral spread (~1e13 at 1000 elements per link) puts into
+//! any factorization-based eigenvalue.
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
-use crate::model::{Model, rayleigh_quotient};
+use crate::model::{Model, ProfileCholesky, energy_matrices, rayleigh_quotient};
 
 /// Failures of the eigen solver.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModalError {
     #[error("the mass matrix is not positive definite (Cholesky failed)")]
     MassNotPositiveDefinite,
-    #[error("the symmetric eigensolver did not converge in {iterations} iterations")]
+    #[error("the eigensolver did not converge in {iterations} iterations")]
     NotConverged { iterations: usize },
 }
 
-/// The full modal basis of a model: every eigenpair, ascending.
+/// Eigenpairs of a model, ascending: all of them (dense) or the lowest.
 #[derive(Debug, Clone)]
 pub struct ModalBasis {
     /// λ_i = ω_i², ascending; the first `rigid` are exactly 0.
@@ -36,20 +44,42 @@ pub struct ModalBasis {
 /// Sweeps allowed to the symmetric QR iteration, per unknown. It converges
 /// in a few sweeps per eigenvalue; this bound only stops a runaway.
 const EIGEN_SWEEPS_PER_DOF: usize = 60;
+/// Largest model solved densely: ~0.1 s there, and O(n³) beyond.
+pub const DENSE_MAX_DOFS: usize = 500;
+/// Subspace iterations allowed; convergence takes 5–20.
+const SUBSPACE_MAX_ITERATIONS: usize = 300;
+/// Relative change of the wanted Ritz values at which to stop: their
+/// roundoff floor is ~1e-15 (square-root form).
+const SUBSPACE_TOLERANCE: f64 = 1e-13;
 
 impl ModalBasis {
+    /// All eigenpairs for small models, the lowest `count` elastic ones (and
+    /// the rigid ones) by subspace iteration for large ones.
+    pub fn solve(model: &Model, count: usize) -> Result<Self, ModalError> {
+        if model.len() <= DENSE_MAX_DOFS {
+            Self::dense(model)
+        } else {
+            Self::lowest(model, count)
+        }
+    }
+
+    /// Whether every eigenpair is present (modal Newmark needs all).
+    pub fn is_complete(&self) -> bool {
+        self.vectors.ncols() == self.vectors.nrows()
+    }
+
     /// Solves the generalized problem of `model` densely.
     pub fn dense(model: &Model) -> Result<Self, ModalError> {
         let n = model.len();
         let chol = model
             .mass
-            .clone()
+            .to_dense()
             .cholesky()
             .ok_or(ModalError::MassNotPositiveDefinite)?;
         let l = chol.l();
         let lt = l.transpose();
         let x = l
-            .solve_lower_triangular(&model.stiffness)
+            .solve_lower_triangular(&model.stiffness.to_dense())
             .ok_or(ModalError::MassNotPositiveDefinite)?;
         let a = l
             .solve_lower_triangular(&x.transpose())
@@ -81,6 +111,63 @@ impl ModalBasis {
         })
     }
 
+    /// The rigid modes and the lowest `count` elastic modes by subspace
+    /// iteration on the profile Cholesky factor of K − σM.
+    pub fn lowest(model: &Model, count: usize) -> Result<Self, ModalError> {
+        let n = model.len();
+        let rigid_basis = rigid_modes(model)?;
+        let r = rigid_basis.ncols();
+        let q = count.clamp(1, n - r);
+        let p = (2 * q).max(q + 8).min(n - r);
+        let kd = model.stiffness.to_diagonal();
+        let md = model.mass.to_diagonal();
+        let top = kd.iter().zip(&md).map(|(k, m)| k / m).fold(0.0f64, f64::max);
+        let mut shift = SHIFT_START * top;
+        let mut factor = shifted_factor(model, shift)?;
+        let mut y = start_vectors(n, p);
+        let mut previous: Vec<f64> = vec![f64::INFINITY; q];
+        for iteration in 1..=SUBSPACE_MAX_ITERATIONS {
+            let mut z = DMatrix::zeros(n, p);
+            for j in 0..p {
+                let rhs = model.mass.mul(y.column(j).as_slice());
+                z.set_column(j, &nalgebra::DVector::from_vec(factor.solve(&rhs)));
+            }
+            deflate(model, &rigid_basis, &mut z);
+            let (values, vectors) = ritz(model, &z)?;
+            y = vectors;
+            let change = values[..q]
+                .iter()
+                .zip(&previous)
+                .map(|(a, b)| ((a - b) / a).abs())
+                .fold(0.0, f64::max);
+            previous = values[..q].to_vec();
+            if iteration == 1 {
+                // Shift to the fundamental: positive definite, well conditioned,
+                // and ratios (λ_i + |σ|)/(λ_{p+1} + |σ|) small.
+                shift = values[0];
+                factor = shifted_factor(model, shift)?;
+            } else if change < SUBSPACE_TOLERANCE {
+                let mut vectors = DMatrix::zeros(n, r + q);
+                for j in 0..r {
+                    vectors.set_column(j, &rigid_basis.column(j));
+                }
+                for j in 0..q {
+                    vectors.set_column(r + j, &y.column(j));
+                }
+                let mut eigenvalues = vec![0.0; r];
+                eigenvalues.extend(&values[..q]);
+                return Ok(Self {
+                    eigenvalues,
+                    vectors,
+                    rigid: r,
+                });
+            }
+        }
+        Err(ModalError::NotConverged {
+            iterations: SUBSPACE_MAX_ITERATIONS,
+        })
+    }
+
     /// Natural circular frequencies ω (rad/s), nonzero ones, ascending.
     pub fn omega_rad_s(&self) -> Vec<f64> {
         self.eigenvalues[self.rigid..]
@@ -101,4 +188,99 @@ impl ModalBasis {
     pub fn elastic_shape(&self, i: usize) -> nalgebra::DVectorView<'_, f64> {
         self.vectors.column(self.rigid + i)
     }
+}
+
+/// The first shift, relative to the largest diagonal ratio K_ii/M_ii (an
+/// estimate of the top of the spectrum): small enough to converge on the
+/// lowest modes in one step, large enough for a well-conditioned factor.
+const SHIFT_START: f64 = 1e-8;
+
+/// Cholesky factor of K + s M (s > 0, i.e. σ = −s).
+fn shifted_factor(model: &Model, s: f64) -> Result<ProfileCholesky, ModalError> {
+    model
+        .stiffness
+        .combine(1.0, &model.mass, s)
+        .cholesky()
+        .ok_or(ModalError::MassNotPositiveDefinite)
+}
+
+/// The rigid modes, M-orthonormal: the joint-angle unit vectors span the
+/// null space of K exactly.
+fn rigid_modes(model: &Model) -> Result<DMatrix<f64>, ModalError> {
+    let thetas: Vec<usize> = model.dofs.theta.iter().flatten().copied().collect();
+    let n = model.len();
+    let r = DMatrix::from_fn(n, thetas.len(), |i, j| if i == thetas[j] { 1.0 } else { 0.0 });
+    let gram = DMatrix::from_fn(thetas.len(), thetas.len(), |a, b| {
+        model.mass.get(thetas[a], thetas[b])
+    });
+    let l = gram.cholesky().ok_or(ModalError::MassNotPositiveDefinite)?.l();
+    let lt_inv = l
+        .transpose()
+        .try_inverse()
+        .ok_or(ModalError::MassNotPositiveDefinite)?;
+    Ok(r * lt_inv)
+}
+
+/// z ← z − R Rᵀ M z: M-orthogonal to the rigid modes.
+fn deflate(model: &Model, rigid: &DMatrix<f64>, z: &mut DMatrix<f64>) {
+    if rigid.ncols() == 0 {
+        return;
+    }
+    let mr: Vec<Vec<f64>> = (0..rigid.ncols())
+        .map(|j| model.mass.mul(rigid.column(j).as_slice()))
+        .collect();
+    for c in 0..z.ncols() {
+        for (j, mrj) in mr.iter().enumerate() {
+            let coef: f64 = mrj.iter().zip(z.column(c).iter()).map(|(a, b)| a * b).sum();
+            let rj = rigid.column(j).clone_owned();
+            let mut col = z.column_mut(c);
+            col.axpy(-coef, &rj, 1.0);
+        }
+    }
+}
+
+/// Rayleigh–Ritz on the columns of z: ascending Ritz values and
+/// M-orthonormal Ritz vectors, from square-root-form projected matrices.
+fn ritz(model: &Model, z: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), ModalError> {
+    let (kr, mr) = energy_matrices(model, z);
+    // Unit M-norm columns first: the columns of z differ in scale by
+    // λ_p/λ_1, which would otherwise enter the conditioning of Mr.
+    let d: Vec<f64> = (0..mr.nrows()).map(|i| 1.0 / mr[(i, i)].sqrt()).collect();
+    let kr = DMatrix::from_fn(kr.nrows(), kr.ncols(), |i, j| kr[(i, j)] * d[i] * d[j]);
+    let mr = DMatrix::from_fn(mr.nrows(), mr.ncols(), |i, j| mr[(i, j)] * d[i] * d[j]);
+    let l = mr.cholesky().ok_or(ModalError::MassNotPositiveDefinite)?.l();
+    let x = l
+        .solve_lower_triangular(&kr)
+        .ok_or(ModalError::MassNotPositiveDefinite)?;
+    let a = l
+        .solve_lower_triangular(&x.transpose())
+        .ok_or(ModalError::MassNotPositiveDefinite)?;
+    let a = (&a + a.transpose()) * 0.5;
+    let p = a.nrows();
+    let iterations = EIGEN_SWEEPS_PER_DOF * p;
+    let eig = SymmetricEigen::try_new(a, f64::EPSILON, iterations)
+        .ok_or(ModalError::NotConverged { iterations })?;
+    let mut order: Vec<usize> = (0..p).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    let v = DMatrix::from_fn(p, p, |r, c| eig.eigenvectors[(r, order[c])]);
+    let mut c = l
+        .transpose()
+        .solve_upper_triangular(&v)
+        .ok_or(ModalError::MassNotPositiveDefinite)?;
+    for (i, di) in d.iter().enumerate() {
+        c.row_mut(i).scale_mut(*di);
+    }
+    Ok((order.iter().map(|&i| eig.eigenvalues[i]).collect(), z * c))
+}
+
+/// Deterministic pseudo-random start vectors in [−1, 1] (a 64-bit LCG):
+/// reproducible runs, and no structure that could miss a mode.
+fn start_vectors(n: usize, p: usize) -> DMatrix<f64> {
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    DMatrix::from_fn(n, p, |_, _| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    })
 }

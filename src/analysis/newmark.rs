@@ -93,7 +93,7 @@ impl<'a> ModalNewmark<'a> {
             .collect();
         // η = Φᵀ M q: the modal coordinates of a physical state.
         let to_modal = |q: &[f64]| -> Vec<f64> {
-            let mq = &model.mass * nalgebra::DVector::from_column_slice(q);
+            let mq = nalgebra::DVector::from_vec(model.mass.mul(q));
             (phi.transpose() * mq).iter().copied().collect()
         };
         let mut s = Self {

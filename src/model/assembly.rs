@@ -7,11 +7,10 @@
 //! Lumped bodies add J θ̇₁² (hub), m Ẏ_k² and J Ȧ_{k+1}² (joint k),
 //! m Ẏ_N² and J Ṡ_N² (payload).
 
-use nalgebra::DMatrix;
-
 use super::arm::{Arm, Hub};
 use super::dofs::{DofMap, Kinematics, SparseRow};
 use super::element::{ElementMatrices, Weight, element_matrices};
+use super::profile::ProfileMatrix;
 
 /// An assembled arm: its description, coordinates and matrices.
 #[derive(Debug, Clone)]
@@ -19,19 +18,23 @@ pub struct Model {
     pub arm: Arm,
     pub dofs: DofMap,
     pub kinematics: Kinematics,
-    /// Symmetric positive definite.
-    pub mass: DMatrix<f64>,
-    /// Symmetric positive semidefinite, `arm.rigid_modes()` zero eigenvalues.
-    pub stiffness: DMatrix<f64>,
+    /// Symmetric positive definite, in fill-free profile storage.
+    pub mass: ProfileMatrix,
+    /// Symmetric positive semidefinite, `arm.rigid_modes()` zero
+    /// eigenvalues; the same profile as `mass`.
+    pub stiffness: ProfileMatrix,
 }
 
 impl Model {
     pub fn new(arm: Arm) -> Self {
         let dofs = DofMap::new(&arm);
         let kinematics = Kinematics::new(&arm, &dofs);
-        let n = dofs.len;
-        let mut mass = DMatrix::zeros(n, n);
-        let mut stiffness = DMatrix::zeros(n, n);
+        let pattern = ProfileMatrix::new(
+            fill_free_order(&arm, &dofs),
+            &coupled_groups(&arm, &dofs, &kinematics),
+        );
+        let mut mass = pattern.zeros_like();
+        let mut stiffness = pattern;
         for (k, link) in arm.links.iter().enumerate() {
             for e in 0..link.elements() {
                 let el = element_matrices(link, e, Weight::Value);
@@ -57,6 +60,44 @@ impl Model {
     }
 }
 
+/// Nodal coordinates link by link, then the border: every joint angle and
+/// the tip coordinates of every link but the last (they enter the
+/// kinematics of all later links).
+fn fill_free_order(arm: &Arm, dofs: &DofMap) -> Vec<usize> {
+    let last = arm.links.len() - 1;
+    let mut border: Vec<usize> = dofs.theta.iter().flatten().copied().collect();
+    for k in 0..last {
+        border.extend([dofs.tip_deflection(k), dofs.tip_slope(k)]);
+    }
+    let mut order: Vec<usize> = (0..dofs.len).filter(|i| !border.contains(i)).collect();
+    border.sort_unstable();
+    order.extend(border);
+    order
+}
+
+/// Sets of coordinates coupled by one element or one lumped body.
+fn coupled_groups(arm: &Arm, dofs: &DofMap, kin: &Kinematics) -> Vec<Vec<usize>> {
+    let ids = |rows: &[&SparseRow]| {
+        rows.iter()
+            .flat_map(|r| r.iter().map(|&(i, _)| i))
+            .collect::<Vec<_>>()
+    };
+    let mut groups = Vec::new();
+    for (k, link) in arm.links.iter().enumerate() {
+        for e in 0..link.elements() {
+            let rows = element_rows(dofs, kin, k, e);
+            groups.push(ids(&rows.iter().collect::<Vec<_>>()));
+        }
+    }
+    for k in 0..arm.joints.len() {
+        groups.push(ids(&[&kin.tip_position[k]]));
+        groups.push(ids(&[&kin.base_angle[k + 1]]));
+    }
+    let last = arm.links.len() - 1;
+    groups.push(ids(&[&kin.tip_position[last], &kin.tip_slope[last]]));
+    groups
+}
+
 /// The six rows r_a through which element `e` of link `k` enters q.
 pub fn element_rows(dofs: &DofMap, kin: &Kinematics, k: usize, e: usize) -> [SparseRow; 6] {
     let unit = |i: Option<usize>| i.map(|i| vec![(i, 1.0)]).unwrap_or_default();
@@ -77,8 +118,8 @@ fn scatter_element(
     k: usize,
     e: usize,
     el: &ElementMatrices,
-    mass: &mut DMatrix<f64>,
-    stiffness: &mut DMatrix<f64>,
+    mass: &mut ProfileMatrix,
+    stiffness: &mut ProfileMatrix,
 ) {
     let rows = element_rows(dofs, kin, k, e);
     for a in 0..6 {
@@ -93,9 +134,9 @@ fn scatter_element(
     }
 }
 
-fn add_lumped(arm: &Arm, dofs: &DofMap, kin: &Kinematics, mass: &mut DMatrix<f64>) {
+fn add_lumped(arm: &Arm, dofs: &DofMap, kin: &Kinematics, mass: &mut ProfileMatrix) {
     if let (Hub::Free { inertia_kg_m2 }, Some(t1)) = (arm.hub, dofs.theta[0]) {
-        mass[(t1, t1)] += inertia_kg_m2;
+        mass.add(t1, t1, inertia_kg_m2);
     }
     for (k, joint) in arm.joints.iter().enumerate() {
         add_outer(mass, joint.mass_kg, &kin.tip_position[k], &kin.tip_position[k]);
@@ -113,14 +154,18 @@ fn add_lumped(arm: &Arm, dofs: &DofMap, kin: &Kinematics, mass: &mut DMatrix<f64
     add_outer(mass, arm.payload.inertia_kg_m2, slope, slope);
 }
 
-/// matrix += c · a bᵀ for sparse rows a, b.
-fn add_outer(matrix: &mut DMatrix<f64>, c: f64, a: &SparseRow, b: &SparseRow) {
+/// matrix += c · a bᵀ for sparse rows a, b. Every caller also adds the
+/// transposed term (the element loops run over all (a, b) pairs, the
+/// lumped bodies have a = b), and a symmetric entry is stored once, so an
+/// off-diagonal product adds half of itself from each order.
+fn add_outer(matrix: &mut ProfileMatrix, c: f64, a: &SparseRow, b: &SparseRow) {
     if c == 0.0 {
         return;
     }
     for &(i, ci) in a {
         for &(j, cj) in b {
-            matrix[(i, j)] += c * ci * cj;
+            let v = c * ci * cj;
+            matrix.add(i, j, if i == j { v } else { 0.5 * v });
         }
     }
 }

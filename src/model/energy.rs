@@ -81,3 +81,82 @@ pub fn kinetic_energy(model: &Model, qd: &[f64]) -> f64 {
 pub fn rayleigh_quotient(model: &Model, phi: &[f64]) -> f64 {
     strain_energy(model, phi) / kinetic_energy(model, phi)
 }
+
+/// The Rayleigh–Ritz matrices Vᵀ K V and Vᵀ M V of the columns of `v`, in
+/// square-root form: Σ w h EI c_a c_b and Σ w h m y_a y_b over Gauss points
+/// (plus lumped bodies), with c and y the curvature and lateral position
+/// fields of each column. Same numbers as the quadratic forms in exact
+/// arithmetic, without their cancellation on fine meshes.
+pub fn energy_matrices(
+    model: &Model,
+    v: &nalgebra::DMatrix<f64>,
+) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+    let p = v.ncols();
+    let kin = &model.kinematics;
+    let (mut kr, mut mr) = (nalgebra::DMatrix::zeros(p, p), nalgebra::DMatrix::zeros(p, p));
+    let col = |j: usize| v.column(j);
+    let mut curv = vec![0.0; p];
+    let mut y = vec![0.0; p];
+    let outer = |m: &mut nalgebra::DMatrix<f64>, w: f64, x: &[f64]| {
+        for a in 0..p {
+            let wa = w * x[a];
+            for b in a..p {
+                m[(a, b)] += wa * x[b];
+            }
+        }
+    };
+    for (k, link) in model.arm.links.iter().enumerate() {
+        let h = link.element_length_m();
+        let rho = link.density_kg_m3 * PI / 4.0;
+        let ei = link.youngs_modulus_pa * PI / 64.0;
+        let base_p: Vec<f64> = (0..p)
+            .map(|j| kin.base_position[k].iter().map(|&(i, c)| c * col(j)[i]).sum())
+            .collect();
+        let base_a: Vec<f64> = (0..p)
+            .map(|j| kin.base_angle[k].iter().map(|&(i, c)| c * col(j)[i]).sum())
+            .collect();
+        for e in 0..link.elements() {
+            let dofs = model.dofs.element_dofs(k, e);
+            let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
+            for &(s, w) in &GAUSS6 {
+                let d = da + (db - da) * s;
+                let c = hermite::curvatures(s, h);
+                let n = hermite::values(s, h);
+                let x = (e as f64 + s) * h;
+                for j in 0..p {
+                    let we = dofs.map(|i| i.map_or(0.0, |i| col(j)[i]));
+                    curv[j] = (0..4).map(|t| c[t] * we[t]).sum();
+                    y[j] = base_p[j] + x * base_a[j] + (0..4).map(|t| n[t] * we[t]).sum::<f64>();
+                }
+                outer(&mut kr, w * h * ei * d.powi(4), &curv);
+                outer(&mut mr, w * h * rho * d * d, &y);
+            }
+        }
+    }
+    let mut lumped = |row: &super::dofs::SparseRow, m: f64| {
+        if m > 0.0 {
+            let vals: Vec<f64> = (0..p)
+                .map(|j| row.iter().map(|&(i, c)| c * col(j)[i]).sum())
+                .collect();
+            outer(&mut mr, m, &vals);
+        }
+    };
+    let arm = &model.arm;
+    if let (Hub::Free { inertia_kg_m2 }, Some(t1)) = (arm.hub, model.dofs.theta[0]) {
+        lumped(&vec![(t1, 1.0)], inertia_kg_m2);
+    }
+    for (k, joint) in arm.joints.iter().enumerate() {
+        lumped(&kin.tip_position[k], joint.mass_kg);
+        lumped(&kin.base_angle[k + 1], joint.inertia_kg_m2);
+    }
+    let last = arm.links.len() - 1;
+    lumped(&kin.tip_position[last], arm.payload.mass_kg);
+    lumped(&kin.tip_slope[last], arm.payload.inertia_kg_m2);
+    for a in 0..p {
+        for b in 0..a {
+            kr[(a, b)] = kr[(b, a)];
+            mr[(a, b)] = mr[(b, a)];
+        }
+    }
+    (kr, mr)
+}

@@ -198,7 +198,8 @@ fn modal_newmark_equals_physical_newmark() {
     let basis = ModalBasis::dense(&model).unwrap();
     let sim = p.simulation;
     let r = simulate(&model, &basis, &p.torques, &sim, &mut |_, _| {});
-    let (m, k) = (&model.mass, &model.stiffness);
+    let (md, kd) = (model.mass.to_dense(), model.stiffness.to_dense());
+    let (m, k) = (&md, &kd);
     let c = m * sim.rayleigh.alpha + k * sim.rayleigh.beta;
     let (dt, b, g) = (sim.time_step_s, sim.newmark.beta, sim.newmark.gamma);
     let lu = (m + &c * (g * dt) + k * (b * dt * dt)).lu();
@@ -289,7 +290,7 @@ fn very_stiff_links_follow_the_rigid_body_solution() {
     p.arm.links.iter_mut().for_each(|l| l.youngs_modulus_pa *= 1e6);
     let (model, _, r) = run(&p, 1e-4);
     let idx: Vec<usize> = model.dofs.theta.iter().map(|t| t.unwrap()).collect();
-    let m_rr = DMatrix::from_fn(2, 2, |i, j| model.mass[(idx[i], idx[j])]);
+    let m_rr = DMatrix::from_fn(2, 2, |i, j| model.mass.get(idx[i], idx[j]));
     let inv = m_rr.try_inverse().unwrap();
     let tau = DVector::from_vec(vec![0.2, 0.04]);
     let big = TAU / 2.0;
@@ -358,7 +359,7 @@ fn zero_impulse_profiles_leave_no_rigid_momentum() {
         for _ in 0..sim.steps() {
             nm.advance();
             let (_, v) = nm.physical_state();
-            let mom = &model.mass * DVector::from_vec(v);
+            let mom = model.mass.mul(&v);
             for k in 0..2 {
                 let pk = mom[model.dofs.theta[k].unwrap()];
                 peak[k] = peak[k].max(pk.abs());

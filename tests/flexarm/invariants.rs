@@ -31,14 +31,32 @@ fn relative_asymmetry(a: &nalgebra::DMatrix<f64>) -> f64 {
     (a - a.transpose()).amax() / a.amax()
 }
 
+/// The assembled matrices against the energies evaluated field by field
+/// (two independent computations): qᵀMq = 2T(q) and qᵀKq = 2V(q) for
+/// arbitrary q, to roundoff (1e-12 relative for these smooth-ish q); the
+/// dense copies are symmetric and M is positive definite.
 #[test]
-fn mass_and_stiffness_are_symmetric_and_mass_is_positive_definite() {
+fn assembled_matrices_are_the_energies_and_mass_is_positive_definite() {
     for hub in [Hub::Free { inertia_kg_m2: 0.01 }, Hub::Clamped] {
         let m = Model::new(arm(hub));
-        // Assembly adds the same products in either order: exact symmetry.
-        assert!(relative_asymmetry(&m.mass) < 1e-15);
-        assert!(relative_asymmetry(&m.stiffness) < 1e-15);
-        assert!(m.mass.clone().cholesky().is_some(), "M not positive definite");
+        for seed in 0..5 {
+            let q: Vec<f64> = (0..m.len())
+                .map(|i| ((i * 7 + seed * 13) as f64 * 0.61).sin())
+                .collect();
+            let v = DVector::from_column_slice(&q);
+            let qmq = v.dot(&DVector::from_vec(m.mass.mul(&q)));
+            let qkq = v.dot(&DVector::from_vec(m.stiffness.mul(&q)));
+            let (t, u) = (
+                2.0 * flexarm::model::kinetic_energy(&m, &q),
+                2.0 * flexarm::model::strain_energy(&m, &q),
+            );
+            assert!((qmq - t).abs() < 1e-12 * t, "{hub:?}: qMq {qmq} vs 2T {t}");
+            assert!((qkq - u).abs() < 1e-12 * u, "{hub:?}: qKq {qkq} vs 2V {u}");
+        }
+        let (md, kd) = (m.mass.to_dense(), m.stiffness.to_dense());
+        assert!(relative_asymmetry(&md) < 1e-15 && relative_asymmetry(&kd) < 1e-15);
+        assert!(md.cholesky().is_some(), "M not positive definite");
+        assert!(m.mass.cholesky().is_some(), "profile Cholesky of M");
     }
 }
 
@@ -51,7 +69,7 @@ const ZERO_EIGENVALUE: f64 = 1e-12;
 fn stiffness_has_exactly_one_zero_eigenvalue_per_free_joint_angle() {
     for (hub, zeros) in [(Hub::Free { inertia_kg_m2: 0.01 }, 2), (Hub::Clamped, 1)] {
         let m = Model::new(arm(hub));
-        let eig = m.stiffness.clone().symmetric_eigen();
+        let eig = m.stiffness.to_dense().symmetric_eigen();
         let max = eig.eigenvalues.amax();
         let count = eig
             .eigenvalues
@@ -77,13 +95,14 @@ const RESIDUAL_TOL: f64 = 1e-10;
 fn modes_are_mass_orthonormal_and_satisfy_the_eigen_equation() {
     let m = Model::new(arm(Hub::Free { inertia_kg_m2: 0.01 }));
     let b = ModalBasis::dense(&m).unwrap();
-    let gram = b.vectors.transpose() * &m.mass * &b.vectors;
+    let (md, kd) = (m.mass.to_dense(), m.stiffness.to_dense());
+    let gram = b.vectors.transpose() * &md * &b.vectors;
     let identity = nalgebra::DMatrix::<f64>::identity(m.len(), m.len());
     assert!((gram - identity).amax() < ORTHONORMALITY_TOL);
-    let k_norm = m.stiffness.norm();
+    let k_norm = kd.norm();
     for i in 0..m.len() {
         let phi: DVector<f64> = b.vectors.column(i).into();
-        let r = &m.stiffness * &phi - b.eigenvalues[i] * (&m.mass * &phi);
+        let r = &kd * &phi - b.eigenvalues[i] * (&md * &phi);
         assert!(
             r.norm() / (k_norm * phi.norm()) < RESIDUAL_TOL,
             "mode {i}: {}",
@@ -129,7 +148,7 @@ fn rigid_body_kinetic_energy_equals_hand_computed_value() {
         + 0.5 * 0.15 * (a * l1 + c * l2).powi(2)
         + 0.5 * 5e-5 * c * c;
     let v = DVector::from_column_slice(&qd);
-    let from_m = 0.5 * v.dot(&(&model.mass * &v));
+    let from_m = 0.5 * v.dot(&DVector::from_vec(model.mass.mul(&qd)));
     assert!((from_m - hand).abs() < 1e-13 * hand, "{from_m} vs {hand}");
     let from_field = flexarm::model::kinetic_energy(&model, &qd);
     assert!((from_field - hand).abs() < 1e-13 * hand, "{from_field} vs {hand}");

@@ -1,0 +1,276 @@
+//! Symmetric matrices in profile (skyline) storage under a fill-free
+//! ordering, and their Cholesky factors.
+//!
+//! The arm's matrices are banded within each link (a Hermite node couples to
+//! its neighbours only), except for a few "border" coordinates — the joint
+//! angles and the tip coordinates of every link but the last — that enter
+//! the kinematics of every later link through M. Ordered last, the border
+//! rows are full and the rest keep a half-bandwidth of 3, so the profile
+//! holds O(n · border) entries and a Cholesky factor in the same profile
+//! has no fill (George & Liu, *Computer Solution of Large Sparse Positive
+//! Definite Systems*, §4). All indices in this API are the caller's; the
+//! permutation is internal.
+
+use nalgebra::DMatrix;
+
+/// A symmetric matrix: the lower triangle of each (permuted) row i from
+/// column `first[i]` to the diagonal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileMatrix {
+    /// Storage position of each caller index.
+    position: Vec<usize>,
+    /// Caller index of each storage position.
+    index: Vec<usize>,
+    first: Vec<usize>,
+    start: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl ProfileMatrix {
+    /// A zero matrix whose profile holds every pair of `groups` (each a set
+    /// of caller indices that couple), stored in `order` (storage position →
+    /// caller index).
+    pub fn new(order: Vec<usize>, groups: &[Vec<usize>]) -> Self {
+        let n = order.len();
+        let mut position = vec![0; n];
+        for (p, &i) in order.iter().enumerate() {
+            position[i] = p;
+        }
+        let mut first: Vec<usize> = (0..n).collect();
+        for g in groups {
+            let lo = g.iter().map(|&i| position[i]).min().unwrap_or(0);
+            for &i in g {
+                let p = position[i];
+                first[p] = first[p].min(lo);
+            }
+        }
+        let mut start = Vec::with_capacity(n + 1);
+        let mut total = 0;
+        for (p, &f) in first.iter().enumerate() {
+            start.push(total);
+            total += p - f + 1;
+        }
+        start.push(total);
+        Self {
+            position,
+            index: order,
+            first,
+            start,
+            values: vec![0.0; total],
+        }
+    }
+
+    /// A zero matrix with the same profile.
+    pub fn zeros_like(&self) -> Self {
+        Self {
+            values: vec![0.0; self.values.len()],
+            ..self.clone()
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.first.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.first.is_empty()
+    }
+
+    /// Stored entries (the memory the profile takes).
+    pub fn stored(&self) -> usize {
+        self.values.len()
+    }
+
+    fn slot(&self, i: usize, j: usize) -> Option<usize> {
+        let (pi, pj) = (self.position[i], self.position[j]);
+        let (r, c) = if pi >= pj { (pi, pj) } else { (pj, pi) };
+        (c >= self.first[r]).then(|| self.start[r] + c - self.first[r])
+    }
+
+    /// The diagonal, in caller order.
+    pub fn to_diagonal(&self) -> Vec<f64> {
+        (0..self.len()).map(|i| self.get(i, i)).collect()
+    }
+
+    /// A(i, j) (zero outside the profile).
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.slot(i, j).map_or(0.0, |s| self.values[s])
+    }
+
+    /// A(i, j) += v and, by symmetry, A(j, i) += v; (i, j) must be in the profile.
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let s = self.slot(i, j).expect("entry inside the profile");
+        self.values[s] += v;
+    }
+
+    /// a · self + b · other, for matrices of the same profile.
+    pub fn combine(&self, a: f64, other: &Self, b: f64) -> Self {
+        debug_assert_eq!(self.first, other.first);
+        let values = self
+            .values
+            .iter()
+            .zip(&other.values)
+            .map(|(x, y)| a * x + b * y)
+            .collect();
+        Self {
+            values,
+            ..self.clone()
+        }
+    }
+
+    /// y = A x.
+    pub fn mul(&self, x: &[f64]) -> Vec<f64> {
+        let n = self.len();
+        let xp: Vec<f64> = self.index.iter().map(|&i| x[i]).collect();
+        let mut yp = vec![0.0; n];
+        for r in 0..n {
+            let row = &self.values[self.start[r]..self.start[r + 1]];
+            let f = self.first[r];
+            let (diag, off) = row.split_last().expect("a row holds its diagonal");
+            let mut acc = diag * xp[r];
+            for (k, &a) in off.iter().enumerate() {
+                acc += a * xp[f + k];
+                yp[f + k] += a * xp[r];
+            }
+            yp[r] += acc;
+        }
+        let mut y = vec![0.0; n];
+        for (p, &i) in self.index.iter().enumerate() {
+            y[i] = yp[p];
+        }
+        y
+    }
+
+    /// The full matrix in caller order.
+    pub fn to_dense(&self) -> DMatrix<f64> {
+        let n = self.len();
+        let mut a = DMatrix::zeros(n, n);
+        for r in 0..n {
+            for c in self.first[r]..=r {
+                let v = self.values[self.start[r] + c - self.first[r]];
+                let (i, j) = (self.index[r], self.index[c]);
+                a[(i, j)] = v;
+                a[(j, i)] = v;
+            }
+        }
+        a
+    }
+
+    /// Cholesky factor of D A D with D = diag(A)^{-1/2} (equilibrated, so
+    /// that w and w' of every size of element have unit diagonals). `None`
+    /// when A is not positive definite.
+    pub fn cholesky(&self) -> Option<ProfileCholesky> {
+        let n = self.len();
+        let diag: Vec<f64> = (0..n).map(|r| self.values[self.start[r + 1] - 1]).collect();
+        if diag.iter().any(|&d| d.is_nan() || d <= 0.0) {
+            return None;
+        }
+        let scale: Vec<f64> = diag.iter().map(|d| 1.0 / d.sqrt()).collect();
+        let mut l = self.values.clone();
+        for r in 0..n {
+            let fr = self.first[r];
+            for c in fr..=r {
+                let fc = self.first[c];
+                let lo = fr.max(fc);
+                let (sr, sc) = (self.start[r], self.start[c]);
+                let mut sum = l[sr + c - fr] * scale[r] * scale[c];
+                for k in lo..c {
+                    sum -= l[sr + k - fr] * l[sc + k - fc];
+                }
+                if c == r {
+                    if sum.is_nan() || sum <= 0.0 {
+                        return None;
+                    }
+                    l[sr + c - fr] = sum.sqrt();
+                } else {
+                    l[sr + c - fr] = sum / l[sc + c - fc];
+                }
+            }
+        }
+        Some(ProfileCholesky {
+            pattern: Self {
+                values: l,
+                ..self.clone()
+            },
+            scale,
+        })
+    }
+}
+
+/// L Lᵀ = D A D in the profile of A.
+#[derive(Debug, Clone)]
+pub struct ProfileCholesky {
+    pattern: ProfileMatrix,
+    scale: Vec<f64>,
+}
+
+impl ProfileCholesky {
+    /// x = A⁻¹ b.
+    pub fn solve(&self, b: &[f64]) -> Vec<f64> {
+        let p = &self.pattern;
+        let n = p.len();
+        let mut x: Vec<f64> = (0..n).map(|r| b[p.index[r]] * self.scale[r]).collect();
+        for r in 0..n {
+            let row = &p.values[p.start[r]..p.start[r + 1]];
+            let f = p.first[r];
+            let (diag, off) = row.split_last().expect("a row holds its diagonal");
+            let s: f64 = off.iter().enumerate().map(|(k, a)| a * x[f + k]).sum();
+            x[r] = (x[r] - s) / diag;
+        }
+        for r in (0..n).rev() {
+            let row = &p.values[p.start[r]..p.start[r + 1]];
+            let f = p.first[r];
+            let (diag, off) = row.split_last().expect("a row holds its diagonal");
+            x[r] /= diag;
+            let xr = x[r];
+            for (k, a) in off.iter().enumerate() {
+                x[f + k] -= a * xr;
+            }
+        }
+        let mut out = vec![0.0; n];
+        for (r, &i) in p.index.iter().enumerate() {
+            out[i] = x[r] * self.scale[r];
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An arrow matrix (band + full last row) in a scrambled caller order:
+    /// product, dense copy and solve agree with nalgebra to roundoff.
+    #[test]
+    fn profile_matrix_multiplies_and_solves_like_its_dense_copy() {
+        let n = 9;
+        let order: Vec<usize> = vec![3, 0, 7, 1, 5, 8, 2, 6, 4];
+        let mut groups: Vec<Vec<usize>> = (0..n - 2).map(|p| vec![order[p], order[p + 1]]).collect();
+        groups.push(order.clone());
+        let mut a = ProfileMatrix::new(order.clone(), &groups);
+        for p in 0..n - 1 {
+            a.add(order[p], order[p], 4.0 + p as f64);
+            if p + 2 < n {
+                a.add(order[p], order[p + 1], -1.0);
+            }
+            a.add(order[p], order[n - 1], 0.3 * (p as f64 + 1.0));
+        }
+        a.add(order[n - 1], order[n - 1], 50.0);
+        let d = a.to_dense();
+        assert!((&d - d.transpose()).amax() < 1e-15);
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let y = a.mul(&x);
+        let yd = &d * nalgebra::DVector::from_column_slice(&x);
+        for i in 0..n {
+            assert!((y[i] - yd[i]).abs() < 1e-13);
+        }
+        let sol = a.cholesky().unwrap().solve(&y);
+        for i in 0..n {
+            assert!((sol[i] - x[i]).abs() < 1e-13, "{i}: {} vs {}", sol[i], x[i]);
+        }
+        assert!(
+            a.combine(1.0, &a, -2.0).cholesky().is_none(),
+            "−A is not positive definite"
+        );
+    }
+}
