@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use super::newmark::Response;
+use super::response::Response;
 use super::spectrum::dominant_frequency_hz;
 
 /// Residual vibration of one tip over t > end of excitation.

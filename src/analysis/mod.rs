@@ -4,13 +4,17 @@
 mod metrics;
 mod modal;
 mod newmark;
+mod newmark_direct;
+mod response;
 mod settings;
 mod spectrum;
 mod torque;
 
 pub use metrics::{Residual, ResponseMetrics};
-pub use modal::{ModalBasis, ModalError};
-pub use newmark::{ModalNewmark, PROGRESS_EVERY, Response, simulate};
+pub use modal::{DENSE_MAX_DOFS, ModalBasis, ModalError};
+pub use newmark::ModalNewmark;
+pub use newmark_direct::DirectNewmark;
+pub use response::{PROGRESS_EVERY, Response, Stepper, simulate};
 pub use settings::{Newmark, Rayleigh, Simulation};
 pub use spectrum::dominant_frequency_hz;
 pub use torque::TorqueProfile;

@@ -48,9 +48,11 @@ const EIGEN_SWEEPS_PER_DOF: usize = 60;
 pub const DENSE_MAX_DOFS: usize = 500;
 /// Subspace iterations allowed; convergence takes 5–20.
 const SUBSPACE_MAX_ITERATIONS: usize = 300;
-/// Relative change of the wanted Ritz values at which to stop: their
-/// roundoff floor is ~1e-15 (square-root form).
-const SUBSPACE_TOLERANCE: f64 = 1e-13;
+/// Relative change of the wanted Ritz values at which to stop. Their
+/// roundoff floor, from the solves with a factor whose condition grows as
+/// h⁻⁴, is ~1e-12 at 1000 elements per link (measured); 1e-11 in λ is
+/// 5e-12 in ω.
+const SUBSPACE_TOLERANCE: f64 = 1e-11;
 
 impl ModalBasis {
     /// All eigenpairs for small models, the lowest `count` elastic ones (and
@@ -141,7 +143,7 @@ impl ModalBasis {
                 .map(|(a, b)| ((a - b) / a).abs())
                 .fold(0.0, f64::max);
             previous = values[..q].to_vec();
-            if iteration == 1 {
+            if values[0] < 0.5 * shift || iteration == 1 {
                 // Shift to the fundamental: positive definite, well conditioned,
                 // and ratios (λ_i + |σ|)/(λ_{p+1} + |σ|) small.
                 shift = values[0];
@@ -193,7 +195,7 @@ impl ModalBasis {
 /// The first shift, relative to the largest diagonal ratio K_ii/M_ii (an
 /// estimate of the top of the spectrum): small enough to converge on the
 /// lowest modes in one step, large enough for a well-conditioned factor.
-const SHIFT_START: f64 = 1e-8;
+const SHIFT_START: f64 = 1e-10;
 
 /// Cholesky factor of K + s M (s > 0, i.e. σ = −s).
 fn shifted_factor(model: &Model, s: f64) -> Result<ProfileCholesky, ModalError> {

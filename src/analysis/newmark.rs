@@ -18,29 +18,10 @@
 //!
 //! The initial acceleration is consistent: η̈₀ = f(0) − c η̇₀ − λ η₀.
 
-use nalgebra::DMatrix;
-
 use super::modal::ModalBasis;
 use super::settings::Simulation;
 use super::torque::TorqueProfile;
-use crate::model::{Model, SparseRow};
-
-/// Steps between two calls of the progress callback.
-pub const PROGRESS_EVERY: usize = 1000;
-
-/// Time histories of the outputs of interest (SPEC §1, §5 `response.csv`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Response {
-    pub time_s: Vec<f64>,
-    /// θ_k(t), one history per actuator.
-    pub theta_rad: Vec<Vec<f64>>,
-    /// w_k(L_k, t) in link k's moving frame, one history per link.
-    pub tip_m: Vec<Vec<f64>>,
-    /// Absolute lateral position of the arm's tip, Y_N(t).
-    pub y_tip_m: Vec<f64>,
-    /// End of the excitation window: the latest T_e of all actuators.
-    pub excitation_end_s: f64,
-}
+use crate::model::Model;
 
 /// A Newmark integrator in modal coordinates, stepping one Δt at a time.
 #[derive(Debug, Clone)]
@@ -161,77 +142,16 @@ impl<'a> ModalNewmark<'a> {
     }
 }
 
-/// The outputs as rows over modal coordinates: O = R Φ for each output row R.
-fn output_rows(model: &Model, basis: &ModalBasis) -> DMatrix<f64> {
-    let mut rows: Vec<SparseRow> = Vec::new();
-    for theta in &model.dofs.theta {
-        rows.push(theta.map(|i| vec![(i, 1.0)]).unwrap_or_default());
+impl super::response::Stepper for ModalNewmark<'_> {
+    fn advance(&mut self) {
+        ModalNewmark::advance(self);
     }
-    for k in 0..model.arm.links.len() {
-        rows.push(vec![(model.dofs.tip_deflection(k), 1.0)]);
-    }
-    rows.push(
-        model
-            .kinematics
-            .tip_position
-            .last()
-            .expect("an arm has links")
-            .clone(),
-    );
-    let n = basis.eigenvalues.len();
-    let mut out = DMatrix::zeros(rows.len(), n);
-    for (r, row) in rows.iter().enumerate() {
-        for &(i, c) in row {
-            for j in 0..n {
-                out[(r, j)] += c * basis.vectors[(i, j)];
-            }
-        }
-    }
-    out
-}
 
-/// Integrates from rest over the simulation window and records the outputs
-/// at every step. `progress(done, total)` is called every [`PROGRESS_EVERY`] steps.
-pub fn simulate(
-    model: &Model,
-    basis: &ModalBasis,
-    torques: &[TorqueProfile],
-    sim: &Simulation,
-    progress: &mut dyn FnMut(usize, usize),
-) -> Response {
-    let n = model.len();
-    let zero = vec![0.0; n];
-    let mut integrator = ModalNewmark::new(model, basis, torques, sim, &zero, &zero);
-    let outputs = output_rows(model, basis);
-    let links = model.arm.links.len();
-    let steps = sim.steps();
-    let mut response = Response {
-        time_s: Vec::with_capacity(steps + 1),
-        theta_rad: vec![Vec::with_capacity(steps + 1); links],
-        tip_m: vec![Vec::with_capacity(steps + 1); links],
-        y_tip_m: Vec::with_capacity(steps + 1),
-        excitation_end_s: torques.iter().map(TorqueProfile::end_s).fold(0.0, f64::max),
-    };
-    // Row-major copy: each output is one contiguous dot product per step.
-    let n_modes = outputs.ncols();
-    let outputs: Vec<f64> = outputs.transpose().iter().copied().collect();
-    let mut values = vec![0.0; outputs.len() / n_modes.max(1)];
-    for step in 0..=steps {
-        if step > 0 {
-            integrator.advance();
-        }
-        for (v, row) in values.iter_mut().zip(outputs.chunks_exact(n_modes)) {
-            *v = row.iter().zip(&integrator.eta).map(|(o, e)| o * e).sum();
-        }
-        response.time_s.push(integrator.time_s());
-        for k in 0..links {
-            response.theta_rad[k].push(values[k]);
-            response.tip_m[k].push(values[links + k]);
-        }
-        response.y_tip_m.push(values[2 * links]);
-        if step % PROGRESS_EVERY == 0 {
-            progress(step, steps);
-        }
+    fn time_s(&self) -> f64 {
+        ModalNewmark::time_s(self)
     }
-    response
+
+    fn state(&self) -> &[f64] {
+        &self.eta
+    }
 }

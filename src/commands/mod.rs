@@ -81,7 +81,7 @@ pub(crate) fn analyze(command: &str, problem: Problem) -> Result<Analyzed, Comma
     let t0 = Instant::now();
     let model = Model::new(problem.arm.clone());
     let t1 = Instant::now();
-    let basis = ModalBasis::dense(&model)?;
+    let basis = ModalBasis::solve(&model, problem.mode_count)?;
     let t2 = Instant::now();
     let mut summary = Summary::new(command, &problem.name, &problem.arm, &basis, problem.mode_count);
     summary

@@ -37,7 +37,7 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
         sweep: None,
         ..problem.clone()
     };
-    let (model, basis) = modes_of(&optimized.arm)?;
+    let (model, basis) = modes_of(&optimized.arm, problem.mode_count)?;
     let initial = respond(&problem, &problem.arm, opts, "simulate initial")?;
     let final_ = respond(&problem, &optimized.arm, opts, "simulate optimized")?;
     let t2 = Instant::now();
@@ -100,15 +100,15 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
     })
 }
 
-fn modes_of(arm: &Arm) -> Result<(Model, ModalBasis), CommandError> {
+fn modes_of(arm: &Arm, count: usize) -> Result<(Model, ModalBasis), CommandError> {
     let model = Model::new(arm.clone());
-    let basis = ModalBasis::dense(&model)?;
+    let basis = ModalBasis::solve(&model, count)?;
     Ok((model, basis))
 }
 
 /// The problem's torques and simulation applied to `arm`.
 fn respond(problem: &Problem, arm: &Arm, opts: &Options, what: &str) -> Result<Response, CommandError> {
-    let (model, basis) = modes_of(arm)?;
+    let (model, basis) = modes_of(arm, problem.mode_count)?;
     let sim = problem.simulation;
     let progress = bar(sim.steps() as u64, opts.quiet || opts.json, what);
     let r = simulate(&model, &basis, &problem.torques, &sim, &mut |done, _| {

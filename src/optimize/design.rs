@@ -167,7 +167,7 @@ impl Design {
     /// Eigenvalues, masses and their gradients at `x`.
     pub fn evaluate(&self, x: &[f64]) -> Result<Evaluation, ModalError> {
         let model = Model::new(self.arm(x));
-        let basis = ModalBasis::dense(&model)?;
+        let basis = ModalBasis::solve(&model, self.settings.modes_in_bound)?;
         let m = self.settings.modes_in_bound;
         let mut eigenvalues = Vec::with_capacity(m);
         let mut eigenvalue_gradients = Vec::with_capacity(m);

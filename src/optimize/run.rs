@@ -51,7 +51,7 @@ impl OptimizationOutcome {
 
 /// The fundamental frequency (Hz) of an arm.
 pub fn fundamental_hz(arm: &Arm) -> Result<f64, ModalError> {
-    Ok(ModalBasis::dense(&Model::new(arm.clone()))?.frequencies_hz()[0])
+    Ok(ModalBasis::solve(&Model::new(arm.clone()), 1)?.frequencies_hz()[0])
 }
 
 /// Maximizes the fundamental frequency of `arm` under `settings`.

@@ -9,4 +9,5 @@ mod invariants;
 mod modes;
 mod optimize;
 mod problem_files;
+mod scale;
 mod sweeps;

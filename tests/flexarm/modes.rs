@@ -27,7 +27,7 @@ fn beam_omega(beta_l: f64, link: &Link) -> f64 {
     beta_l * beta_l / link.length_m.powi(2) * (ei / m).sqrt()
 }
 
-fn omegas(arm: &Arm) -> Vec<f64> {
+pub fn omegas(arm: &Arm) -> Vec<f64> {
     ModalBasis::dense(&Model::new(arm.clone())).unwrap().omega_rad_s()
 }
 
@@ -69,7 +69,7 @@ fn pinned_free_link_matches_tan_equals_tanh_roots() {
 
 /// Two-link arms different in every respect the model has: hub inertia,
 /// joint mass and rotor, payload mass and inertia, lengths, diameters.
-fn two_link_configurations(elements: usize) -> Vec<Arm> {
+pub fn two_link_configurations(elements: usize) -> Vec<Arm> {
     let link = |l: f64, d: f64| Link::uniform(l, elements, E, RHO, d);
     let body = |m: f64, j: f64| LumpedBody {
         mass_kg: m,

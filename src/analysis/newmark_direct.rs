@@ -1,0 +1,116 @@
+//! Newmark integration in physical coordinates with one profile Cholesky
+//! factor of the effective matrix, for models too large for a full modal
+//! basis. The same scheme as [`super::ModalNewmark`] (Newmark 1959; Hughes
+//! §9.1), step by step:
+//!
+//! ```text
+//! predictor  q̃ = q + Δt q̇ + Δt²(½ − β) q̈,   ṽ = q̇ + Δt (1 − γ) q̈
+//! solve      (M + γΔt C + βΔt² K) q̈' = F(t + Δt) − C ṽ − K q̃
+//! corrector  q' = q̃ + βΔt² q̈',              q̇' = ṽ + γΔt q̈'
+//! ```
+//!
+//! With C = αM + β_R K the effective matrix is (1 + γΔtα) M + (γΔtβ_R +
+//! βΔt²) K: one factorization per run in the profile of M, and a step costs
+//! two profile products and one solve, O(DOFs · border).
+
+use super::response::Stepper;
+use super::settings::Simulation;
+use super::torque::TorqueProfile;
+use crate::model::{Model, ProfileCholesky};
+
+/// A Newmark integrator on M, K and Rayleigh C directly.
+#[derive(Debug, Clone)]
+pub struct DirectNewmark<'a> {
+    model: &'a Model,
+    torques: &'a [TorqueProfile],
+    factor: ProfileCholesky,
+    alpha: f64,
+    beta_rayleigh: f64,
+    dt: f64,
+    beta: f64,
+    gamma: f64,
+    step: usize,
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    pub a: Vec<f64>,
+}
+
+impl<'a> DirectNewmark<'a> {
+    /// Starts at q(0) = q0, q̇(0) = v0; `None` when M or the effective
+    /// matrix is not positive definite.
+    pub fn new(
+        model: &'a Model,
+        torques: &'a [TorqueProfile],
+        sim: &Simulation,
+        q0: &[f64],
+        v0: &[f64],
+    ) -> Option<Self> {
+        let (dt, beta, gamma) = (sim.time_step_s, sim.newmark.beta, sim.newmark.gamma);
+        let (alpha, beta_rayleigh) = (sim.rayleigh.alpha, sim.rayleigh.beta);
+        let effective = model.mass.combine(
+            1.0 + gamma * dt * alpha,
+            &model.stiffness,
+            gamma * dt * beta_rayleigh + beta * dt * dt,
+        );
+        let factor = effective.cholesky()?;
+        let mut s = Self {
+            model,
+            torques,
+            factor,
+            alpha,
+            beta_rayleigh,
+            dt,
+            beta,
+            gamma,
+            step: 0,
+            q: q0.to_vec(),
+            v: v0.to_vec(),
+            a: vec![0.0; q0.len()],
+        };
+        // Consistent start: M q̈₀ = F(0) − C q̇₀ − K q₀.
+        let rhs = s.residual_force(0.0, &s.q, &s.v);
+        s.a = model.mass.cholesky()?.solve(&rhs);
+        Some(s)
+    }
+
+    /// F(t) − C v − K q = F − M(α v) − K(β_R v + q).
+    fn residual_force(&self, t: f64, q: &[f64], v: &[f64]) -> Vec<f64> {
+        let av: Vec<f64> = v.iter().map(|x| self.alpha * x).collect();
+        let kq: Vec<f64> = v.iter().zip(q).map(|(x, y)| self.beta_rayleigh * x + y).collect();
+        let (m, k) = (self.model.mass.mul(&av), self.model.stiffness.mul(&kq));
+        let mut f: Vec<f64> = m.iter().zip(&k).map(|(a, b)| -a - b).collect();
+        for (theta, profile) in self.model.dofs.theta.iter().zip(self.torques) {
+            if let Some(i) = theta {
+                f[*i] += profile.torque_nm(t);
+            }
+        }
+        f
+    }
+}
+
+impl Stepper for DirectNewmark<'_> {
+    fn advance(&mut self) {
+        self.step += 1;
+        let (dt, b, g) = (self.dt, self.beta, self.gamma);
+        let qp: Vec<f64> = (0..self.q.len())
+            .map(|i| self.q[i] + dt * self.v[i] + dt * dt * (0.5 - b) * self.a[i])
+            .collect();
+        let vp: Vec<f64> = (0..self.q.len())
+            .map(|i| self.v[i] + dt * (1.0 - g) * self.a[i])
+            .collect();
+        let rhs = self.residual_force(self.time_s(), &qp, &vp);
+        self.a = self.factor.solve(&rhs);
+        for i in 0..self.q.len() {
+            self.q[i] = qp[i] + b * dt * dt * self.a[i];
+            self.v[i] = vp[i] + g * dt * self.a[i];
+        }
+    }
+
+    fn time_s(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    fn state(&self) -> &[f64] {
+        &self.q
+    }
+}

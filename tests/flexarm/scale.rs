@@ -1,0 +1,150 @@
+//! Accuracy and agreement at scale: the sparse path (profile Cholesky +
+//! subspace iteration) on fine meshes, against the exact solution, the
+//! dense path, and between the two Newmark integrators.
+
+use flexarm::analysis::{ModalBasis, Simulation, TorqueProfile, simulate};
+use flexarm::model::Model;
+use flexarm::optimize::{Design, MassTarget, OptimizationSettings, Parametrization};
+
+use crate::exact;
+use crate::modes::two_link_configurations;
+
+/// 1000 elements per link (4002 DOFs for two links): the discretization
+/// error of the sixth mode is ~1e-15, so what the comparison sees is the
+/// solver's roundoff. Measured: ~1e-12, one configuration 1.2e-9 (the
+/// heavy-payload arm); dense eigh loses 1e-6 here.
+const FINE_MESH_TOL: f64 = 1e-8;
+
+#[test]
+fn lowest_six_frequencies_at_1000_elements_per_link_match_the_exact_solution() {
+    for (c, arm) in two_link_configurations(1000).iter().enumerate() {
+        let model = Model::new(arm.clone());
+        assert!(
+            model.len() > flexarm::analysis::DENSE_MAX_DOFS,
+            "the sparse path is taken"
+        );
+        let fe = ModalBasis::solve(&model, 6).unwrap().omega_rad_s();
+        let exact = exact::natural_omegas(arm, 6, 0.05 * fe[0]);
+        for i in 0..6 {
+            let rel = (fe[i] - exact[i]).abs() / exact[i];
+            assert!(rel < FINE_MESH_TOL, "config {c} mode {}: {rel:e}", i + 1);
+        }
+    }
+}
+
+/// Where both are accurate (50 elements per link, ~200 DOFs) the dense
+/// and the sparse path give the same frequencies (roundoff 1e-10) and the
+/// same M-normalized shapes up to sign (1e-6 of the largest entry).
+#[test]
+fn dense_and_sparse_paths_agree() {
+    for (c, arm) in two_link_configurations(50).iter().enumerate() {
+        let model = Model::new(arm.clone());
+        let dense = ModalBasis::dense(&model).unwrap();
+        let sparse = ModalBasis::lowest(&model, 6).unwrap();
+        assert_eq!(dense.rigid, sparse.rigid);
+        let (wd, ws) = (dense.omega_rad_s(), sparse.omega_rad_s());
+        for i in 0..6 {
+            assert!(
+                (wd[i] - ws[i]).abs() < 1e-10 * wd[i],
+                "config {c} mode {}: {} vs {}",
+                i + 1,
+                wd[i],
+                ws[i]
+            );
+            let (a, b) = (dense.elastic_shape(i), sparse.elastic_shape(i));
+            let sign = a.dot(&b).signum();
+            assert!(
+                (a - b * sign).amax() < 1e-6 * a.amax(),
+                "config {c} shape {}",
+                i + 1
+            );
+        }
+    }
+}
+
+/// The physical-coordinate Newmark (profile factor, taken when the basis
+/// is partial) and the modal one give the same response to roundoff: the
+/// dense eigenvectors behind the modal one carry ~eps·√cond(M⁻¹K) ≈ 1e-9
+/// relative error here (20 elements per link), measured 1.1e-8 of the tip
+/// amplitude after 3000 steps; 1e-7 bounds it.
+#[test]
+fn direct_and_modal_newmark_agree() {
+    let arm = two_link_configurations(20)[1].clone();
+    let model = Model::new(arm);
+    let full = ModalBasis::dense(&model).unwrap();
+    let partial = ModalBasis::lowest(&model, 6).unwrap();
+    assert!(full.is_complete() && !partial.is_complete());
+    let torques = vec![
+        TorqueProfile::Sine {
+            amplitude_nm: 0.3,
+            duration_s: 1.0,
+        },
+        TorqueProfile::BangBang {
+            amplitude_nm: 0.05,
+            duration_s: 0.8,
+        },
+    ];
+    let mut sim = Simulation {
+        end_time_s: 1.5,
+        time_step_s: 5e-4,
+        ..Simulation::default()
+    };
+    sim.rayleigh.alpha = 0.3;
+    sim.rayleigh.beta = 1e-5;
+    let a = simulate(&model, &full, &torques, &sim, &mut |_, _| {});
+    let b = simulate(&model, &partial, &torques, &sim, &mut |_, _| {});
+    let peak = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for k in 0..2 {
+        for (x, y) in [(&a.theta_rad[k], &b.theta_rad[k]), (&a.tip_m[k], &b.tip_m[k])] {
+            let err = x
+                .iter()
+                .zip(y.iter())
+                .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+            assert!(
+                err < 1e-7 * peak(x),
+                "output of link {}: {err:e} of {:e}",
+                k + 1,
+                peak(x)
+            );
+        }
+    }
+}
+
+/// Sensitivities from the sparse path's vectors (300 elements per link)
+/// still match central differences to 1e-5 of the largest entry.
+#[test]
+fn sensitivities_on_a_fine_mesh_match_central_differences() {
+    let arm = two_link_configurations(300)[0].clone();
+    let settings = OptimizationSettings {
+        links: vec![0, 1],
+        parametrization: Parametrization::Bspline(5),
+        diameter_min_m: 0.004,
+        diameter_max_m: 0.02,
+        mass: MassTarget::Initial,
+        modes_in_bound: 3,
+        max_iterations: 1,
+        move_limit: 0.1,
+        tolerance: 1e-6,
+    };
+    let design = Design::new(arm, settings);
+    let x = design.initial_variables();
+    let e = design.evaluate(&x).unwrap();
+    for j in [0, 3, 7] {
+        let h = 1e-6 * x[j];
+        let (mut up, mut down) = (x.clone(), x.clone());
+        up[j] += h;
+        down[j] -= h;
+        let (eu, ed) = (design.evaluate(&up).unwrap(), design.evaluate(&down).unwrap());
+        for i in 0..3 {
+            let fd = (eu.eigenvalues[i] - ed.eigenvalues[i]) / (2.0 * h);
+            let g = &e.eigenvalue_gradients[i];
+            let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(
+                (fd - g[j]).abs() < 1e-5 * scale,
+                "λ{} x{j}: {fd} vs {}",
+                i + 1,
+                g[j]
+            );
+        }
+    }
+}
