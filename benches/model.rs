@@ -36,10 +36,20 @@ fn assembly(c: &mut Criterion) {
 }
 
 fn modes(c: &mut Criterion) {
+    let mut g = c.benchmark_group("modes");
+    g.sample_size(10);
+    // What `flexarm modes` runs: dense up to DENSE_MAX_DOFS, sparse above.
+    for n in [10, 100, 1000] {
+        let model = Model::new(paper_arm(n));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &model, |b, m| {
+            b.iter(|| ModalBasis::solve(m, 6).unwrap())
+        });
+    }
+    g.finish();
+    // Dense is O(n³): at 1000 elements per link (4002 DOFs) it takes minutes
+    // per solve, so the dense bench stops at 200 elements per link.
     let mut g = c.benchmark_group("modes_dense");
     g.sample_size(10);
-    // Dense is O(n³): 1000 elements per link (4002 DOFs) takes minutes per
-    // solve, so the dense bench stops at 200; larger meshes take the banded path.
     for n in [10, 100, 200] {
         let model = Model::new(paper_arm(n));
         g.bench_with_input(BenchmarkId::from_parameter(n), &model, |b, m| {

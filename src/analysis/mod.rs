@@ -11,7 +11,7 @@ mod spectrum;
 mod torque;
 
 pub use metrics::{Residual, ResponseMetrics};
-pub use modal::{DENSE_MAX_DOFS, ModalBasis, ModalError};
+pub use modal::{DENSE_MAX_DOFS, MODAL_NEWMARK_MAX_DOFS, ModalBasis, ModalError};
 pub use newmark::ModalNewmark;
 pub use newmark_direct::DirectNewmark;
 pub use response::{PROGRESS_EVERY, Response, Stepper, simulate};

@@ -44,8 +44,15 @@ pub struct ModalBasis {
 /// Sweeps allowed to the symmetric QR iteration, per unknown. It converges
 /// in a few sweeps per eigenvalue; this bound only stops a runaway.
 const EIGEN_SWEEPS_PER_DOF: usize = 60;
-/// Largest model solved densely: ~0.1 s there, and O(n³) beyond.
-pub const DENSE_MAX_DOFS: usize = 500;
+/// Largest model whose modes are solved densely: the measured crossover
+/// with subspace iteration (0.9 ms dense vs 0.7 ms sparse at 82 DOFs; 38 ms
+/// vs 3.6 ms at 322).
+pub const DENSE_MAX_DOFS: usize = 80;
+/// Largest model given a complete basis for modal Newmark: up to here a
+/// dense solve plus O(n) modal steps beats the sparse solve plus profile
+/// solves per step over a few thousand steps (at 322 DOFs and 40 000 steps:
+/// ~0.12 s against ~0.45 s).
+pub const MODAL_NEWMARK_MAX_DOFS: usize = 500;
 /// Subspace iterations allowed; convergence takes 5–20.
 const SUBSPACE_MAX_ITERATIONS: usize = 300;
 /// Relative change of the wanted Ritz values at which to stop. Their
@@ -59,6 +66,16 @@ impl ModalBasis {
     /// the rigid ones) by subspace iteration for large ones.
     pub fn solve(model: &Model, count: usize) -> Result<Self, ModalError> {
         if model.len() <= DENSE_MAX_DOFS {
+            Self::dense(model)
+        } else {
+            Self::lowest(model, count)
+        }
+    }
+
+    /// The basis a simulation wants: complete (for modal Newmark) up to
+    /// [`MODAL_NEWMARK_MAX_DOFS`], the lowest `count` beyond.
+    pub fn for_dynamics(model: &Model, count: usize) -> Result<Self, ModalError> {
+        if model.len() <= MODAL_NEWMARK_MAX_DOFS {
             Self::dense(model)
         } else {
             Self::lowest(model, count)

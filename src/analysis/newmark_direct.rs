@@ -11,7 +11,8 @@
 //!
 //! With C = αM + β_R K the effective matrix is (1 + γΔtα) M + (γΔtβ_R +
 //! βΔt²) K: one factorization per run in the profile of M, and a step costs
-//! two profile products and one solve, O(DOFs · border).
+//! four profile products and two solves (one refinement step, see
+//! `solve_refined`), O(DOFs · border).
 
 use super::response::Stepper;
 use super::settings::Simulation;
@@ -88,6 +89,30 @@ impl<'a> DirectNewmark<'a> {
     }
 }
 
+impl DirectNewmark<'_> {
+    /// S⁻¹ r with one step of iterative refinement (a += S⁻¹(r − S a)).
+    ///
+    /// Needed on fine meshes: for ωΔt ≫ 1 the average-acceleration
+    /// amplification matrix is nearly defective at −1, so the forward error
+    /// of a plain solve with S (condition ~βΔt²λ_max, 1e8 at 1000 elements
+    /// per link and Δt = 1e-4) moves its eigenvalues off the unit circle
+    /// and the response grows exponentially (the paper arm blew up after
+    /// 2.5 s that way). One refinement step brings the error to roundoff.
+    fn solve_refined(&self, r: &[f64]) -> Vec<f64> {
+        let mut a = self.factor.solve(r);
+        let (m, k) = (self.model.mass.mul(&a), self.model.stiffness.mul(&a));
+        let (cm, ck) = (
+            1.0 + self.gamma * self.dt * self.alpha,
+            self.gamma * self.dt * self.beta_rayleigh + self.beta * self.dt * self.dt,
+        );
+        let residual: Vec<f64> = (0..r.len()).map(|i| r[i] - cm * m[i] - ck * k[i]).collect();
+        for (ai, d) in a.iter_mut().zip(self.factor.solve(&residual)) {
+            *ai += d;
+        }
+        a
+    }
+}
+
 impl Stepper for DirectNewmark<'_> {
     fn advance(&mut self) {
         self.step += 1;
@@ -99,7 +124,7 @@ impl Stepper for DirectNewmark<'_> {
             .map(|i| self.v[i] + dt * (1.0 - g) * self.a[i])
             .collect();
         let rhs = self.residual_force(self.time_s(), &qp, &vp);
-        self.a = self.factor.solve(&rhs);
+        self.a = self.solve_refined(&rhs);
         for i in 0..self.q.len() {
             self.q[i] = qp[i] + b * dt * dt * self.a[i];
             self.v[i] = vp[i] + g * dt * self.a[i];

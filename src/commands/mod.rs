@@ -76,12 +76,17 @@ pub struct Analyzed {
     pub summary: Summary,
 }
 
-/// Assembles and solves `problem` for its modes.
-pub(crate) fn analyze(command: &str, problem: Problem) -> Result<Analyzed, CommandError> {
+/// Assembles and solves `problem` for its modes; with `dynamics`, the basis
+/// a simulation wants ([`ModalBasis::for_dynamics`]).
+pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result<Analyzed, CommandError> {
     let t0 = Instant::now();
     let model = Model::new(problem.arm.clone());
     let t1 = Instant::now();
-    let basis = ModalBasis::solve(&model, problem.mode_count)?;
+    let basis = if dynamics {
+        ModalBasis::for_dynamics(&model, problem.mode_count)?
+    } else {
+        ModalBasis::solve(&model, problem.mode_count)?
+    };
     let t2 = Instant::now();
     let mut summary = Summary::new(command, &problem.name, &problem.arm, &basis, problem.mode_count);
     summary

@@ -7,7 +7,7 @@ use crate::problem::Problem;
 use crate::report::{mode_shape_table, modes_figure, modes_table};
 
 pub fn modes(path: &Path, opts: &Options) -> Result<String, CommandError> {
-    let a = analyze("modes", Problem::load(path)?)?;
+    let a = analyze("modes", Problem::load(path)?, false)?;
     let dir = output_dir(opts, &a.problem.name)?;
     let count = a.problem.mode_count;
     write(&dir, "modes.csv", modes_table(&a.basis, count))?;

@@ -100,9 +100,10 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
     })
 }
 
+/// The model of `arm` and the basis a simulation wants.
 fn modes_of(arm: &Arm, count: usize) -> Result<(Model, ModalBasis), CommandError> {
     let model = Model::new(arm.clone());
-    let basis = ModalBasis::solve(&model, count)?;
+    let basis = ModalBasis::for_dynamics(&model, count)?;
     Ok((model, basis))
 }
 

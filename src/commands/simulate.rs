@@ -21,7 +21,7 @@ pub(crate) fn run(
     problem: Problem,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Run, CommandError> {
-    let mut a = analyze(command, problem)?;
+    let mut a = analyze(command, problem, true)?;
     let sim = a.problem.simulation;
     let t0 = Instant::now();
     let response = integrate(&a.model, &a.basis, &a.problem.torques, &sim, progress);

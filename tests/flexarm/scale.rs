@@ -148,3 +148,55 @@ fn sensitivities_on_a_fine_mesh_match_central_differences() {
         }
     }
 }
+
+/// Regression: the physical-coordinate Newmark blew up on the paper arm at
+/// 1000 elements per link and Δt = 1e-4 after about 2 s (tip 25 m at
+/// 2.5 s): the plain solve's forward error pushed the nearly defective
+/// high-mode amplification off the unit circle. With iterative refinement
+/// the run stays bounded: its angles and its peak tip deflection (2 mm,
+/// quasi-static during the window) match the modal run of a 40-element
+/// model (discretization ~1e-7 in the rigid motion, ~1e-5 in the tips;
+/// 1e-5 and 1e-3 allowed).
+#[test]
+fn issue_direct_newmark_stays_stable_on_a_1000_element_mesh() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_sine.toml");
+    let mut p = flexarm::problem::Problem::load(&path).unwrap();
+    p.simulation.end_time_s = 2.5;
+    let run = |elements: usize| {
+        let mut arm = p.arm.clone();
+        for l in &mut arm.links {
+            *l = flexarm::model::Link::uniform(
+                l.length_m,
+                elements,
+                l.youngs_modulus_pa,
+                l.density_kg_m3,
+                l.diameters_m[0],
+            );
+        }
+        let model = Model::new(arm);
+        let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
+        (
+            basis.is_complete(),
+            simulate(&model, &basis, &p.torques, &p.simulation, &mut |_, _| {}),
+        )
+    };
+    let (complete_fine, fine) = run(1000);
+    let (complete_coarse, coarse) = run(40);
+    assert!(
+        !complete_fine && complete_coarse,
+        "the fine run takes the direct path, the coarse one the modal"
+    );
+    let peak = |r: &flexarm::analysis::Response| r.tip_m.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (pf, pc) = (peak(&fine), peak(&coarse));
+    assert!(
+        (pf - pc).abs() < 1e-3 * pc,
+        "peak tip deflection {pf:e} m vs {pc:e} m of the coarse model"
+    );
+    for k in 0..2 {
+        let (a, b) = (
+            fine.theta_rad[k].last().unwrap(),
+            coarse.theta_rad[k].last().unwrap(),
+        );
+        assert!((a - b).abs() < 1e-5 * b.abs(), "θ{}: {a} vs {b}", k + 1);
+    }
+}

@@ -1,0 +1,103 @@
+//! How cost grows with the mesh (the paper arm, 10…2000 elements per
+//! link): modes, a fixed number of Newmark steps, and one optimization
+//! iteration (evaluation with sensitivities, then the subproblem).
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use flexarm::analysis::{ModalBasis, Simulation, TorqueProfile, simulate};
+use flexarm::model::{Arm, Hub, Link, LumpedBody, Model};
+use flexarm::optimize::{Design, MassTarget, OptimizationSettings, Parametrization, solve_subproblem};
+
+const SIZES: [usize; 5] = [10, 100, 500, 1000, 2000];
+/// Newmark steps per simulate sample: the cost per step is what grows.
+const STEPS: usize = 400;
+
+fn paper_arm(n: usize) -> Arm {
+    let link = Link::uniform(1.0, n, 69e9, 2766.7, 0.01);
+    let m = 2.0 * link.mass_kg();
+    Arm {
+        links: vec![link.clone(), link],
+        hub: Hub::Free {
+            inertia_kg_m2: 0.5 * 5.0 * m * 0.05 * 0.05,
+        },
+        joints: vec![LumpedBody {
+            mass_kg: 0.01 * m,
+            inertia_kg_m2: 0.0,
+        }],
+        payload: LumpedBody {
+            mass_kg: 0.02 * m,
+            inertia_kg_m2: 0.0,
+        },
+    }
+}
+
+fn modes(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scale_modes");
+    g.sample_size(10);
+    for n in SIZES {
+        let model = Model::new(paper_arm(n));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &model, |b, m| {
+            b.iter(|| ModalBasis::solve(m, 6).unwrap())
+        });
+    }
+    g.finish();
+}
+
+fn steps(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scale_simulate_400_steps");
+    g.sample_size(10);
+    let torques = vec![
+        TorqueProfile::Sine {
+            amplitude_nm: 0.2,
+            duration_s: 2.0,
+        },
+        TorqueProfile::Sine {
+            amplitude_nm: 0.04,
+            duration_s: 2.0,
+        },
+    ];
+    let sim = Simulation {
+        end_time_s: STEPS as f64 * 1e-4,
+        time_step_s: 1e-4,
+        ..Simulation::default()
+    };
+    for n in SIZES {
+        let model = Model::new(paper_arm(n));
+        let basis = ModalBasis::solve(&model, 6).unwrap();
+        g.bench_with_input(
+            BenchmarkId::from_parameter(n),
+            &(model, basis),
+            |b, (m, basis)| b.iter(|| simulate(m, basis, &torques, &sim, &mut |_, _| {})),
+        );
+    }
+    g.finish();
+}
+
+fn optimization_iteration(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scale_optimization_iteration_nodal");
+    g.sample_size(10);
+    for n in SIZES {
+        let settings = OptimizationSettings {
+            links: vec![0, 1],
+            parametrization: Parametrization::Nodal,
+            diameter_min_m: 0.005,
+            diameter_max_m: 0.02,
+            mass: MassTarget::Initial,
+            modes_in_bound: 3,
+            max_iterations: 1,
+            move_limit: 0.1,
+            tolerance: 1e-6,
+        };
+        let design = Design::new(paper_arm(n), settings);
+        let x = design.initial_variables();
+        g.bench_with_input(BenchmarkId::from_parameter(n), &design, |b, d| {
+            b.iter(|| {
+                let e = d.evaluate(&x).unwrap();
+                solve_subproblem(d, &x, &e, 0.1).unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, modes, steps, optimization_iteration);
+criterion_main!(benches);
