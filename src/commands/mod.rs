@@ -117,6 +117,18 @@ pub(crate) fn write(dir: &OutputDir, name: &str, contents: impl AsRef<[u8]>) -> 
     })
 }
 
+/// What a command prints: the summary with `--json`, nothing with
+/// `--quiet`, else its text.
+pub(crate) fn stdout(opts: &Options, json: String, text: impl FnOnce() -> String) -> String {
+    if opts.json {
+        json
+    } else if opts.quiet {
+        String::new()
+    } else {
+        text()
+    }
+}
+
 /// The frequency table printed by `modes` and `simulate`.
 pub(crate) fn frequency_table(a: &Analyzed) -> String {
     let p = &a.problem;

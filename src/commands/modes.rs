@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use super::{CommandError, Options, analyze, frequency_table, output_dir, write};
+use super::{CommandError, Options, analyze, frequency_table, output_dir, stdout, write};
 use crate::problem::Problem;
 use crate::report::{mode_shape_table, modes_figure, modes_table};
 
@@ -23,11 +23,7 @@ pub fn modes(path: &Path, opts: &Options) -> Result<String, CommandError> {
     )?;
     let json = a.summary.to_json();
     write(&dir, "summary.json", &json)?;
-    Ok(if opts.json {
-        json
-    } else if opts.quiet {
-        String::new()
-    } else {
+    Ok(stdout(opts, json, || {
         format!("{}results in {}\n", frequency_table(&a), dir.path().display())
-    })
+    }))
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use super::progress::bar;
-use super::{CommandError, Options, output_dir, write};
+use super::{CommandError, Options, output_dir, stdout, write};
 use crate::analysis::{ModalBasis, Response, ResponseMetrics, simulate};
 use crate::model::{Arm, Model};
 use crate::optimize::optimize as run_optimizer;
@@ -91,13 +91,7 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
             out.optimized_fundamental_hz
         )));
     }
-    Ok(if opts.json {
-        json
-    } else if opts.quiet {
-        String::new()
-    } else {
-        table(&summary, dir.path())
-    })
+    Ok(stdout(opts, json, || table(&summary, dir.path())))
 }
 
 /// The model of `arm` and the basis a simulation wants.

@@ -4,7 +4,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use super::progress::bar;
-use super::{Analyzed, CommandError, Options, analyze, frequency_table, output_dir, write};
+use super::{Analyzed, CommandError, Options, analyze, frequency_table, output_dir, stdout, write};
 use crate::analysis::{Response, ResponseMetrics, simulate as integrate};
 use crate::problem::Problem;
 use crate::report::{OutputDir, modes_table, response_figure, response_table};
@@ -62,12 +62,12 @@ pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
     })?;
     progress.finish_and_clear();
     let json = write_run(&dir, &r)?;
-    if opts.json {
-        return Ok(json);
-    }
-    if opts.quiet {
-        return Ok(String::new());
-    }
+    Ok(stdout(opts, json, || text(&r, &dir)))
+}
+
+/// The frequency table, the angles and the residual vibration.
+fn text(r: &Run, dir: &OutputDir) -> String {
+    let sim = r.analyzed.problem.simulation;
     let a = &r.analyzed;
     let metrics = a.summary.response.as_ref().expect("run fills the response");
     let mut s = frequency_table(a);
@@ -100,5 +100,5 @@ pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
         ));
     }
     s.push_str(&format!("results in {}\n", dir.path().display()));
-    Ok(s)
+    s
 }

@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use super::progress::bar;
 use super::simulate::{Run, run, write_run};
-use super::{CommandError, Options, output_dir, write};
+use super::{CommandError, Options, output_dir, stdout, write};
 use crate::analysis::ResponseMetrics;
 use crate::problem::{Problem, SweepValue};
 use crate::report::{SweepRow, metrics_figure, response_figure, sweep_table};
@@ -131,11 +131,7 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
     };
     let json = serde_json::to_string_pretty(&summary).expect("a summary of finite numbers serializes") + "\n";
     write(&dir, "summary.json", &json)?;
-    Ok(if opts.json {
-        json
-    } else if opts.quiet {
-        String::new()
-    } else {
+    Ok(stdout(opts, json, || {
         let mut s = format!(
             "{}: {} runs of {} in {:.3} s\n",
             problem.name,
@@ -146,5 +142,5 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
         s.push_str(&sweep_table(&rows).replace(',', "  "));
         s.push_str(&format!("results in {}\n", dir.path().display()));
         s
-    })
+    }))
 }

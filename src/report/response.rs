@@ -28,6 +28,26 @@ pub fn response_table(r: &Response) -> String {
     t.into_string()
 }
 
+/// One curve per run of `quantity(run)` against time, at times `keep` accepts.
+fn curves(
+    runs: &[(String, &Response)],
+    quantity: impl Fn(&Response) -> &[f64],
+    keep: impl Fn(&Response, f64) -> bool,
+) -> Vec<Series> {
+    runs.iter()
+        .map(|(label, r)| Series {
+            label: label.clone(),
+            points: r
+                .time_s
+                .iter()
+                .copied()
+                .zip(quantity(r).iter().copied())
+                .filter(|&(t, _)| keep(r, t))
+                .collect(),
+        })
+        .collect()
+}
+
 /// One panel per joint angle (whole run) and per tip (after the
 /// excitation window, where it has one), one curve per response.
 pub fn response_figure(title: &str, runs: &[(String, &Response)]) -> Figure {
@@ -41,32 +61,20 @@ pub fn response_figure(title: &str, runs: &[(String, &Response)]) -> Figure {
     let n = first.theta_rad.len();
     let mut panels = Vec::new();
     for k in 0..n {
-        let what = if k == 0 {
-            "hub angle θ1".to_string()
-        } else {
-            format!("joint angle θ{}", k + 1)
-        };
         panels.push(Panel {
-            title: what,
+            title: if k == 0 {
+                "hub angle θ1".to_string()
+            } else {
+                format!("joint angle θ{}", k + 1)
+            },
             x_label: "time t (s)".into(),
             y_label: format!("θ{} (rad)", k + 1),
-            series: runs
-                .iter()
-                .map(|(label, r)| Series {
-                    label: label.clone(),
-                    points: r
-                        .time_s
-                        .iter()
-                        .copied()
-                        .zip(r.theta_rad[k].iter().copied())
-                        .collect(),
-                })
-                .collect(),
+            series: curves(runs, |r| &r.theta_rad[k], |_, _| true),
         });
     }
+    let start = first.excitation_end_s;
+    let residual = start > 0.0 && start < *first.time_s.last().unwrap_or(&0.0);
     for k in 0..n {
-        let start = first.excitation_end_s;
-        let residual = start > 0.0 && start < *first.time_s.last().unwrap_or(&0.0);
         panels.push(Panel {
             title: if residual {
                 format!("residual tip {} (t > {start} s)", k + 1)
@@ -75,19 +83,7 @@ pub fn response_figure(title: &str, runs: &[(String, &Response)]) -> Figure {
             },
             x_label: "time t (s)".into(),
             y_label: format!("w{0}(L{0}) (m)", k + 1),
-            series: runs
-                .iter()
-                .map(|(label, r)| Series {
-                    label: label.clone(),
-                    points: r
-                        .time_s
-                        .iter()
-                        .copied()
-                        .zip(r.tip_m[k].iter().copied())
-                        .filter(|&(t, _)| !residual || t >= r.excitation_end_s)
-                        .collect(),
-                })
-                .collect(),
+            series: curves(runs, |r| &r.tip_m[k], |r, t| !residual || t >= r.excitation_end_s),
         });
     }
     // The seed's layout for N = 2: angles on the top row, tips below.
