@@ -62,7 +62,9 @@ fn steps(c: &mut Criterion) {
     };
     for n in SIZES {
         let model = Model::new(paper_arm(n));
-        let basis = ModalBasis::solve(&model, 6).unwrap();
+        // What `flexarm simulate` takes: complete basis (modal Newmark) up to
+        // 500 DOFs, the profile-factored direct Newmark beyond.
+        let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
         g.bench_with_input(
             BenchmarkId::from_parameter(n),
             &(model, basis),
