@@ -4,31 +4,15 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use flexarm::analysis::{ModalBasis, Simulation, TorqueProfile, simulate};
-use flexarm::model::{Arm, Hub, Link, LumpedBody, Model};
+use flexarm::model::Model;
 use flexarm::optimize::{Design, MassTarget, OptimizationSettings, Parametrization, solve_subproblem};
+
+mod common;
+use common::paper_arm;
 
 const SIZES: [usize; 5] = [10, 100, 500, 1000, 2000];
 /// Newmark steps per simulate sample: the cost per step is what grows.
 const STEPS: usize = 400;
-
-fn paper_arm(n: usize) -> Arm {
-    let link = Link::uniform(1.0, n, 69e9, 2766.7, 0.01);
-    let m = 2.0 * link.mass_kg();
-    Arm {
-        links: vec![link.clone(), link],
-        hub: Hub::Free {
-            inertia_kg_m2: 0.5 * 5.0 * m * 0.05 * 0.05,
-        },
-        joints: vec![LumpedBody {
-            mass_kg: 0.01 * m,
-            inertia_kg_m2: 0.0,
-        }],
-        payload: LumpedBody {
-            mass_kg: 0.02 * m,
-            inertia_kg_m2: 0.0,
-        },
-    }
-}
 
 fn modes(c: &mut Criterion) {
     let mut g = c.benchmark_group("scale_modes");

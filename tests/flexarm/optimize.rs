@@ -5,7 +5,7 @@ use flexarm::optimize::{
     Design, MassTarget, OptimizationSettings, Parametrization, optimize, solve_subproblem,
 };
 
-fn settings(links: Vec<usize>, p: Parametrization, lo: f64, hi: f64) -> OptimizationSettings {
+pub fn settings(links: Vec<usize>, p: Parametrization, lo: f64, hi: f64) -> OptimizationSettings {
     OptimizationSettings {
         links,
         parametrization: p,
@@ -50,57 +50,56 @@ fn two_link(tapered: bool) -> Arm {
     }
 }
 
-/// Analytic ∇λ_i and ∇m_k against central differences with step 1e-6 x_j:
-/// truncation O(h²) ≈ 1e-12, roundoff of λ (≈1e-13 relative) over h gives
-/// ≈1e-7; 1e-5 of the gradient's largest entry is the bound.
+/// Analytic ∇λ_i (i = 1..3) and ∇m_k against central differences with
+/// step 1e-6 x_j, for the variables `vars`: truncation O(h²) ≈ 1e-12,
+/// roundoff of λ (≈1e-13 relative) over h gives ≈1e-7; 1e-5 of the
+/// gradient's largest entry is the bound.
+pub fn assert_gradients_match(design: &Design, x: &[f64], vars: impl Iterator<Item = usize>, what: &str) {
+    let e = design.evaluate(x).unwrap();
+    let check = |fd: f64, g: &[f64], j: usize, name: String| {
+        let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            (fd - g[j]).abs() < 1e-5 * scale,
+            "{what} {name} x{j}: {fd} vs {}",
+            g[j]
+        );
+    };
+    for j in vars {
+        let h = 1e-6 * x[j];
+        let (mut up, mut down) = (x.to_vec(), x.to_vec());
+        up[j] += h;
+        down[j] -= h;
+        let (eu, ed) = (design.evaluate(&up).unwrap(), design.evaluate(&down).unwrap());
+        for i in 0..3 {
+            let fd = (eu.eigenvalues[i] - ed.eigenvalues[i]) / (2.0 * h);
+            check(fd, &e.eigenvalue_gradients[i], j, format!("λ{}", i + 1));
+        }
+        for k in 0..e.masses.len() {
+            let fd = (eu.masses[k] - ed.masses[k]) / (2.0 * h);
+            check(fd, &e.mass_gradients[k], j, format!("mass {}", k + 1));
+        }
+    }
+}
+
 #[test]
 fn sensitivities_match_central_differences() {
-    let params = [
-        Parametrization::Nodal,
-        Parametrization::Linear,
-        Parametrization::Bspline(4),
-    ];
     for tapered in [false, true] {
-        for p in params {
+        for p in [
+            Parametrization::Nodal,
+            Parametrization::Linear,
+            Parametrization::Bspline(4),
+        ] {
             let design = Design::new(two_link(tapered), settings(vec![0, 1], p, 0.004, 0.02));
             let x = design.initial_variables();
-            let e = design.evaluate(&x).unwrap();
-            for j in 0..design.len {
-                let h = 1e-6 * x[j];
-                let (mut up, mut down) = (x.clone(), x.clone());
-                up[j] += h;
-                down[j] -= h;
-                let (eu, ed) = (design.evaluate(&up).unwrap(), design.evaluate(&down).unwrap());
-                for i in 0..3 {
-                    let fd = (eu.eigenvalues[i] - ed.eigenvalues[i]) / (2.0 * h);
-                    let g = &e.eigenvalue_gradients[i];
-                    let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                    assert!(
-                        (fd - g[j]).abs() < 1e-5 * scale,
-                        "{p:?} tapered={tapered} λ{} x{j}: {fd} vs {}",
-                        i + 1,
-                        g[j]
-                    );
-                }
-                for k in 0..2 {
-                    let fd = (eu.masses[k] - ed.masses[k]) / (2.0 * h);
-                    let g = &e.mass_gradients[k];
-                    let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                    assert!(
-                        (fd - g[j]).abs() < 1e-5 * scale,
-                        "{p:?} mass {k} x{j}: {fd} vs {}",
-                        g[j]
-                    );
-                }
-            }
+            assert_gradients_match(&design, &x, 0..design.len, &format!("{p:?} tapered={tapered}"));
         }
     }
 }
 
 /// The optimal vibrating cantilever of circular section with a minimum
 /// diameter of a quarter of the uniform one: literature gives a gain of
-/// about 3.6 (Karihaloo & Niordson 1973 unbounded, ≈ 5.8 there; the
-/// bound caps it). Assert ≥ 3.5, the mass kept to 1e-9, the bounds kept,
+/// about 3.6 (Karihaloo & Niordson 1973 treat the unbounded case; the
+/// minimum-diameter bound caps the gain). Assert ≥ 3.5, the mass kept to 1e-9, the bounds kept,
 /// and a shape decreasing from root to tip down to the bound.
 #[test]
 fn optimal_cantilever_raises_the_fundamental_by_about_3_6() {

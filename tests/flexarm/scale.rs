@@ -4,7 +4,7 @@
 
 use flexarm::analysis::{ModalBasis, Simulation, TorqueProfile, simulate};
 use flexarm::model::Model;
-use flexarm::optimize::{Design, MassTarget, OptimizationSettings, Parametrization};
+use flexarm::optimize::{Design, Parametrization};
 
 use crate::exact;
 use crate::modes::two_link_configurations;
@@ -115,38 +115,10 @@ fn direct_and_modal_newmark_agree() {
 #[test]
 fn sensitivities_on_a_fine_mesh_match_central_differences() {
     let arm = two_link_configurations(300)[0].clone();
-    let settings = OptimizationSettings {
-        links: vec![0, 1],
-        parametrization: Parametrization::Bspline(5),
-        diameter_min_m: 0.004,
-        diameter_max_m: 0.02,
-        mass: MassTarget::Initial,
-        modes_in_bound: 3,
-        max_iterations: 1,
-        move_limit: 0.1,
-        tolerance: 1e-6,
-    };
+    let settings = crate::optimize::settings(vec![0, 1], Parametrization::Bspline(5), 0.004, 0.02);
     let design = Design::new(arm, settings);
     let x = design.initial_variables();
-    let e = design.evaluate(&x).unwrap();
-    for j in [0, 3, 7] {
-        let h = 1e-6 * x[j];
-        let (mut up, mut down) = (x.clone(), x.clone());
-        up[j] += h;
-        down[j] -= h;
-        let (eu, ed) = (design.evaluate(&up).unwrap(), design.evaluate(&down).unwrap());
-        for i in 0..3 {
-            let fd = (eu.eigenvalues[i] - ed.eigenvalues[i]) / (2.0 * h);
-            let g = &e.eigenvalue_gradients[i];
-            let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            assert!(
-                (fd - g[j]).abs() < 1e-5 * scale,
-                "λ{} x{j}: {fd} vs {}",
-                i + 1,
-                g[j]
-            );
-        }
-    }
+    crate::optimize::assert_gradients_match(&design, &x, [0, 3, 7].into_iter(), "300 elements per link");
 }
 
 /// Regression: the physical-coordinate Newmark blew up on the paper arm at
