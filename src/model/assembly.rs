@@ -9,7 +9,7 @@
 
 use super::arm::{Arm, Hub};
 use super::dofs::{DofMap, Kinematics, SparseRow};
-use super::element::{ElementMatrices, Weight, element_matrices};
+use super::element::{ElementMatrices, element_matrices};
 use super::profile::ProfileMatrix;
 
 /// An assembled arm: its description, coordinates and matrices.
@@ -37,7 +37,7 @@ impl Model {
         let mut stiffness = pattern;
         for (k, link) in arm.links.iter().enumerate() {
             for e in 0..link.elements() {
-                let el = element_matrices(link, e, Weight::Value);
+                let el = element_matrices(link, e);
                 scatter_element(&dofs, &kinematics, k, e, &el, &mut mass, &mut stiffness);
             }
         }
@@ -99,7 +99,7 @@ fn coupled_groups(arm: &Arm, dofs: &DofMap, kin: &Kinematics) -> Vec<Vec<usize>>
 }
 
 /// The six rows r_a through which element `e` of link `k` enters q.
-pub fn element_rows(dofs: &DofMap, kin: &Kinematics, k: usize, e: usize) -> [SparseRow; 6] {
+fn element_rows(dofs: &DofMap, kin: &Kinematics, k: usize, e: usize) -> [SparseRow; 6] {
     let unit = |i: Option<usize>| i.map(|i| vec![(i, 1.0)]).unwrap_or_default();
     let [a, b, c, d] = dofs.element_dofs(k, e);
     [

@@ -8,9 +8,7 @@
 //! stiffness k_e = ∫ EI(x) N''ᵀ N'' dx          (4 × 4, over w_e)
 //! ```
 //!
-//! with m = ρπd²/4, EI = Eπd⁴/64 and d linear from d_a to d_b. The same
-//! integrator gives the derivatives with respect to d_a or d_b by replacing
-//! (m, EI) with their derivatives.
+//! with m = ρπd²/4, EI = Eπd⁴/64 and d linear from d_a to d_b.
 
 use std::f64::consts::PI;
 
@@ -18,26 +16,15 @@ use super::arm::Link;
 use super::hermite;
 use super::quadrature::GAUSS6;
 
-/// Integrals of one element (or their derivative with respect to one nodal diameter).
+/// Integrals of one element.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ElementMatrices {
     pub mass: [[f64; 6]; 6],
     pub stiffness: [[f64; 4]; 4],
 }
 
-/// Which section property field to integrate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Weight {
-    /// m(x) and EI(x) themselves.
-    Value,
-    /// ∂/∂d_a: derivative with respect to the element's root-side diameter.
-    RootDiameter,
-    /// ∂/∂d_b: derivative with respect to the element's tip-side diameter.
-    TipDiameter,
-}
-
 /// The integrals of element `e` of `link`.
-pub fn element_matrices(link: &Link, e: usize, weight: Weight) -> ElementMatrices {
+pub fn element_matrices(link: &Link, e: usize) -> ElementMatrices {
     let h = link.element_length_m();
     let x_a = e as f64 * h;
     let (d_a, d_b) = (link.diameters_m[e], link.diameters_m[e + 1]);
@@ -49,15 +36,7 @@ pub fn element_matrices(link: &Link, e: usize, weight: Weight) -> ElementMatrice
     };
     for &(s, w) in &GAUSS6 {
         let d = d_a + (d_b - d_a) * s;
-        let dd = match weight {
-            Weight::Value => None,
-            Weight::RootDiameter => Some(1.0 - s),
-            Weight::TipDiameter => Some(s),
-        };
-        let (m, ei) = match dd {
-            None => (rho_a * d * d, e_i * d.powi(4)),
-            Some(dd) => (rho_a * 2.0 * d * dd, e_i * 4.0 * d.powi(3) * dd),
-        };
+        let (m, ei) = (rho_a * d * d, e_i * d.powi(4));
         let n = hermite::values(s, h);
         let u = [1.0, x_a + s * h, n[0], n[1], n[2], n[3]];
         let c = hermite::curvatures(s, h);
@@ -102,7 +81,7 @@ mod tests {
             [54.0, 13.0 * h, 156.0, -22.0 * h],
             [-13.0 * h, -3.0 * h * h, -22.0 * h, 4.0 * h * h],
         ];
-        let el = element_matrices(&link, 1, Weight::Value);
+        let el = element_matrices(&link, 1);
         for a in 0..4 {
             for b in 0..4 {
                 let k = ei / h.powi(3) * k_ref[a][b];

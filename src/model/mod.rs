@@ -14,12 +14,11 @@ mod quadrature;
 mod sensitivity;
 
 pub use arm::{Arm, Hub, Link, LumpedBody};
-pub use assembly::{Model, element_rows};
+pub use assembly::Model;
 pub use dofs::{DofMap, Kinematics, SparseRow, evaluate};
-pub use element::{ElementMatrices, Weight, element_matrices};
+pub use element::{ElementMatrices, element_matrices};
 pub use energy::{energy_matrices, kinetic_energy, rayleigh_quotient, strain_energy};
 pub use field::{Deflection, deflection};
-pub use hermite::{curvatures as hermite_curvatures, values as hermite_values};
 pub use profile::{ProfileCholesky, ProfileMatrix};
 pub use quadrature::GAUSS6;
 pub use sensitivity::eigenvalue_gradient;
