@@ -25,6 +25,8 @@ pub struct DirectNewmark<'a> {
     model: &'a Model,
     torques: &'a [TorqueProfile],
     factor: ProfileCholesky,
+    /// S = c_M M + c_K K: (1 + γΔtα, γΔtβ_R + βΔt²).
+    effective: (f64, f64),
     alpha: f64,
     beta_rayleigh: f64,
     dt: f64,
@@ -48,16 +50,19 @@ impl<'a> DirectNewmark<'a> {
     ) -> Option<Self> {
         let (dt, beta, gamma) = (sim.time_step_s, sim.newmark.beta, sim.newmark.gamma);
         let (alpha, beta_rayleigh) = (sim.rayleigh.alpha, sim.rayleigh.beta);
-        let effective = model.mass.combine(
+        let effective = (
             1.0 + gamma * dt * alpha,
-            &model.stiffness,
             gamma * dt * beta_rayleigh + beta * dt * dt,
         );
-        let factor = effective.cholesky()?;
+        let factor = model
+            .mass
+            .combine(effective.0, &model.stiffness, effective.1)
+            .cholesky()?;
         let mut s = Self {
             model,
             torques,
             factor,
+            effective,
             alpha,
             beta_rayleigh,
             dt,
@@ -101,10 +106,7 @@ impl DirectNewmark<'_> {
     fn solve_refined(&self, r: &[f64]) -> Vec<f64> {
         let mut a = self.factor.solve(r);
         let (m, k) = (self.model.mass.mul(&a), self.model.stiffness.mul(&a));
-        let (cm, ck) = (
-            1.0 + self.gamma * self.dt * self.alpha,
-            self.gamma * self.dt * self.beta_rayleigh + self.beta * self.dt * self.dt,
-        );
+        let (cm, ck) = self.effective;
         let residual: Vec<f64> = (0..r.len()).map(|i| r[i] - cm * m[i] - ck * k[i]).collect();
         for (ai, d) in a.iter_mut().zip(self.factor.solve(&residual)) {
             *ai += d;

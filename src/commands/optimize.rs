@@ -38,8 +38,9 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
         ..problem.clone()
     };
     let (model, basis) = modes_of(&optimized.arm, problem.mode_count)?;
-    let initial = respond(&problem, &problem.arm, opts, "simulate initial")?;
-    let final_ = respond(&problem, &optimized.arm, opts, "simulate optimized")?;
+    let (initial_model, initial_basis) = modes_of(&problem.arm, problem.mode_count)?;
+    let initial = respond(&problem, &initial_model, &initial_basis, opts, "simulate initial")?;
+    let final_ = respond(&problem, &model, &basis, opts, "simulate optimized")?;
     let t2 = Instant::now();
     let comparison = Comparison {
         initial: ResponseMetrics::of(&initial),
@@ -52,7 +53,6 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
         &basis,
         problem.mode_count,
     );
-    summary.dofs = model.len();
     summary
         .timings_s
         .insert("optimize".into(), (t1 - t0).as_secs_f64());
@@ -101,12 +101,17 @@ fn modes_of(arm: &Arm, count: usize) -> Result<(Model, ModalBasis), CommandError
     Ok((model, basis))
 }
 
-/// The problem's torques and simulation applied to `arm`.
-fn respond(problem: &Problem, arm: &Arm, opts: &Options, what: &str) -> Result<Response, CommandError> {
-    let (model, basis) = modes_of(arm, problem.mode_count)?;
+/// The problem's torques and simulation applied to a design's model.
+fn respond(
+    problem: &Problem,
+    model: &Model,
+    basis: &ModalBasis,
+    opts: &Options,
+    what: &str,
+) -> Result<Response, CommandError> {
     let sim = problem.simulation;
     let progress = bar(sim.steps() as u64, opts.quiet || opts.json, what);
-    let r = simulate(&model, &basis, &problem.torques, &sim, &mut |done, _| {
+    let r = simulate(model, basis, &problem.torques, &sim, &mut |done, _| {
         progress.set_position(done as u64)
     });
     progress.finish_and_clear();

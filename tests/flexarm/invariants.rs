@@ -27,14 +27,11 @@ fn arm(hub: Hub) -> Arm {
     }
 }
 
-fn relative_asymmetry(a: &nalgebra::DMatrix<f64>) -> f64 {
-    (a - a.transpose()).amax() / a.amax()
-}
-
 /// The assembled matrices against the energies evaluated field by field
 /// (two independent computations): qᵀMq = 2T(q) and qᵀKq = 2V(q) for
-/// arbitrary q, to roundoff (1e-12 relative for these smooth-ish q); the
-/// dense copies are symmetric and M is positive definite.
+/// arbitrary q, to roundoff (1e-12 relative for these smooth-ish q); and
+/// M is positive definite. (Symmetry is structural: one stored entry per
+/// pair.)
 #[test]
 fn assembled_matrices_are_the_energies_and_mass_is_positive_definite() {
     for hub in [Hub::Free { inertia_kg_m2: 0.01 }, Hub::Clamped] {
@@ -53,9 +50,7 @@ fn assembled_matrices_are_the_energies_and_mass_is_positive_definite() {
             assert!((qmq - t).abs() < 1e-12 * t, "{hub:?}: qMq {qmq} vs 2T {t}");
             assert!((qkq - u).abs() < 1e-12 * u, "{hub:?}: qKq {qkq} vs 2V {u}");
         }
-        let (md, kd) = (m.mass.to_dense(), m.stiffness.to_dense());
-        assert!(relative_asymmetry(&md) < 1e-15 && relative_asymmetry(&kd) < 1e-15);
-        assert!(md.cholesky().is_some(), "M not positive definite");
+        assert!(m.mass.to_dense().cholesky().is_some(), "M not positive definite");
         assert!(m.mass.cholesky().is_some(), "profile Cholesky of M");
     }
 }

@@ -172,3 +172,20 @@ fn issue_direct_newmark_stays_stable_on_a_1000_element_mesh() {
         assert!((a - b).abs() < 1e-5 * b.abs(), "θ{}: {a} vs {b}", k + 1);
     }
 }
+
+/// The fill-free ordering keeps the profile (and so the Cholesky factor,
+/// which lives in it) at O(DOFs): band rows hold ≤ 4 entries, the four
+/// border rows of a two-link arm (θ₁, θ₂, link-1 tip w and w') are full,
+/// so at most 8 entries per DOF; the natural order would hold ~n²/2.
+#[test]
+fn profile_storage_grows_linearly_with_the_mesh() {
+    for n in [100, 1000] {
+        let model = Model::new(two_link_configurations(n)[0].clone());
+        let dofs = model.len();
+        assert!(
+            model.mass.stored() <= 8 * dofs,
+            "{n} elements per link: {} entries for {dofs} DOFs",
+            model.mass.stored()
+        );
+    }
+}
