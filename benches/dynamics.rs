@@ -12,13 +12,13 @@ fn paper_sine(c: &mut Criterion) {
     let model = Model::new(p.arm.clone());
     let basis = ModalBasis::dense(&model).unwrap();
     c.bench_function("simulate_paper_sine_40000_steps", |b| {
-        b.iter(|| simulate(&model, &basis, &p.torques, &p.simulation, &mut |_, _| {}))
+        b.iter(|| simulate(&model, &basis, &p.torques, &p.simulation).unwrap())
     });
     c.bench_function("modes_plus_simulate_paper_sine", |b| {
         b.iter(|| {
             let model = Model::new(p.arm.clone());
             let basis = ModalBasis::dense(&model).unwrap();
-            simulate(&model, &basis, &p.torques, &p.simulation, &mut |_, _| {})
+            simulate(&model, &basis, &p.torques, &p.simulation).unwrap()
         })
     });
 }

@@ -13,7 +13,7 @@ fn paper_optimize(c: &mut Criterion) {
     let mut g = c.benchmark_group("optimize");
     g.sample_size(20);
     g.bench_function("paper_22_variables", |b| {
-        b.iter(|| optimize(&p.arm, &settings, false).unwrap())
+        b.iter(|| optimize(&p.arm, &settings, None).unwrap())
     });
     g.finish();
 }

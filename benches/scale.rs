@@ -52,7 +52,7 @@ fn steps(c: &mut Criterion) {
         g.bench_with_input(
             BenchmarkId::from_parameter(n),
             &(model, basis),
-            |b, (m, basis)| b.iter(|| simulate(m, basis, &torques, &sim, &mut |_, _| {})),
+            |b, (m, basis)| b.iter(|| simulate(m, basis, &torques, &sim).unwrap()),
         );
     }
     g.finish();

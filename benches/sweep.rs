@@ -26,7 +26,7 @@ fn sweep_20(c: &mut Criterion) {
             .build()
             .unwrap();
         g.bench_function(format!("{threads}_threads"), |b| {
-            b.iter(|| pool.install(|| run_variants(&variants, &|| {}).unwrap()))
+            b.iter(|| pool.install(|| run_variants(&variants, None, &|| {}).unwrap()))
         });
     }
     g.finish();

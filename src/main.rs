@@ -2,16 +2,19 @@
 //! function per subcommand, prints the result or the error, and exits with
 //! 0 (success), 1 (a requirement or solver failed) or 2 (bad input).
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, Parser, Subcommand};
+use clap_complete::Shell;
 use flexarm::commands::{self, CommandError, Options};
 
 #[derive(Parser)]
 #[command(
     name = "flexarm",
     version,
+    disable_help_subcommand = true,
     about = "Design of lightweight flexible robot arms: modes, dynamics, shape optimization",
     after_help = "Examples:\n  flexarm optimize problems/paper_optimize.toml --require-gain 1.0\n  flexarm modes problems/paper_uniform.toml\n  flexarm simulate problems/paper_sine.toml --out /tmp/run\n  flexarm check problems/*.toml"
 )]
@@ -48,19 +51,40 @@ enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
+    /// Print the JSON Schema of the problem file (for editors with TOML
+    /// schema support).
+    #[command(after_help = "Example:\n  flexarm schema > flexarm.schema.json")]
+    Schema,
+    /// Print a shell completion script.
+    #[command(
+        after_help = "Example:\n  flexarm completions bash > ~/.local/share/bash-completion/completions/flexarm"
+    )]
+    Completions {
+        /// The shell to complete for.
+        shell: Shell,
+    },
+    /// Print the man page (roff).
+    #[command(after_help = "Example:\n  flexarm man > flexarm.1 && man ./flexarm.1")]
+    Man,
+    /// Print this help, or the help of a command.
+    Help {
+        /// The command to explain.
+        command: Option<String>,
+    },
 }
 
 #[derive(Args)]
 struct Common {
     /// Problem file (TOML).
     file: PathBuf,
-    /// Results folder [default: results/<name>/].
+    /// Results folder [default: results/<name>/]; replaced as a whole, so
+    /// it must be new, empty, or an earlier flexarm results folder.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Print summary.json to stdout, and nothing else.
     #[arg(long)]
     json: bool,
-    /// No table on stdout, no progress bar.
+    /// No table on stdout, no warnings, no progress bar.
     #[arg(long)]
     quiet: bool,
 }
@@ -86,35 +110,79 @@ fn main() -> ExitCode {
         }
         Command::Check { files } => {
             return match commands::check(files) {
-                Ok(out) => {
-                    print!("{out}");
-                    ExitCode::SUCCESS
-                }
+                Ok(out) => print(out.as_bytes()),
                 Err(errors) => {
                     for e in errors {
-                        eprintln!("error: {e}");
+                        report(&e);
                     }
                     ExitCode::from(2)
                 }
             };
         }
+        Command::Schema => Ok(commands::schema()),
+        Command::Completions { shell } => {
+            let mut out = Vec::new();
+            clap_complete::generate(*shell, &mut Cli::command(), "flexarm", &mut out);
+            return print(&out);
+        }
+        Command::Man => {
+            let mut out = Vec::new();
+            if let Err(e) = clap_mangen::Man::new(Cli::command()).render(&mut out) {
+                report(&e);
+                return ExitCode::from(1);
+            }
+            return print(&out);
+        }
+        Command::Help { command } => return help(command.as_deref()),
     };
     match result {
-        Ok(out) => {
-            print!("{out}");
-            ExitCode::SUCCESS
+        Ok(out) => print(out.as_bytes()),
+        Err(e) => {
+            report(&e);
+            ExitCode::from(e.exit_code())
         }
-        Err(e) => report(&e),
     }
 }
 
-fn report(e: &CommandError) -> ExitCode {
-    eprint!("error: {e}");
-    let mut source = std::error::Error::source(e);
+/// `flexarm help [COMMAND]`.
+fn help(command: Option<&str>) -> ExitCode {
+    let mut cli = Cli::command();
+    let text = match command {
+        None => cli.render_long_help(),
+        Some(name) => match cli.find_subcommand_mut(name) {
+            Some(sub) => sub.render_long_help(),
+            None => {
+                report(&CommandError::Usage(format!(
+                    "no command {name:?}; `flexarm --help` lists them"
+                )));
+                return ExitCode::from(2);
+            }
+        },
+    };
+    print(text.to_string().as_bytes())
+}
+
+/// Writes to stdout; a reader that closed the pipe early (`| head`) ends
+/// the run cleanly, as ripgrep does.
+fn print(bytes: &[u8]) -> ExitCode {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(bytes).and_then(|()| out.flush()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            report(&e);
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// `error: ` and the error's chain, each cause once.
+fn report(e: &dyn std::error::Error) {
+    let mut text = format!("error: {e}");
+    let mut source = e.source();
     while let Some(s) = source {
-        eprint!(": {s}");
+        text.push_str(&format!(": {s}"));
         source = s.source();
     }
-    eprintln!();
-    ExitCode::from(e.exit_code() as u8)
+    let _ = writeln!(std::io::stderr().lock(), "{text}");
 }

@@ -1,10 +1,10 @@
-//! Scalar results of a response (SPEC §5 `summary.json` → `response`):
+//! Scalar results of a response (docs/results.md, `summary.json` → `response`):
 //! final and peak joint angles, and each tip's residual vibration after
 //! the excitation window (peak |w|, RMS, dominant frequency).
 
 use serde::Serialize;
 
-use super::response::Response;
+use super::response::{Response, Sample};
 use super::spectrum::dominant_frequency_hz;
 
 /// Residual vibration of one tip over t > end of excitation.
@@ -48,27 +48,67 @@ pub struct ResponseMetrics {
 }
 
 impl ResponseMetrics {
+    /// The metrics of a whole response in memory.
     pub fn of(r: &Response) -> Self {
-        let signed_peak = |x: &[f64]| {
-            x.iter()
-                .copied()
-                .fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m })
-        };
-        let first = r.time_s.partition_point(|&t| t <= r.excitation_end_s + 1e-12);
         let dt = if r.time_s.len() > 1 {
             r.time_s[1] - r.time_s[0]
         } else {
             1.0
         };
+        let mut m = MetricsRecorder::new(r.theta_rad.len(), r.excitation_end_s, dt);
+        for s in r.samples() {
+            m.push(s.view());
+        }
+        m.finish()
+    }
+}
+
+/// The metrics accumulated step by step: O(1) memory per step before the
+/// end of the excitation, one value per tip and step after it (the
+/// residual window the spectrum needs).
+#[derive(Debug, Clone)]
+pub struct MetricsRecorder {
+    final_theta_rad: Vec<f64>,
+    peak_theta_rad: Vec<f64>,
+    residual: Vec<Vec<f64>>,
+    excitation_end_s: f64,
+    dt: f64,
+}
+
+impl MetricsRecorder {
+    /// For `links` actuators and tips, excitation ending at
+    /// `excitation_end_s`, samples every `dt`.
+    pub fn new(links: usize, excitation_end_s: f64, dt: f64) -> Self {
         Self {
-            final_theta_rad: r.theta_rad.iter().map(|x| *x.last().unwrap_or(&0.0)).collect(),
-            peak_theta_rad: r.theta_rad.iter().map(|x| signed_peak(x)).collect(),
-            residual: r
-                .tip_m
-                .iter()
-                .map(|w| Residual::of(&w[first.min(w.len())..], dt))
-                .collect(),
-            excitation_end_s: r.excitation_end_s,
+            final_theta_rad: vec![0.0; links],
+            peak_theta_rad: vec![0.0; links],
+            residual: vec![Vec::new(); links],
+            excitation_end_s,
+            dt,
+        }
+    }
+
+    pub fn push(&mut self, s: Sample<'_>) {
+        for (k, &theta) in s.theta_rad.iter().enumerate() {
+            self.final_theta_rad[k] = theta;
+            if theta.abs() > self.peak_theta_rad[k].abs() {
+                self.peak_theta_rad[k] = theta;
+            }
+        }
+        // Samples after the window, with a margin for the roundoff of t = kΔt.
+        if s.time_s > self.excitation_end_s + 1e-12 {
+            for (k, &w) in s.tip_m.iter().enumerate() {
+                self.residual[k].push(w);
+            }
+        }
+    }
+
+    pub fn finish(self) -> ResponseMetrics {
+        ResponseMetrics {
+            final_theta_rad: self.final_theta_rad,
+            peak_theta_rad: self.peak_theta_rad,
+            residual: self.residual.iter().map(|w| Residual::of(w, self.dt)).collect(),
+            excitation_end_s: self.excitation_end_s,
         }
     }
 }

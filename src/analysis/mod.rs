@@ -10,11 +10,13 @@ mod settings;
 mod spectrum;
 mod torque;
 
-pub use metrics::{Residual, ResponseMetrics};
-pub use modal::{DENSE_MAX_DOFS, MODAL_NEWMARK_MAX_DOFS, ModalBasis, ModalError};
+pub use metrics::{MetricsRecorder, Residual, ResponseMetrics};
+pub use modal::{DENSE_MAX_DOFS, MAX_RESOLVED_ELEMENTS, MODAL_NEWMARK_MAX_DOFS, ModalBasis, ModalError};
 pub use newmark::ModalNewmark;
 pub use newmark_direct::DirectNewmark;
-pub use response::{PROGRESS_EVERY, Response, Stepper, simulate};
+pub use response::{
+    OwnedSample, Response, Sample, SimulationError, Stepper, excitation_end_s, integrate, simulate,
+};
 pub use settings::{Newmark, Rayleigh, Simulation};
 pub use spectrum::dominant_frequency_hz;
 pub use torque::TorqueProfile;

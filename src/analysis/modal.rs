@@ -21,13 +21,47 @@ use nalgebra::{DMatrix, SymmetricEigen};
 
 use crate::model::{Model, ProfileCholesky, energy_matrices, rayleigh_quotient};
 
-/// Failures of the eigen solver.
+/// Failures of the eigen solver, one per matrix or test that failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModalError {
-    #[error("the mass matrix is not positive definite (Cholesky failed)")]
+    #[error("the mass matrix M is not positive definite (its Cholesky factorization failed)")]
     MassNotPositiveDefinite,
-    #[error("the eigensolver did not converge in {iterations} iterations")]
-    NotConverged { iterations: usize },
+    #[error(
+        "the shifted stiffness K + {shift:e}·M is not positive definite (its profile Cholesky factorization failed)"
+    )]
+    ShiftedStiffnessNotPositiveDefinite { shift: f64 },
+    #[error("the mass matrix of the rigid modes (M over the joint angles) is not positive definite")]
+    RigidMassNotPositiveDefinite,
+    #[error(
+        "the Rayleigh–Ritz mass matrix of the iteration subspace is not positive definite (its vectors became dependent)"
+    )]
+    RitzMassNotPositiveDefinite,
+    #[error("the {solver} did not converge in {iterations} iterations")]
+    NotConverged { solver: &'static str, iterations: usize },
+    #[error("the {what} are not finite (the model's numbers overflow double precision)")]
+    NonFinite { what: &'static str },
+    #[error("mode {mode} is not an eigenpair: backward error {error:e} > {tolerance:e}")]
+    Residual { mode: usize, error: f64, tolerance: f64 },
+    #[error(
+        "the Sturm sequence check counts {counted} eigenvalues below {bound_hz:.6e} Hz where the solver found {found}: a mode was missed"
+    )]
+    MissedMode {
+        counted: usize,
+        found: usize,
+        bound_hz: f64,
+    },
+    #[error(
+        "link {link} has {elements} elements, more than the {limit} per link at which double precision still resolves the lowest frequencies (measured: 1e-4 relative error at 4000); use fewer elements"
+    )]
+    TooFine {
+        link: usize,
+        elements: usize,
+        limit: usize,
+    },
+    #[error(
+        "the Sturm sequence check at {bound_hz:.6e} Hz is inconclusive (a zero pivot in the LDLᵀ factorization of K − σM)"
+    )]
+    SturmInconclusive { bound_hz: f64 },
 }
 
 /// Eigenpairs of a model, ascending: all of them (dense) or the lowest.
@@ -62,11 +96,12 @@ const SUBSPACE_MAX_ITERATIONS: usize = 300;
 const SUBSPACE_TOLERANCE: f64 = 1e-11;
 
 impl ModalBasis {
-    /// All eigenpairs for small models, the lowest `count` elastic ones (and
-    /// the rigid ones) by subspace iteration for large ones.
+    /// The rigid modes and the lowest `count` elastic ones: from a dense
+    /// solve for small models, by subspace iteration for large ones.
     pub fn solve(model: &Model, count: usize) -> Result<Self, ModalError> {
+        resolvable(model)?;
         if model.len() <= DENSE_MAX_DOFS {
-            Self::dense(model)
+            Ok(Self::dense(model)?.truncate(count))
         } else {
             Self::lowest(model, count)
         }
@@ -75,6 +110,7 @@ impl ModalBasis {
     /// The basis a simulation wants: complete (for modal Newmark) up to
     /// [`MODAL_NEWMARK_MAX_DOFS`], the lowest `count` beyond.
     pub fn for_dynamics(model: &Model, count: usize) -> Result<Self, ModalError> {
+        resolvable(model)?;
         if model.len() <= MODAL_NEWMARK_MAX_DOFS {
             Self::dense(model)
         } else {
@@ -90,23 +126,24 @@ impl ModalBasis {
     /// Solves the generalized problem of `model` densely.
     pub fn dense(model: &Model) -> Result<Self, ModalError> {
         let n = model.len();
-        let chol = model
-            .mass
-            .to_dense()
-            .cholesky()
-            .ok_or(ModalError::MassNotPositiveDefinite)?;
+        let m = model.mass.to_dense();
+        let k = model.stiffness.to_dense();
+        if !(m.iter().all(|v| v.is_finite()) && k.iter().all(|v| v.is_finite())) {
+            return Err(ModalError::NonFinite {
+                what: "mass and stiffness matrices",
+            });
+        }
+        let chol = m.cholesky().ok_or(ModalError::MassNotPositiveDefinite)?;
         let l = chol.l();
         let lt = l.transpose();
         let x = l
-            .solve_lower_triangular(&model.stiffness.to_dense())
+            .solve_lower_triangular(&k)
             .ok_or(ModalError::MassNotPositiveDefinite)?;
         let a = l
             .solve_lower_triangular(&x.transpose())
             .ok_or(ModalError::MassNotPositiveDefinite)?;
         let a = (&a + a.transpose()) * 0.5;
-        let iterations = EIGEN_SWEEPS_PER_DOF * n.max(1);
-        let eig = SymmetricEigen::try_new(a, f64::EPSILON, iterations)
-            .ok_or(ModalError::NotConverged { iterations })?;
+        let eig = symmetric_eigen(a)?;
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
         let rigid = model.arm.rigid_modes();
@@ -123,11 +160,13 @@ impl ModalBasis {
                 }
             })
             .collect();
-        Ok(Self {
+        let basis = Self {
             eigenvalues,
             vectors,
             rigid,
-        })
+        };
+        basis.verify(model)?;
+        Ok(basis)
     }
 
     /// The rigid modes and the lowest `count` elastic modes by subspace
@@ -175,16 +214,69 @@ impl ModalBasis {
                 }
                 let mut eigenvalues = vec![0.0; r];
                 eigenvalues.extend(&values[..q]);
-                return Ok(Self {
+                let basis = Self {
                     eigenvalues,
                     vectors,
                     rigid: r,
-                });
+                };
+                basis.verify(model)?;
+                // No eigenvalue below the bound may be missing: halfway from
+                // λ_q to the next Ritz value, far from both, where the
+                // inertia count is safe from roundoff.
+                let lambda_q = values[q - 1];
+                let next = values
+                    .get(q)
+                    .copied()
+                    .unwrap_or(lambda_q * (1.0 + 2.0 * STURM_MARGIN));
+                sturm_check(model, r + q, 0.5 * (lambda_q + next))?;
+                return Ok(basis);
             }
         }
         Err(ModalError::NotConverged {
+            solver: "subspace iteration",
             iterations: SUBSPACE_MAX_ITERATIONS,
         })
+    }
+
+    /// Finite numbers, and every elastic pair an eigenpair of a nearby
+    /// pencil: backward error ‖Kφ − λMφ‖∞ / ((‖K‖∞ + λ‖M‖∞) ‖φ‖∞) within
+    /// [`BACKWARD_ERROR_TOLERANCE`] (Higham, *Accuracy and Stability of
+    /// Numerical Algorithms*, §7.1, for the generalized problem).
+    fn verify(&self, model: &Model) -> Result<(), ModalError> {
+        if !(self.eigenvalues.iter().all(|v| v.is_finite()) && self.vectors.iter().all(|v| v.is_finite())) {
+            return Err(ModalError::NonFinite {
+                what: "eigenvalues or mode shapes",
+            });
+        }
+        let (k_norm, m_norm) = (model.stiffness.norm_inf(), model.mass.norm_inf());
+        for c in self.rigid..self.eigenvalues.len() {
+            let phi = self.vectors.column(c);
+            let lambda = self.eigenvalues[c];
+            let kphi = model.stiffness.mul(phi.as_slice());
+            let mphi = model.mass.mul(phi.as_slice());
+            let residual = kphi
+                .iter()
+                .zip(&mphi)
+                .fold(0.0f64, |m, (k, mm)| m.max((k - lambda * mm).abs()));
+            let scale = (k_norm + lambda.abs() * m_norm) * phi.amax();
+            let error = residual / scale;
+            if error.is_nan() || error > BACKWARD_ERROR_TOLERANCE {
+                return Err(ModalError::Residual {
+                    mode: c - self.rigid + 1,
+                    error,
+                    tolerance: BACKWARD_ERROR_TOLERANCE,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Keeps the rigid modes and the lowest `count` elastic ones.
+    fn truncate(mut self, count: usize) -> Self {
+        let keep = (self.rigid + count).min(self.eigenvalues.len());
+        self.eigenvalues.truncate(keep);
+        self.vectors = self.vectors.columns(0, keep).into_owned();
+        self
     }
 
     /// Natural circular frequencies ω (rad/s), nonzero ones, ascending.
@@ -209,6 +301,78 @@ impl ModalBasis {
     }
 }
 
+/// Largest backward error of an accepted eigenpair. Converged pairs
+/// measure 1e-16 to 1e-13 (dense and subspace paths, up to 2000 elements
+/// per link); a pair off by more than roundoff shows orders of magnitude
+/// more, so 1e-9 separates the two with room on both sides.
+const BACKWARD_ERROR_TOLERANCE: f64 = 1e-9;
+/// Finest mesh, in elements per link, whose frequencies are trusted. The
+/// factor of K − σM loses accuracy as h⁻⁴, and the frequencies with the
+/// square of it. Measured against the exact solution (tests/flexarm/
+/// scale.rs), worst of the lowest six: on five arms at 2000 elements per
+/// link ≤ 1.3e-7; on the seed arm 8e-6 at 3000, 1.2e-4 at 4000, 0.15 at
+/// 10 000. Problem files are held to this limit; a model built in code is
+/// refused beyond it.
+pub const MAX_RESOLVED_ELEMENTS: usize = 2_000;
+
+/// Where the Sturm check counts when every mode was wanted (no next Ritz
+/// value): λ_q (1 + margin). The count of K − σM is exact unless σ lies
+/// within about eps·cond(K − σM) of an eigenvalue (3e-3 relative at 2000
+/// elements per link); beam eigenvalues are tens of percent apart.
+const STURM_MARGIN: f64 = 0.05;
+
+/// Refuses meshes finer than [`MAX_RESOLVED_ELEMENTS`].
+fn resolvable(model: &Model) -> Result<(), ModalError> {
+    match model
+        .arm
+        .links
+        .iter()
+        .enumerate()
+        .find(|(_, l)| l.elements() > MAX_RESOLVED_ELEMENTS)
+    {
+        Some((k, l)) => Err(ModalError::TooFine {
+            link: k + 1,
+            elements: l.elements(),
+            limit: MAX_RESOLVED_ELEMENTS,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Checks that K − σM has exactly `found` negative eigenvalues, i.e. that
+/// no eigenvalue below σ = `bound` was missed.
+fn sturm_check(model: &Model, found: usize, bound: f64) -> Result<(), ModalError> {
+    let bound_hz = bound.max(0.0).sqrt() / std::f64::consts::TAU;
+    let counted = model
+        .stiffness
+        .combine(1.0, &model.mass, -bound)
+        .negative_eigenvalues()
+        .ok_or(ModalError::SturmInconclusive { bound_hz })?;
+    if counted == found {
+        Ok(())
+    } else {
+        Err(ModalError::MissedMode {
+            counted,
+            found,
+            bound_hz,
+        })
+    }
+}
+
+/// Eigen-decomposition of a symmetric matrix with a bounded iteration count.
+fn symmetric_eigen(a: DMatrix<f64>) -> Result<SymmetricEigen<f64, nalgebra::Dyn>, ModalError> {
+    if !a.iter().all(|v| v.is_finite()) {
+        return Err(ModalError::NonFinite {
+            what: "reduced eigenproblem's matrix entries",
+        });
+    }
+    let iterations = EIGEN_SWEEPS_PER_DOF * a.nrows().max(1);
+    SymmetricEigen::try_new(a, f64::EPSILON, iterations).ok_or(ModalError::NotConverged {
+        solver: "symmetric QR iteration",
+        iterations,
+    })
+}
+
 /// The first shift, relative to the largest diagonal ratio K_ii/M_ii (an
 /// estimate of the top of the spectrum): small enough to converge on the
 /// lowest modes in one step, large enough for a well-conditioned factor.
@@ -220,7 +384,7 @@ fn shifted_factor(model: &Model, s: f64) -> Result<ProfileCholesky, ModalError> 
         .stiffness
         .combine(1.0, &model.mass, s)
         .cholesky()
-        .ok_or(ModalError::MassNotPositiveDefinite)
+        .ok_or(ModalError::ShiftedStiffnessNotPositiveDefinite { shift: s })
 }
 
 /// The rigid modes, M-orthonormal: the joint-angle unit vectors span the
@@ -232,11 +396,14 @@ fn rigid_modes(model: &Model) -> Result<DMatrix<f64>, ModalError> {
     let gram = DMatrix::from_fn(thetas.len(), thetas.len(), |a, b| {
         model.mass.get(thetas[a], thetas[b])
     });
-    let l = gram.cholesky().ok_or(ModalError::MassNotPositiveDefinite)?.l();
+    let l = gram
+        .cholesky()
+        .ok_or(ModalError::RigidMassNotPositiveDefinite)?
+        .l();
     let lt_inv = l
         .transpose()
         .try_inverse()
-        .ok_or(ModalError::MassNotPositiveDefinite)?;
+        .ok_or(ModalError::RigidMassNotPositiveDefinite)?;
     Ok(r * lt_inv)
 }
 
@@ -267,25 +434,28 @@ fn ritz(model: &Model, z: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), Mod
     let d: Vec<f64> = (0..mr.nrows()).map(|i| 1.0 / mr[(i, i)].sqrt()).collect();
     let kr = DMatrix::from_fn(kr.nrows(), kr.ncols(), |i, j| kr[(i, j)] * d[i] * d[j]);
     let mr = DMatrix::from_fn(mr.nrows(), mr.ncols(), |i, j| mr[(i, j)] * d[i] * d[j]);
-    let l = mr.cholesky().ok_or(ModalError::MassNotPositiveDefinite)?.l();
+    if !(kr.iter().all(|v| v.is_finite()) && mr.iter().all(|v| v.is_finite())) {
+        return Err(ModalError::NonFinite {
+            what: "Rayleigh–Ritz matrices",
+        });
+    }
+    let l = mr.cholesky().ok_or(ModalError::RitzMassNotPositiveDefinite)?.l();
     let x = l
         .solve_lower_triangular(&kr)
-        .ok_or(ModalError::MassNotPositiveDefinite)?;
+        .ok_or(ModalError::RitzMassNotPositiveDefinite)?;
     let a = l
         .solve_lower_triangular(&x.transpose())
-        .ok_or(ModalError::MassNotPositiveDefinite)?;
+        .ok_or(ModalError::RitzMassNotPositiveDefinite)?;
     let a = (&a + a.transpose()) * 0.5;
     let p = a.nrows();
-    let iterations = EIGEN_SWEEPS_PER_DOF * p;
-    let eig = SymmetricEigen::try_new(a, f64::EPSILON, iterations)
-        .ok_or(ModalError::NotConverged { iterations })?;
+    let eig = symmetric_eigen(a)?;
     let mut order: Vec<usize> = (0..p).collect();
     order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
     let v = DMatrix::from_fn(p, p, |r, c| eig.eigenvectors[(r, order[c])]);
     let mut c = l
         .transpose()
         .solve_upper_triangular(&v)
-        .ok_or(ModalError::MassNotPositiveDefinite)?;
+        .ok_or(ModalError::RitzMassNotPositiveDefinite)?;
     for (i, di) in d.iter().enumerate() {
         c.row_mut(i).scale_mut(*di);
     }

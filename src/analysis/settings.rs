@@ -1,9 +1,9 @@
-//! Settings of a transient simulation (SPEC §3 `[simulation]`).
+//! Settings of a transient simulation (docs/problem-file.md, `[simulation]`).
 
 /// Newmark's parameters (Newmark 1959). The default is the average
 /// acceleration (trapezoidal) rule: unconditionally stable, second order,
 /// no numerical damping, and it conserves energy of undamped linear systems.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Newmark {
     /// β: weight of the end-of-step acceleration in the displacement update. Default 1/4.
     pub beta: f64,
@@ -28,7 +28,7 @@ impl Newmark {
 }
 
 /// Rayleigh damping C = α M + β K. Default 0: the seed neglects damping.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Rayleigh {
     /// α in 1/s: mass-proportional part.
     pub alpha: f64,
@@ -44,7 +44,7 @@ impl Rayleigh {
 }
 
 /// A transient run over [0, end_time_s] with a fixed step.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Simulation {
     /// End time in s. Default 4 s (the seed's run).
     pub end_time_s: f64,

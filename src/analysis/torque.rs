@@ -1,4 +1,4 @@
-//! Joint torque profiles (SPEC §2). Each acts on one actuator over an
+//! Joint torque profiles (docs/problem-file.md, `[[torques]]`). Each acts on one actuator over an
 //! excitation window [0, T_e] and is zero after it. The rest-to-rest shapes
 //! (sine, bang-bang, triangular, trapezoidal) have zero net impulse.
 //!
@@ -13,7 +13,8 @@
 use std::f64::consts::TAU;
 
 /// One actuator's torque τ(t) in N·m.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "profile", rename_all = "kebab-case")]
 pub enum TorqueProfile {
     None,
     /// τ_m sin(2π t / T_e).

@@ -1,4 +1,4 @@
-//! One function per subcommand (SPEC §4). Each loads and validates its
+//! One function per subcommand (docs/commands.md). Each loads and validates its
 //! problem before it writes anything, runs the pipeline, writes the
 //! results folder and returns what goes to stdout.
 
@@ -8,6 +8,7 @@ mod optimize;
 mod progress;
 mod simulate;
 mod sweep;
+mod text;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -15,14 +16,19 @@ use std::time::Instant;
 pub use check::check;
 pub use modes::modes;
 pub use optimize::optimize;
-pub use simulate::Run;
-pub use simulate::simulate;
+pub use simulate::{Run, simulate};
 pub use sweep::{run_variants, sweep};
 
-use crate::analysis::{ModalBasis, ModalError};
+/// `flexarm schema`: the JSON Schema of the problem file.
+pub fn schema() -> String {
+    crate::problem::json_schema()
+}
+
+use crate::analysis::{ModalBasis, ModalError, ResponseMetrics, SimulationError};
 use crate::model::Model;
 use crate::problem::{Problem, ProblemError};
-use crate::report::{OutputDir, Summary};
+use crate::report::{Inputs, OutputDir, OutputError, Staging, Summary};
+use text::TextTable;
 
 /// Flags shared by the commands.
 #[derive(Debug, Clone, Default)]
@@ -35,20 +41,25 @@ pub struct Options {
     pub quiet: bool,
 }
 
-/// Why a command failed; each kind has its exit code (SPEC §4).
+/// Why a command failed; each kind has its exit code (docs/commands.md).
 #[derive(Debug, thiserror::Error)]
 pub enum CommandError {
     #[error(transparent)]
     Problem(#[from] ProblemError),
-    #[error("modal analysis failed: {0}")]
+    #[error("modal analysis failed")]
     Modal(#[from] ModalError),
-    #[error("cannot write results to {}: {source}", path.display())]
+    #[error("simulation failed")]
+    Simulation(#[from] SimulationError),
+    /// The results folder cannot be used; found before any computation.
+    #[error(transparent)]
+    OutputUnusable(#[from] OutputError),
+    #[error("cannot write results to {}", path.display())]
     Output {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    #[error("optimization failed: {0}")]
+    #[error("optimization failed")]
     Optimize(#[from] crate::optimize::OptimizeError),
     /// The command cannot run on this input (e.g. no `[optimization]`).
     #[error("{0}")]
@@ -59,11 +70,15 @@ pub enum CommandError {
 }
 
 impl CommandError {
-    /// 2 for bad input, 1 for a failed requirement or solver.
-    pub fn exit_code(&self) -> i32 {
+    /// 2 for bad input or usage, 1 for a failed requirement or solver.
+    pub fn exit_code(&self) -> u8 {
         match self {
-            Self::Problem(_) | Self::Usage(_) => 2,
-            Self::Modal(_) | Self::Optimize(_) | Self::Output { .. } | Self::Gate(_) => 1,
+            Self::Problem(_) | Self::Usage(_) | Self::OutputUnusable(_) => 2,
+            Self::Modal(_)
+            | Self::Simulation(_)
+            | Self::Optimize(_)
+            | Self::Output { .. }
+            | Self::Gate(_) => 1,
         }
     }
 }
@@ -89,6 +104,12 @@ pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result
     };
     let t2 = Instant::now();
     let mut summary = Summary::new(command, &problem.name, &problem.arm, &basis, problem.mode_count);
+    summary.inputs = Some(Inputs::new(
+        &problem.arm,
+        &problem.torques,
+        &problem.simulation,
+        problem.mode_count,
+    ));
     summary
         .timings_s
         .insert("assemble".into(), (t1 - t0).as_secs_f64());
@@ -101,12 +122,22 @@ pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result
     })
 }
 
-pub(crate) fn output_dir(opts: &Options, name: &str) -> Result<OutputDir, CommandError> {
+/// The staging folder of a run's results (`--out` or `results/<name>/`),
+/// prepared before the computation so an unusable target is found first.
+pub(crate) fn prepare(opts: &Options, name: &str) -> Result<Staging, CommandError> {
     let path = opts
         .out
         .clone()
         .unwrap_or_else(|| Path::new("results").join(name));
-    OutputDir::create(&path).map_err(|source| CommandError::Output { path, source })
+    Ok(Staging::new(&path)?)
+}
+
+/// Moves the staged results into place; returns their folder.
+pub(crate) fn commit(staging: Staging) -> Result<PathBuf, CommandError> {
+    let path = staging.target().to_path_buf();
+    staging
+        .commit()
+        .map_err(|source| CommandError::Output { path, source })
 }
 
 /// Writes one file of the results, mapping the error to its path.
@@ -133,13 +164,14 @@ pub(crate) fn stdout(opts: &Options, json: String, text: impl FnOnce() -> String
 pub(crate) fn frequency_table(a: &Analyzed) -> String {
     let p = &a.problem;
     let mut s = format!(
-        "{}: {} link{}, {} DOFs, link mass {:.6} kg\n  mode       freq_hz    omega_rad_s\n",
+        "{}: {} link{}, {} DOFs, link mass {} kg\n",
         p.name,
         p.arm.links.len(),
         if p.arm.links.len() == 1 { "" } else { "s" },
         a.model.len(),
-        p.arm.total_link_mass_kg()
+        text::plain(p.arm.total_link_mass_kg(), 6)
     );
+    let mut t = TextTable::new(&["mode", "freq_hz", "omega_rad_s"]);
     for (i, (f, w)) in a
         .summary
         .frequencies_hz
@@ -147,7 +179,30 @@ pub(crate) fn frequency_table(a: &Analyzed) -> String {
         .zip(&a.summary.omega_rad_s)
         .enumerate()
     {
-        s.push_str(&format!("  {:>4}  {:>12.6}  {:>13.6}\n", i + 1, f, w));
+        t.row(vec![(i + 1).to_string(), text::plain(*f, 8), text::plain(*w, 8)]);
     }
+    s.push_str(&t.render());
+    s
+}
+
+/// The angles and the residual vibration of a response block.
+pub(crate) fn metrics_table(m: &ResponseMetrics) -> String {
+    let mut t = TextTable::new(&["actuator", "final_theta_rad", "peak_theta_rad"]);
+    for (k, (f, p)) in m.final_theta_rad.iter().zip(&m.peak_theta_rad).enumerate() {
+        t.row(vec![(k + 1).to_string(), text::plain(*f, 6), text::plain(*p, 6)]);
+    }
+    let mut s = t.render();
+    s.push_str(&format!("  residual after t = {} s:\n", m.excitation_end_s));
+    let mut t = TextTable::new(&["tip", "peak", "rms", "dominant"]);
+    for (k, r) in m.residual.iter().enumerate() {
+        t.row(vec![
+            (k + 1).to_string(),
+            text::si(r.peak_m, "m", 4),
+            text::si(r.rms_m, "m", 4),
+            r.dominant_hz
+                .map_or("-".to_string(), |f| format!("{} Hz", text::plain(f, 6))),
+        ]);
+    }
+    s.push_str(&t.render());
     s
 }

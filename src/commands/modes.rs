@@ -2,13 +2,15 @@
 
 use std::path::Path;
 
-use super::{CommandError, Options, analyze, frequency_table, output_dir, stdout, write};
+use super::{CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
 use crate::problem::Problem;
 use crate::report::{mode_shape_table, modes_figure, modes_table};
 
 pub fn modes(path: &Path, opts: &Options) -> Result<String, CommandError> {
-    let a = analyze("modes", Problem::load(path)?, false)?;
-    let dir = output_dir(opts, &a.problem.name)?;
+    let problem = Problem::load(path)?;
+    let staging = prepare(opts, &problem.name)?;
+    let a = analyze("modes", problem, false)?;
+    let dir = staging.dir();
     let count = a.problem.mode_count;
     write(&dir, "modes.csv", modes_table(&a.basis, count))?;
     write(
@@ -23,7 +25,8 @@ pub fn modes(path: &Path, opts: &Options) -> Result<String, CommandError> {
     )?;
     let json = a.summary.to_json();
     write(&dir, "summary.json", &json)?;
+    let folder = commit(staging)?;
     Ok(stdout(opts, json, || {
-        format!("{}results in {}\n", frequency_table(&a), dir.path().display())
+        format!("{}results in {}\n", frequency_table(&a), folder.display())
     }))
 }

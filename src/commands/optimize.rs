@@ -2,13 +2,14 @@
 //! dynamics of the initial versus the optimized design.
 
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Instant;
 
 use super::progress::bar;
-use super::{CommandError, Options, output_dir, stdout, write};
-use crate::analysis::{ModalBasis, Response, ResponseMetrics, simulate};
-use crate::model::{Arm, Model};
-use crate::optimize::optimize as run_optimizer;
+use super::simulate::run;
+use super::text::{TextTable, plain, si};
+use super::{CommandError, Options, commit, prepare, stdout, write};
+use crate::optimize::{IterationRecord, OnIteration, optimize as run_optimizer, status_name};
 use crate::problem::{Problem, to_toml};
 use crate::report::{Comparison, OptimizationSummary, Summary, history_table, response_figure, shape_figure};
 
@@ -25,9 +26,22 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
             "--require-gain must be a positive number, got {g}"
         )));
     }
-    let dir = output_dir(opts, &problem.name)?;
+    let staging = prepare(opts, &problem.name)?;
+    let dir = staging.dir();
     let t0 = Instant::now();
-    let out = run_optimizer(&problem.arm, &settings, !(opts.quiet || opts.json))?;
+    let on_iteration: Option<OnIteration> = (!(opts.quiet || opts.json)).then(|| {
+        Arc::new(|r: &IterationRecord| {
+            eprintln!(
+                "iteration {:>3}: f1 = {} Hz, move limit {}, {}{}",
+                r.iteration,
+                r.frequencies_hz.first().map_or("-".to_string(), |f| plain(*f, 8)),
+                plain(r.move_limit, 3),
+                r.subproblem.map_or("start", status_name),
+                if r.accepted { "" } else { ", rejected" }
+            )
+        }) as OnIteration
+    });
+    let out = run_optimizer(&problem.arm, &settings, on_iteration)?;
     let t1 = Instant::now();
     let optimized = Problem {
         name: format!("{}-optimized", problem.name),
@@ -37,35 +51,67 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
         sweep: None,
         ..problem.clone()
     };
-    let (model, basis) = modes_of(&optimized.arm, problem.mode_count)?;
-    let (initial_model, initial_basis) = modes_of(&problem.arm, problem.mode_count)?;
-    let initial = respond(&problem, &initial_model, &initial_basis, opts, "simulate initial")?;
-    let final_ = respond(&problem, &model, &basis, opts, "simulate optimized")?;
+    let steps = problem.simulation.steps() as u64;
+    let progress = bar(steps, opts.quiet || opts.json, "simulate initial");
+    let initial = run("optimize", problem.clone(), None, &mut |d| {
+        progress.set_position(d as u64)
+    })?;
+    progress.finish_and_clear();
+    let progress = bar(steps, opts.quiet || opts.json, "simulate optimized");
+    let final_ = run("optimize", optimized.clone(), None, &mut |d| {
+        progress.set_position(d as u64)
+    })?;
+    progress.finish_and_clear();
     let t2 = Instant::now();
+    let (Some(a), Some(b)) = (
+        initial.analyzed.summary.response.clone(),
+        final_.analyzed.summary.response.clone(),
+    ) else {
+        return Err(CommandError::Usage(
+            "the comparison runs recorded no response".into(),
+        ));
+    };
     let comparison = Comparison {
-        initial: ResponseMetrics::of(&initial),
-        optimized: ResponseMetrics::of(&final_),
+        initial: a,
+        optimized: b,
     };
     let mut summary = Summary::new(
         "optimize",
         &problem.name,
         &optimized.arm,
-        &basis,
+        &final_.analyzed.basis,
         problem.mode_count,
     );
+    summary.inputs = final_.analyzed.summary.inputs.clone();
     summary
         .timings_s
         .insert("optimize".into(), (t1 - t0).as_secs_f64());
     summary
         .timings_s
         .insert("simulate".into(), (t2 - t1).as_secs_f64());
+    if out.hit_max_iterations {
+        summary.warnings.push(format!(
+            "stopped at max_iterations = {} before converging ({})",
+            out.iterations, out.termination
+        ));
+    }
+    summary.warnings.extend(out.start_note.clone());
     summary.optimization = Some(OptimizationSummary::new(&out, comparison));
     write(&dir, "history.csv", history_table(&out.history))?;
-    write(&dir, "shape.svg", shape_figure(&problem.name, &out).to_svg())?;
+    write(
+        &dir,
+        "shape.svg",
+        shape_figure(
+            &problem.name,
+            &out,
+            (settings.diameter_min_m, settings.diameter_max_m),
+        )
+        .to_svg(),
+    )?;
     write(&dir, "optimized.toml", to_toml(&optimized))?;
     let runs = [
-        ("initial".to_string(), &initial),
-        ("optimized".to_string(), &final_),
+        ("initial".to_string(), &initial.traces),
+        ("optimized".to_string(), &final_.traces),
     ];
     write(
         &dir,
@@ -74,103 +120,90 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
     )?;
     let json = summary.to_json();
     write(&dir, "summary.json", &json)?;
-    if out.hit_max_iterations && !opts.quiet {
-        eprintln!(
-            "warning: stopped at max_iterations = {} before converging ({})",
-            out.iterations, out.termination
-        );
+    let folder = commit(staging)?;
+    if !opts.quiet {
+        for w in &summary.warnings {
+            eprintln!("warning: {w}");
+        }
     }
-    if let Some(note) = out.start_note.as_ref().filter(|_| !opts.quiet) {
-        eprintln!("warning: {note}");
+    if let Some(why) = &out.solver_failure {
+        return Err(CommandError::Gate(format!(
+            "optimization failed: {why} (results in {})",
+            folder.display()
+        )));
     }
     if let Some(g) = require_gain.filter(|&g| out.gain() < g) {
         return Err(CommandError::Gate(format!(
-            "gate failed: gain {:.6} < required {g} (f1 {:.6} Hz → {:.6} Hz)",
-            out.gain(),
-            out.initial_fundamental_hz,
-            out.optimized_fundamental_hz
+            "gate failed: gain {} < required {g} (f1 {} Hz → {} Hz)",
+            plain(out.gain(), 6),
+            plain(out.initial_fundamental_hz, 6),
+            plain(out.optimized_fundamental_hz, 6)
         )));
     }
-    Ok(stdout(opts, json, || table(&summary, dir.path())))
-}
-
-/// The model of `arm` and the basis a simulation wants.
-fn modes_of(arm: &Arm, count: usize) -> Result<(Model, ModalBasis), CommandError> {
-    let model = Model::new(arm.clone());
-    let basis = ModalBasis::for_dynamics(&model, count)?;
-    Ok((model, basis))
-}
-
-/// The problem's torques and simulation applied to a design's model.
-fn respond(
-    problem: &Problem,
-    model: &Model,
-    basis: &ModalBasis,
-    opts: &Options,
-    what: &str,
-) -> Result<Response, CommandError> {
-    let sim = problem.simulation;
-    let progress = bar(sim.steps() as u64, opts.quiet || opts.json, what);
-    let r = simulate(model, basis, &problem.torques, &sim, &mut |done, _| {
-        progress.set_position(done as u64)
-    });
-    progress.finish_and_clear();
-    Ok(r)
+    Ok(stdout(opts, json, || table(&summary, &folder)))
 }
 
 /// The comparison table on stdout: value initial, optimized, change in %.
 fn table(summary: &Summary, dir: &Path) -> String {
-    let o = summary
-        .optimization
-        .as_ref()
-        .expect("optimize fills the optimization block");
+    let Some(o) = summary.optimization.as_ref() else {
+        return String::new();
+    };
     let (a, b) = (&o.comparison.initial, &o.comparison.optimized);
     let mut s = format!(
         "{}: optimized links {:?} in {} iterations ({})\n",
         summary.name, o.links, o.iterations, o.termination
     );
-    s.push_str(&format!(
-        "  {:<28} {:>14} {:>14} {:>9}\n",
-        "quantity", "initial", "optimized", "change"
-    ));
-    let mut line = |name: String, x: f64, y: f64| {
+    let mut t = TextTable::new(&["quantity", "initial", "optimized", "change"]);
+    let mut line = |name: String, x: f64, y: f64, unit: &str| {
         let change = if x.abs() > 0.0 {
             format!("{:+.2}%", 100.0 * (y - x) / x.abs())
         } else {
             "-".into()
         };
-        s.push_str(&format!("  {name:<28} {x:>14.6e} {y:>14.6e} {change:>9}\n"));
+        let show = |v: f64| {
+            if unit == "m" {
+                si(v, "m", 4)
+            } else {
+                format!("{} {unit}", plain(v, 6))
+            }
+        };
+        t.row(vec![name, show(x), show(y), change]);
     };
     line(
-        "fundamental f1 (Hz)".into(),
+        "fundamental f1".into(),
         o.initial_fundamental_hz,
         o.optimized_fundamental_hz,
+        "Hz",
     );
     for (k, (x, y)) in o.initial_mass_kg.iter().zip(&o.optimized_mass_kg).enumerate() {
-        line(format!("mass of link {} (kg)", o.links[k]), *x, *y);
+        line(format!("mass of link {}", o.links[k]), *x, *y, "kg");
     }
     for k in 0..a.peak_theta_rad.len() {
         line(
-            format!("peak |θ{}| (rad)", k + 1),
+            format!("peak |θ{}|", k + 1),
             a.peak_theta_rad[k].abs(),
             b.peak_theta_rad[k].abs(),
+            "rad",
         );
     }
     for k in 0..a.residual.len() {
         line(
-            format!("residual peak tip {} (m)", k + 1),
+            format!("residual peak tip {}", k + 1),
             a.residual[k].peak_m,
             b.residual[k].peak_m,
+            "m",
         );
         line(
-            format!("residual RMS tip {} (m)", k + 1),
+            format!("residual RMS tip {}", k + 1),
             a.residual[k].rms_m,
             b.residual[k].rms_m,
+            "m",
         );
     }
+    s.push_str(&t.render());
     s.push_str(&format!(
-        "  gain f1 optimized / initial = {:.6}\nresults in {}\n",
-        o.gain,
+        "  gain f1 optimized / initial = {}\nresults in {}\n",
+        plain(o.gain, 7),
         dir.display()
     ));
     s

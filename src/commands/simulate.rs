@@ -4,47 +4,84 @@ use std::path::Path;
 use std::time::Instant;
 
 use super::progress::bar;
-use super::{Analyzed, CommandError, Options, analyze, frequency_table, output_dir, stdout, write};
-use crate::analysis::{Response, ResponseMetrics, simulate as integrate};
+use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
+use crate::analysis::{MetricsRecorder, SimulationError, excitation_end_s, integrate};
 use crate::problem::Problem;
-use crate::report::{OutputDir, modes_table, response_figure, response_table};
+use crate::report::{OutputDir, ResponseCsv, ResponseTraces, modes_table, response_figure};
+
+/// Steps between two calls of the progress callback.
+const PROGRESS_EVERY: usize = 1000;
 
 /// A problem analyzed and simulated; the summary holds the response block.
 pub struct Run {
     pub analyzed: Analyzed,
-    pub response: Response,
+    /// The envelopes the response figure is drawn from.
+    pub traces: ResponseTraces,
 }
 
-/// Modes, then the Newmark response; `progress(done, total)` per chunk of steps.
+/// Modes, then the Newmark response, streamed: `response.csv` into `dir`
+/// when given, the metrics and the figure's envelopes in memory (bounded).
+/// `progress(done)` is called every [`PROGRESS_EVERY`] steps.
 pub(crate) fn run(
     command: &str,
     problem: Problem,
-    progress: &mut dyn FnMut(usize, usize),
+    dir: Option<&OutputDir>,
+    progress: &mut dyn FnMut(usize),
 ) -> Result<Run, CommandError> {
     let mut a = analyze(command, problem, true)?;
     let sim = a.problem.simulation;
+    let links = a.problem.arm.links.len();
+    let end_s = excitation_end_s(&a.problem.torques);
+    let mut metrics = MetricsRecorder::new(links, end_s, sim.time_step_s);
+    let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s);
+    let mut csv = match dir {
+        Some(d) => Some(
+            d.create("response.csv")
+                .and_then(|f| ResponseCsv::new(f, links))
+                .map_err(|source| CommandError::Output {
+                    path: d.path().join("response.csv"),
+                    source,
+                })?,
+        ),
+        None => None,
+    };
     let t0 = Instant::now();
-    let response = integrate(&a.model, &a.basis, &a.problem.torques, &sim, progress);
+    integrate(&a.model, &a.basis, &a.problem.torques, &sim, &mut |s| {
+        if let Some(csv) = csv.as_mut() {
+            csv.push(s).map_err(SimulationError::Sink)?;
+        }
+        metrics.push(s);
+        traces.push(s);
+        if s.step % PROGRESS_EVERY == 0 {
+            progress(s.step);
+        }
+        Ok(())
+    })?;
+    if let (Some(csv), Some(d)) = (csv, dir) {
+        csv.finish()
+            .and_then(|f| f.into_inner().map_err(std::io::IntoInnerError::into_error))
+            .and_then(|f| f.sync_all())
+            .map_err(|source| CommandError::Output {
+                path: d.path().join("response.csv"),
+                source,
+            })?;
+    }
     a.summary
         .timings_s
         .insert("simulate".into(), t0.elapsed().as_secs_f64());
-    a.summary.response = Some(ResponseMetrics::of(&response));
-    Ok(Run {
-        analyzed: a,
-        response,
-    })
+    a.summary.response = Some(metrics.finish());
+    Ok(Run { analyzed: a, traces })
 }
 
-/// Writes `response.csv`, `response.svg`, `modes.csv` and `summary.json`;
-/// returns the summary's JSON.
+/// Writes `response.svg`, `modes.csv` and `summary.json` (`response.csv`
+/// was streamed by [`run`]); returns the summary's JSON.
 pub(crate) fn write_run(dir: &OutputDir, run: &Run) -> Result<String, CommandError> {
     let a = &run.analyzed;
-    write(dir, "response.csv", response_table(&run.response))?;
     let title = format!("{}: response", a.problem.name);
     write(
         dir,
         "response.svg",
-        response_figure(&title, &[(String::new(), &run.response)]).to_svg(),
+        response_figure(&title, &[(String::new(), &run.traces)]).to_svg(),
     )?;
     write(dir, "modes.csv", modes_table(&a.basis, a.problem.mode_count))?;
     let json = a.summary.to_json();
@@ -54,22 +91,26 @@ pub(crate) fn write_run(dir: &OutputDir, run: &Run) -> Result<String, CommandErr
 
 pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let problem = Problem::load(path)?;
-    let dir = output_dir(opts, &problem.name)?;
-    let sim = problem.simulation;
-    let progress = bar(sim.steps() as u64, opts.quiet || opts.json, "simulate");
-    let r = run("simulate", problem, &mut |done, _| {
+    let staging = prepare(opts, &problem.name)?;
+    let dir = staging.dir();
+    let progress = bar(
+        problem.simulation.steps() as u64,
+        opts.quiet || opts.json,
+        "simulate",
+    );
+    let r = run("simulate", problem, Some(&dir), &mut |done| {
         progress.set_position(done as u64)
     })?;
     progress.finish_and_clear();
     let json = write_run(&dir, &r)?;
-    Ok(stdout(opts, json, || text(&r, &dir)))
+    let folder = commit(staging)?;
+    Ok(stdout(opts, json, || text(&r, &folder)))
 }
 
 /// The frequency table, the angles and the residual vibration.
-fn text(r: &Run, dir: &OutputDir) -> String {
+fn text(r: &Run, folder: &Path) -> String {
     let sim = r.analyzed.problem.simulation;
     let a = &r.analyzed;
-    let metrics = a.summary.response.as_ref().expect("run fills the response");
     let mut s = frequency_table(a);
     s.push_str(&format!(
         "  {} steps of {} s to t = {} s\n",
@@ -77,28 +118,9 @@ fn text(r: &Run, dir: &OutputDir) -> String {
         sim.time_step_s,
         sim.end_time_s
     ));
-    s.push_str("  actuator  final_theta_rad  peak_theta_rad\n");
-    for (k, (f, p)) in metrics
-        .final_theta_rad
-        .iter()
-        .zip(&metrics.peak_theta_rad)
-        .enumerate()
-    {
-        s.push_str(&format!("  {:>8}  {:>15.6e}  {:>14.6e}\n", k + 1, f, p));
+    if let Some(metrics) = a.summary.response.as_ref() {
+        s.push_str(&super::metrics_table(metrics));
     }
-    s.push_str(&format!(
-        "  residual after t = {} s:\n  tip   peak_m        rms_m         dominant_hz\n",
-        metrics.excitation_end_s
-    ));
-    for (k, r) in metrics.residual.iter().enumerate() {
-        let f = r.dominant_hz.map_or("-".to_string(), |f| format!("{f:.4}"));
-        s.push_str(&format!(
-            "  {:>3}   {:<12.6e}  {:<12.6e}  {f}\n",
-            k + 1,
-            r.peak_m,
-            r.rms_m
-        ));
-    }
-    s.push_str(&format!("results in {}\n", dir.path().display()));
+    s.push_str(&format!("results in {}\n", folder.display()));
     s
 }

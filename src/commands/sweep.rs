@@ -9,17 +9,25 @@ use serde::Serialize;
 
 use super::progress::bar;
 use super::simulate::{Run, run, write_run};
-use super::{CommandError, Options, output_dir, stdout, write};
+use super::{CommandError, Options, commit, prepare, stdout, write};
 use crate::analysis::ResponseMetrics;
-use crate::problem::{Problem, SweepValue};
-use crate::report::{SweepRow, metrics_figure, response_figure, sweep_table};
+use crate::problem::{Problem, SweepValue, sweep_folder};
+use crate::report::{
+    OutputDir, ResponseTraces, SweepRow, metrics_figure, response_figure, sweep_table, unit_of,
+};
 
-/// Runs every variant in parallel (rayon's pool), in order of the values.
-pub fn run_variants(variants: &[Problem], on_done: &(dyn Fn() + Sync)) -> Result<Vec<Run>, CommandError> {
+/// Runs every variant in parallel (rayon's pool), in order of the values;
+/// variant i streams its `response.csv` into `dirs[i]` when given.
+pub fn run_variants(
+    variants: &[Problem],
+    dirs: Option<&[OutputDir]>,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<Vec<Run>, CommandError> {
     variants
         .par_iter()
-        .map(|v| {
-            let r = run("sweep", v.clone(), &mut |_, _| {});
+        .enumerate()
+        .map(|(i, v)| {
+            let r = run("sweep", v.clone(), dirs.map(|d| &d[i]), &mut |_| {});
             on_done();
             r
         })
@@ -29,6 +37,7 @@ pub fn run_variants(variants: &[Problem], on_done: &(dyn Fn() + Sync)) -> Result
 /// `summary.json` of a sweep.
 #[derive(Serialize)]
 struct SweepSummary<'a> {
+    schema_version: u32,
     name: &'a str,
     tool_version: &'static str,
     command: &'static str,
@@ -39,26 +48,11 @@ struct SweepSummary<'a> {
 
 #[derive(Serialize)]
 struct RunSummary<'a> {
-    value: String,
+    /// The swept value with its type: a number or a string.
+    value: &'a SweepValue,
     folder: String,
     frequencies_hz: &'a [f64],
     response: &'a ResponseMetrics,
-}
-
-/// A folder name for run `i`: its index and value, safe characters only.
-fn folder(i: usize, value: &SweepValue) -> String {
-    let v: String = value
-        .to_string()
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    format!("{:02}-{v}", i + 1)
 }
 
 pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
@@ -69,46 +63,65 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
             path.display()
         )));
     };
-    let dir = output_dir(opts, &problem.name)?;
+    let staging = prepare(opts, &problem.name)?;
+    let dir = staging.dir();
+    let names: Vec<String> = sw
+        .values
+        .iter()
+        .enumerate()
+        .map(|(i, v)| sweep_folder(i, v))
+        .collect();
+    let dirs = names
+        .iter()
+        .map(|name| {
+            dir.subdir(name).map_err(|source| CommandError::Output {
+                path: dir.path().join(name),
+                source,
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let progress = bar(sw.variants.len() as u64, opts.quiet || opts.json, "sweep");
     let t0 = Instant::now();
-    let runs = run_variants(&sw.variants, &|| progress.inc(1))?;
+    let runs = run_variants(&sw.variants, Some(&dirs), &|| progress.inc(1))?;
     let elapsed = t0.elapsed().as_secs_f64();
     progress.finish_and_clear();
     let mut rows = Vec::with_capacity(runs.len());
     let mut summaries = Vec::with_capacity(runs.len());
-    for (i, (r, value)) in runs.iter().zip(&sw.values).enumerate() {
-        let name = folder(i, value);
-        write_run(
-            &dir.subdir(&name).map_err(|source| CommandError::Output {
-                path: dir.path().join(&name),
-                source,
-            })?,
-            r,
-        )?;
+    for ((r, value), (name, sub)) in runs.iter().zip(&sw.values).zip(names.iter().zip(&dirs)) {
+        write_run(sub, r)?;
         let s = &r.analyzed.summary;
-        let metrics = s.response.as_ref().expect("run fills the response");
+        let Some(metrics) = s.response.as_ref() else {
+            continue;
+        };
         rows.push(SweepRow {
             value: value.to_string(),
             number: match value {
                 SweepValue::Number(x) => Some(*x),
                 SweepValue::Text(_) => None,
             },
-            fundamental_hz: s.frequencies_hz[0],
+            fundamental_hz: s.frequencies_hz.first().copied().unwrap_or(f64::NAN),
             metrics: metrics.clone(),
         });
         summaries.push(RunSummary {
-            value: value.to_string(),
-            folder: name,
+            value,
+            folder: name.clone(),
             frequencies_hz: &s.frequencies_hz,
             response: metrics,
         });
     }
-    write(&dir, "sweep.csv", sweep_table(&rows))?;
-    let labelled: Vec<(String, &crate::analysis::Response)> = runs
+    let table = sweep_table(&rows);
+    write(&dir, "sweep.csv", &table)?;
+    let unit = unit_of(&sw.parameter);
+    let labelled: Vec<(String, &ResponseTraces)> = runs
         .iter()
         .zip(&sw.values)
-        .map(|(r, v)| (v.to_string(), &r.response))
+        .map(|(r, v)| {
+            let label = match (v, unit) {
+                (SweepValue::Number(x), u) if u != "-" => format!("{} = {x} {u}", sw.parameter),
+                _ => format!("{} = {v}", sw.parameter),
+            };
+            (label, &r.traces)
+        })
         .collect();
     let title = format!("{}: {} swept", problem.name, sw.parameter);
     write(&dir, "sweep.svg", response_figure(&title, &labelled).to_svg())?;
@@ -122,6 +135,7 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let mut timings_s = std::collections::BTreeMap::new();
     timings_s.insert("runs".to_string(), elapsed);
     let summary = SweepSummary {
+        schema_version: crate::report::SCHEMA_VERSION,
         name: &problem.name,
         tool_version: env!("CARGO_PKG_VERSION"),
         command: "sweep",
@@ -129,8 +143,9 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
         runs: summaries,
         timings_s,
     };
-    let json = serde_json::to_string_pretty(&summary).expect("a summary of finite numbers serializes") + "\n";
+    let json = crate::report::to_json(&summary);
     write(&dir, "summary.json", &json)?;
+    let folder = commit(staging)?;
     Ok(stdout(opts, json, || {
         let mut s = format!(
             "{}: {} runs of {} in {:.3} s\n",
@@ -139,8 +154,29 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
             sw.parameter,
             elapsed
         );
-        s.push_str(&sweep_table(&rows).replace(',', "  "));
-        s.push_str(&format!("results in {}\n", dir.path().display()));
+        let n = rows.first().map_or(0, |r| r.metrics.final_theta_rad.len());
+        let mut header = vec![sw.parameter.clone(), "f1_hz".to_string()];
+        header.extend((1..=n).map(|k| format!("final_theta{k}_rad")));
+        header.extend((1..=n).map(|k| format!("residual_peak_tip{k}")));
+        let mut t = super::text::TextTable::new(&header);
+        for row in &rows {
+            let mut cells = vec![row.value.clone(), super::text::plain(row.fundamental_hz, 6)];
+            cells.extend(
+                row.metrics
+                    .final_theta_rad
+                    .iter()
+                    .map(|x| super::text::plain(*x, 4)),
+            );
+            cells.extend(
+                row.metrics
+                    .residual
+                    .iter()
+                    .map(|r| super::text::si(r.peak_m, "m", 3)),
+            );
+            t.row(cells);
+        }
+        s.push_str(&t.render());
+        s.push_str(&format!("results in {}\n", folder.display()));
         s
     }))
 }

@@ -1,7 +1,8 @@
 //! The physical description of a planar serial arm of N flexible links
-//! (SPEC §1): geometry and material per link, lumped hub, joint and payload
-//! bodies. Everything is in SI units and already valid: the problem layer
-//! checks ranges before it builds an [`Arm`].
+//! (docs/model.md): geometry and material per link, lumped hub, joint and payload
+//! bodies. Everything is in SI units. The problem layer checks ranges with
+//! located errors before it builds an [`Arm`]; an arm built in code is
+//! checked by [`Arm::validate`] (called by `Model::try_new`).
 
 use std::f64::consts::PI;
 
@@ -114,5 +115,96 @@ impl Arm {
             Hub::Free { .. } => self.links.len(),
             Hub::Clamped => self.links.len() - 1,
         }
+    }
+}
+
+/// What is wrong with an arm built in code.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ArmError {
+    #[error("an arm needs at least one link")]
+    NoLinks,
+    #[error("link {link}: {what} must be a finite number > 0, got {value}")]
+    NotPositive {
+        link: usize,
+        what: &'static str,
+        value: f64,
+    },
+    #[error("link {link}: needs at least 2 nodal diameters (one element), got {nodes}")]
+    NoElements { link: usize, nodes: usize },
+    #[error("link {link}: nodal diameter {node} must be a finite number > 0, got {value}")]
+    Diameter { link: usize, node: usize, value: f64 },
+    #[error("needs {expected} joints (one between each two links), got {found}")]
+    Joints { expected: usize, found: usize },
+    #[error("{body}: {what} must be a finite number ≥ 0, got {value}")]
+    Lumped {
+        body: String,
+        what: &'static str,
+        value: f64,
+    },
+}
+
+impl Arm {
+    /// Checks what the model relies on; 1-based link, node and joint numbers.
+    pub fn validate(&self) -> Result<(), ArmError> {
+        if self.links.is_empty() {
+            return Err(ArmError::NoLinks);
+        }
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let nonnegative = |x: f64| x.is_finite() && x >= 0.0;
+        for (k, l) in self.links.iter().enumerate() {
+            let link = k + 1;
+            for (what, value) in [
+                ("length_m", l.length_m),
+                ("youngs_modulus_pa", l.youngs_modulus_pa),
+                ("density_kg_m3", l.density_kg_m3),
+            ] {
+                if !positive(value) {
+                    return Err(ArmError::NotPositive { link, what, value });
+                }
+            }
+            if l.diameters_m.len() < 2 {
+                return Err(ArmError::NoElements {
+                    link,
+                    nodes: l.diameters_m.len(),
+                });
+            }
+            if let Some((node, &value)) = l.diameters_m.iter().enumerate().find(|(_, d)| !positive(**d)) {
+                return Err(ArmError::Diameter {
+                    link,
+                    node: node + 1,
+                    value,
+                });
+            }
+        }
+        if self.joints.len() + 1 != self.links.len() {
+            return Err(ArmError::Joints {
+                expected: self.links.len() - 1,
+                found: self.joints.len(),
+            });
+        }
+        let mut bodies: Vec<(String, LumpedBody)> = self
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(k, j)| (format!("joint {}", k + 1), *j))
+            .collect();
+        bodies.push(("payload".into(), self.payload));
+        if let Hub::Free { inertia_kg_m2 } = self.hub {
+            bodies.push((
+                "hub".into(),
+                LumpedBody {
+                    mass_kg: 0.0,
+                    inertia_kg_m2,
+                },
+            ));
+        }
+        for (body, b) in bodies {
+            for (what, value) in [("mass_kg", b.mass_kg), ("inertia_kg_m2", b.inertia_kg_m2)] {
+                if !nonnegative(value) {
+                    return Err(ArmError::Lumped { body, what, value });
+                }
+            }
+        }
+        Ok(())
     }
 }

@@ -1,5 +1,5 @@
 //! Assembly of the global mass and stiffness matrices of an [`Arm`]
-//! (SPEC §1): T = ½ q̇ᵀ M q̇, V = ½ qᵀ K q.
+//! (docs/model.md): T = ½ q̇ᵀ M q̇, V = ½ qᵀ K q.
 //!
 //! Each element's 6 × 6 mass integral over [P, A, w_e] is scattered through
 //! the sparse kinematic rows of [`Kinematics`]: M += Σ_ab m_ab r_a r_bᵀ,
@@ -7,7 +7,7 @@
 //! Lumped bodies add J θ̇₁² (hub), m Ẏ_k² and J Ȧ_{k+1}² (joint k),
 //! m Ẏ_N² and J Ṡ_N² (payload).
 
-use super::arm::{Arm, Hub};
+use super::arm::{Arm, ArmError, Hub};
 use super::dofs::{DofMap, Kinematics, SparseRow};
 use super::element::{ElementMatrices, element_matrices};
 use super::profile::ProfileMatrix;
@@ -26,7 +26,20 @@ pub struct Model {
 }
 
 impl Model {
+    /// The model of an arm built in code: checked first, so that no input
+    /// can make assembly panic.
+    pub fn try_new(arm: Arm) -> Result<Self, ArmError> {
+        arm.validate()?;
+        Ok(Self::new(arm))
+    }
+
+    /// The model of a valid arm (from a problem file, or checked by
+    /// [`Arm::validate`]); use [`Model::try_new`] for any other.
+    ///
+    /// # Panics
+    /// On an arm that [`Arm::validate`] rejects (e.g. with no links).
     pub fn new(arm: Arm) -> Self {
+        debug_assert_eq!(arm.validate(), Ok(()));
         let dofs = DofMap::new(&arm);
         let kinematics = Kinematics::new(&arm, &dofs);
         let pattern = ProfileMatrix::new(

@@ -1,6 +1,6 @@
 //! Generalized coordinates and the linearized kinematics of the chain.
 //!
-//! Order (SPEC §1): θ₁, link-1 nodal (w, w') for nodes 1..n₁, θ₂, link-2
+//! Order (docs/model.md): θ₁, link-1 nodal (w, w') for nodes 1..n₁, θ₂, link-2
 //! nodal values, … The root node of each link is clamped in its moving frame
 //! and carries no coordinate; a clamped hub removes θ₁.
 //!

@@ -1,4 +1,4 @@
-//! The finite-element model of the arm (SPEC §1): Hermite cubic elements,
+//! The finite-element model of the arm (docs/model.md): Hermite cubic elements,
 //! exact Gauss quadrature, lumped bodies, global M and K. Knows nothing of
 //! problem files.
 
@@ -13,7 +13,7 @@ mod profile;
 mod quadrature;
 mod sensitivity;
 
-pub use arm::{Arm, Hub, Link, LumpedBody};
+pub use arm::{Arm, ArmError, Hub, Link, LumpedBody};
 pub use assembly::Model;
 pub use dofs::{DofMap, Kinematics, SparseRow, evaluate};
 pub use element::{ElementMatrices, element_matrices};

@@ -103,6 +103,23 @@ impl ProfileMatrix {
         self.values[s] += v;
     }
 
+    /// ‖A‖∞: the largest absolute row sum.
+    pub fn norm_inf(&self) -> f64 {
+        let n = self.len();
+        let mut sums = vec![0.0; n];
+        for r in 0..n {
+            let f = self.first[r];
+            let row = &self.values[self.start[r]..self.start[r + 1]];
+            for (k, &a) in row.iter().enumerate() {
+                sums[r] += a.abs();
+                if f + k != r {
+                    sums[f + k] += a.abs();
+                }
+            }
+        }
+        sums.into_iter().fold(0.0, f64::max)
+    }
+
     /// a · self + b · other, for matrices of the same profile.
     pub fn combine(&self, a: f64, other: &Self, b: f64) -> Self {
         debug_assert_eq!(self.first, other.first);
@@ -197,6 +214,55 @@ impl ProfileMatrix {
     }
 }
 
+impl ProfileMatrix {
+    /// The number of negative eigenvalues of A (its inertia, by Sylvester's
+    /// law), from an LDLᵀ factorization without pivoting in the profile of
+    /// A (Bathe, *Finite Element Procedures*, §11.4.3: the Sturm sequence
+    /// property). The rows are first scaled by |A_ii|^{-1/2}, a congruence
+    /// that keeps the inertia. `None` when a pivot vanishes (A is singular
+    /// to working precision, or the count cannot be trusted there).
+    pub fn negative_eigenvalues(&self) -> Option<usize> {
+        let n = self.len();
+        let scale: Vec<f64> = (0..n)
+            .map(|r| {
+                let d = self.values[self.start[r + 1] - 1].abs();
+                if d > 0.0 { 1.0 / d.sqrt() } else { 1.0 }
+            })
+            .collect();
+        // Row r holds L_rc (c < r) and D_r on the diagonal; `g` holds
+        // L_rc · D_c for the row being factored.
+        let mut l = self.values.clone();
+        let mut pivots = vec![0.0; n];
+        let mut g = vec![0.0; n];
+        let mut negative = 0;
+        for r in 0..n {
+            let fr = self.first[r];
+            let sr = self.start[r];
+            for c in fr..r {
+                let fc = self.first[c];
+                let sc = self.start[c];
+                let mut sum = l[sr + c - fr] * scale[r] * scale[c];
+                for k in fr.max(fc)..c {
+                    sum -= g[k] * l[sc + k - fc];
+                }
+                g[c] = sum;
+                l[sr + c - fr] = sum / pivots[c];
+            }
+            let mut d = l[sr + r - fr] * scale[r] * scale[r];
+            for c in fr..r {
+                d -= g[c] * l[sr + c - fr];
+            }
+            if !d.is_finite() || d.abs() <= f64::EPSILON * 1e-3 {
+                return None;
+            }
+            pivots[r] = d;
+            l[sr + r - fr] = d;
+            negative += usize::from(d < 0.0);
+        }
+        Some(negative)
+    }
+}
+
 /// L Lᵀ = D A D in the profile of A.
 #[derive(Debug, Clone)]
 pub struct ProfileCholesky {
@@ -272,5 +338,19 @@ mod tests {
             a.combine(1.0, &a, -2.0).cholesky().is_none(),
             "−A is not positive definite"
         );
+        // A − σI has as many negative eigenvalues as A has below σ.
+        let eig = d.clone().symmetric_eigen().eigenvalues;
+        let mut identity = a.zeros_like();
+        for i in 0..n {
+            identity.add(i, i, 1.0);
+        }
+        for sigma in [0.0, 4.5, 7.0, 9.9, 30.0, 60.0] {
+            let below = eig.iter().filter(|&&l| l < sigma).count();
+            assert_eq!(
+                a.combine(1.0, &identity, -sigma).negative_eigenvalues(),
+                Some(below),
+                "σ = {sigma}"
+            );
+        }
     }
 }

@@ -17,7 +17,7 @@ pub enum MassTarget {
     Max(Vec<f64>),
 }
 
-/// `[optimization]` (SPEC §3), validated.
+/// `[optimization]` (docs/problem-file.md), validated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptimizationSettings {
     /// Designed links, 0-based, ascending, unique.
@@ -97,7 +97,62 @@ impl Evaluation {
     }
 }
 
+impl OptimizationSettings {
+    /// Checks settings built in code against the arm they design (the
+    /// problem layer gives located errors for the same checks).
+    pub fn check(&self, arm: &Arm) -> Result<(), String> {
+        let n = arm.links.len();
+        if self.links.is_empty() || self.links.iter().any(|&k| k >= n) {
+            return Err(format!(
+                "links must name 1 to {n} links of the arm, got {:?} (0-based)",
+                self.links
+            ));
+        }
+        if self.links.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(format!(
+                "links must be ascending and unique, got {:?}",
+                self.links
+            ));
+        }
+        if let Parametrization::Bspline(k) = self.parametrization {
+            for &l in &self.links {
+                let nodes = arm.links[l].diameters_m.len();
+                if k < 2 || k > nodes {
+                    return Err(format!(
+                        "bspline = {k} control points on link {} needs 2 to {nodes} (its node count)",
+                        l + 1
+                    ));
+                }
+            }
+        }
+        let (lo, hi) = (self.diameter_min_m, self.diameter_max_m);
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
+            return Err(format!(
+                "diameter bounds must satisfy 0 < min < max, got [{lo}, {hi}]"
+            ));
+        }
+        if let MassTarget::Max(m) = &self.mass
+            && (m.len() != self.links.len() || m.iter().any(|v| !(v.is_finite() && *v > 0.0)))
+        {
+            return Err(format!(
+                "mass_max_kg needs one positive value per designed link, got {m:?}"
+            ));
+        }
+        if self.modes_in_bound == 0 {
+            return Err("modes_in_bound must be ≥ 1".into());
+        }
+        if !(self.move_limit > 0.0 && self.move_limit <= 1.0) {
+            return Err(format!("move_limit must be in (0, 1], got {}", self.move_limit));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
+            return Err(format!("tolerance must be > 0, got {}", self.tolerance));
+        }
+        Ok(())
+    }
+}
+
 impl Design {
+    /// The design space of settings that [`OptimizationSettings::check`] accepts.
     pub fn new(base: Arm, settings: OptimizationSettings) -> Self {
         let mut offset = 0;
         let blocks: Vec<Block> = settings
@@ -218,67 +273,87 @@ impl Design {
         g
     }
 
-    /// Restores each mass constraint exactly by a 1-D correction along the
-    /// mass gradient (variables at a bound in the direction of travel held
-    /// fixed): link mass is quadratic in x, so each correction solves a
-    /// quadratic. `None` when the mass cannot be restored within the bounds.
-    pub fn restore_masses(&self, x: &mut [f64]) -> Option<()> {
+    /// Restores each mass constraint exactly by 1-D corrections along the
+    /// mass gradient, keeping the nodal diameters d = B x within the bounds
+    /// (not the variables: a B-spline's control points may lie outside
+    /// while its curve stays inside). Each correction solves the quadratic
+    /// link mass for the step, shortened where a node would cross a bound;
+    /// the next pass holds the variables that move a node already at a
+    /// bound in the direction of travel (B ≥ 0 for every parametrization,
+    /// so the other variables leave that node where it is). `Err(link)`
+    /// (0-based) when the mass of that link cannot be restored.
+    pub fn restore_masses(&self, x: &mut [f64]) -> Result<(), usize> {
         let (lo, hi) = (self.settings.diameter_min_m, self.settings.diameter_max_m);
+        let at_bound = BOUND_TOLERANCE * hi;
         for (i, b) in self.blocks.iter().enumerate() {
             let (target, equality) = self.mass_targets[i];
-            let mass = |x: &[f64]| {
-                self.base.links[b.link]
-                    .clone()
-                    .with_diameters(b.diameters(x))
-                    .mass_kg()
-            };
+            let link = || self.base.links[b.link].clone();
+            let mass = |x: &[f64]| link().with_diameters(b.diameters(x)).mass_kg();
             for _ in 0..MASS_RESTORE_PASSES {
                 let m = mass(x);
                 if (m - target).abs() <= MASS_TOLERANCE * target || (!equality && m <= target) {
                     break;
                 }
                 let up = target > m;
-                let g = self.chain(|other| {
-                    if other.link == b.link {
-                        self.base.links[b.link]
-                            .clone()
-                            .with_diameters(b.diameters(x))
-                            .mass_gradient_kg_per_m()
-                    } else {
-                        vec![0.0; other.basis.nrows()]
-                    }
-                });
-                let v: Vec<f64> = (0..self.len)
-                    .map(|j| {
-                        let stuck = if up { x[j] >= hi } else { x[j] <= lo };
-                        if stuck { 0.0 } else { g[j] }
+                let d = b.diameters(x);
+                let g = b.basis.transpose()
+                    * DVector::from_vec(link().with_diameters(d.clone()).mass_gradient_kg_per_m());
+                let blocked: Vec<usize> = (0..d.len())
+                    .filter(|&node| {
+                        if up {
+                            d[node] >= hi - at_bound
+                        } else {
+                            d[node] <= lo + at_bound
+                        }
+                    })
+                    .collect();
+                let v: Vec<f64> = (0..b.basis.ncols())
+                    .map(|c| {
+                        let held = blocked.iter().any(|&node| b.basis[(node, c)] > 0.0);
+                        if held { 0.0 } else { g[c] }
                     })
                     .collect();
                 let slope: f64 = g.iter().zip(&v).map(|(a, b)| a * b).sum();
                 if slope <= 0.0 {
-                    return None;
+                    return Err(b.link);
                 }
-                let shifted: Vec<f64> = x.iter().zip(&v).map(|(a, b)| a + b).collect();
+                let mut shifted = x.to_vec();
+                for (c, vc) in v.iter().enumerate() {
+                    shifted[b.offset + c] += vc;
+                }
                 let curvature = mass(&shifted) - m - slope;
-                let t = smallest_root(curvature, slope, m - target);
-                for j in b.offset..b.offset + b.basis.ncols() {
-                    x[j] = (x[j] + t * v[j]).clamp(lo, hi);
+                let mut t = smallest_root(curvature, slope, m - target);
+                // The largest |t| that keeps every node within the bounds.
+                let u = &b.basis * DVector::from_column_slice(&v);
+                for (node, &un) in u.iter().enumerate() {
+                    let rate = t * un;
+                    if rate > 0.0 {
+                        t *= ((hi - d[node]) / rate).clamp(0.0, 1.0);
+                    } else if rate < 0.0 {
+                        t *= ((lo - d[node]) / rate).clamp(0.0, 1.0);
+                    }
+                }
+                for (c, vc) in v.iter().enumerate() {
+                    x[b.offset + c] += t * vc;
                 }
             }
             let m = mass(x);
             if (m - target).abs() > MASS_TOLERANCE * target && (equality || m > target) {
-                return None;
+                return Err(b.link);
             }
         }
-        Some(())
+        Ok(())
     }
 }
 
+/// Relative distance to a diameter bound at which a node counts as on it.
+const BOUND_TOLERANCE: f64 = 1e-14;
 /// Relative mass error accepted after restoration (the issue asks 1e-9;
 /// the quadratic solve reaches roundoff).
 const MASS_TOLERANCE: f64 = 1e-12;
-/// Corrections per link: each pass may clamp variables at a bound.
-const MASS_RESTORE_PASSES: usize = 8;
+/// Corrections per link: each pass may bring one more node to a bound
+/// (a pass that reaches the target ends the loop).
+const MASS_RESTORE_PASSES: usize = 64;
 
 /// The root of a t² + b t + c = 0 nearest to 0 (b ≠ 0).
 fn smallest_root(a: f64, b: f64, c: f64) -> f64 {

@@ -1,4 +1,4 @@
-//! Shape optimization (SPEC §3 `[optimization]`): maximize the fundamental
+//! Shape optimization (docs/problem-file.md, `[optimization]`): maximize the fundamental
 //! frequency over the diameters of the designed links at fixed (or
 //! bounded) link mass, by sequential convex programming driven by argmin
 //! (`solver.rs`) with Clarabel subproblems (`subproblem.rs`).
@@ -11,8 +11,8 @@ mod solver;
 mod subproblem;
 
 pub use design::{Block, Design, Evaluation, MassTarget, OptimizationSettings};
-pub use history::IterationRecord;
+pub use history::{IterationRecord, OnIteration};
 pub use parametrization::Parametrization;
 pub use run::{OptimizationOutcome, OptimizeError, fundamental_hz, optimize};
-pub use solver::BoundScp;
-pub use subproblem::{Step, SubproblemError, solve as solve_subproblem};
+pub use solver::{BoundScp, Stop};
+pub use subproblem::{ClarabelStatus, Step, SubproblemError, solve as solve_subproblem, status_name};

@@ -5,20 +5,24 @@ use argmin::core::observers::ObserverMode;
 use argmin::core::{Executor, State as _, TerminationReason};
 
 use super::design::{Design, OptimizationSettings};
-use super::history::{History, IterationRecord};
-use super::solver::BoundScp;
+use super::history::{self, IterationRecord, OnIteration, Progress};
+use super::solver::{BoundScp, Stop};
 use crate::analysis::{ModalBasis, ModalError};
 use crate::model::{Arm, Model};
 
 /// Why an optimization could not run or finish.
 #[derive(Debug, thiserror::Error)]
 pub enum OptimizeError {
-    #[error("modal analysis failed: {0}")]
+    #[error("modal analysis failed")]
     Modal(#[from] ModalError),
     #[error("the start design cannot meet the mass constraint of link {link} within the diameter bounds")]
     StartInfeasible { link: usize },
     #[error("the optimizer failed: {0}")]
     Solver(String),
+    #[error("invalid arm")]
+    Arm(#[from] crate::model::ArmError),
+    #[error("invalid optimization settings: {0}")]
+    Settings(String),
 }
 
 /// What an optimization found.
@@ -34,8 +38,11 @@ pub struct OptimizationOutcome {
     pub initial_mass_kg: Vec<f64>,
     pub optimized_mass_kg: Vec<f64>,
     pub iterations: u64,
-    /// argmin's termination reason, with the convergence test that fired.
+    /// argmin's termination reason, with the test that fired.
     pub termination: String,
+    /// Set when the solver failed (argmin's `SolverExit`): the run found
+    /// no step because the subproblem solver failed; exit 1.
+    pub solver_failure: Option<String>,
     /// Whether it stopped at `max_iterations` (a success with a warning).
     pub hit_max_iterations: bool,
     /// Set when the start design lay outside the bounds and was projected.
@@ -51,35 +58,49 @@ impl OptimizationOutcome {
 
 /// The fundamental frequency (Hz) of an arm.
 pub fn fundamental_hz(arm: &Arm) -> Result<f64, ModalError> {
-    Ok(ModalBasis::solve(&Model::new(arm.clone()), 1)?.frequencies_hz()[0])
+    let f = ModalBasis::solve(&Model::new(arm.clone()), 1)?.frequencies_hz();
+    f.first().copied().ok_or(ModalError::NonFinite {
+        what: "natural frequencies (the model has no elastic mode)",
+    })
 }
 
-/// Maximizes the fundamental frequency of `arm` under `settings`.
+/// Maximizes the fundamental frequency of `arm` under `settings`;
+/// `on_iteration` sees each iteration as it completes.
 pub fn optimize(
     arm: &Arm,
     settings: &OptimizationSettings,
-    progress: bool,
+    on_iteration: Option<OnIteration>,
 ) -> Result<OptimizationOutcome, OptimizeError> {
+    arm.validate()?;
+    settings.check(arm).map_err(OptimizeError::Settings)?;
     let design = Design::new(arm.clone(), settings.clone());
     let (lo, hi) = (settings.diameter_min_m, settings.diameter_max_m);
     let mut x0 = design.initial_variables();
     let outside = x0.iter().any(|&v| v < lo || v > hi) || design.bound_violation_m(&x0) > 0.0;
+    // Each parametrization's basis is nonnegative with rows summing to 1,
+    // so variables inside the bounds give diameters inside them.
     x0.iter_mut().for_each(|v| *v = v.clamp(lo, hi));
     let start_note = outside
         .then(|| format!("the start design lies outside [{lo}, {hi}] m and was projected into the bounds"));
-    design.restore_masses(&mut x0).ok_or_else(|| {
-        let link = design.blocks[0].link + 1;
-        OptimizeError::StartInfeasible { link }
-    })?;
+    design
+        .restore_masses(&mut x0)
+        .map_err(|link| OptimizeError::StartInfeasible { link: link + 1 })?;
     let initial_fundamental_hz = fundamental_hz(arm)?;
     let initial_mass_kg = settings.links.iter().map(|&k| arm.links[k].mass_kg()).collect();
-    let history = History::new(design.mass_targets.clone(), progress);
     let solver = BoundScp::new(settings.move_limit, settings.tolerance);
-    let result = Executor::new(design.clone(), solver)
-        .configure(|s| s.param(x0).max_iters(settings.max_iterations))
-        .add_observer(history.clone(), ObserverMode::Always)
-        .run()
-        .map_err(|e| OptimizeError::Solver(e.to_string()))?;
+    let records = solver.records.clone();
+    let mut executor =
+        Executor::new(design.clone(), solver).configure(|s| s.param(x0).max_iters(settings.max_iterations));
+    if let Some(on_iteration) = on_iteration {
+        executor = executor.add_observer(
+            Progress {
+                records: records.clone(),
+                on_iteration,
+            },
+            ObserverMode::Always,
+        );
+    }
+    let result = executor.run().map_err(|e| OptimizeError::Solver(e.to_string()))?;
     let state = result.state();
     let x = state
         .get_param()
@@ -87,10 +108,17 @@ pub fn optimize(
         .ok_or_else(|| OptimizeError::Solver("no design returned".into()))?;
     let reason = state.get_termination_reason().cloned();
     let hit_max_iterations = matches!(reason, Some(TerminationReason::MaxItersReached));
-    let termination = match (&reason, result.solver().convergence()) {
-        (Some(TerminationReason::SolverConverged), Some(why)) => format!("Solver converged: {why}"),
+    let termination = match (&reason, result.solver().stop()) {
+        (Some(TerminationReason::SolverConverged), Some(Stop::Converged(why))) => {
+            format!("Solver converged: {why}")
+        }
+        (Some(TerminationReason::SolverExit(why)), _) => format!("Solver exit: {why}"),
         (Some(r), _) => r.text().to_string(),
         (None, _) => "not terminated".to_string(),
+    };
+    let solver_failure = match &reason {
+        Some(TerminationReason::SolverExit(why)) => Some(why.clone()),
+        _ => None,
     };
     let optimized_arm = design.arm(&x);
     Ok(OptimizationOutcome {
@@ -103,8 +131,9 @@ pub fn optimize(
         initial_mass_kg,
         iterations: state.get_iter(),
         termination,
+        solver_failure,
         hit_max_iterations,
         start_note,
-        history: history.take(),
+        history: history::take(&records),
     })
 }

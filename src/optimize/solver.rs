@@ -12,12 +12,12 @@
 //! limit does, or at `max_iterations`.
 
 use argmin::core::{
-    CostFunction, Error, IterState, KV, KvValue, Problem, Solver, State as _, TerminationReason,
-    TerminationStatus,
+    CostFunction, Error, IterState, KV, Problem, Solver, State as _, TerminationReason, TerminationStatus,
 };
 
 use super::design::{Design, Evaluation};
-use super::subproblem;
+use super::history::{self, IterationRecord, Records};
+use super::subproblem::{self, ClarabelStatus};
 
 /// argmin's state: design variables as `Vec<f64>` (argmin-math does not
 /// follow nalgebra 0.35), cost = −f₁ in Hz.
@@ -47,8 +47,24 @@ pub struct BoundScp {
     pub move_limit: f64,
     tolerance: f64,
     current: Option<Evaluation>,
-    /// Set when a convergence test passes, read by `terminate`.
-    converged: Option<String>,
+    /// Set when a stopping test passes, read by `terminate`.
+    stop: Option<Stop>,
+    /// Subproblems that failed since the last one that was solved.
+    failures_in_a_row: u64,
+    /// The last failure's reason, for the termination message.
+    last_failure: Option<String>,
+    /// Every iteration, typed.
+    pub records: Records,
+}
+
+/// Why the solver stops.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stop {
+    /// A convergence test passed (which one, in words).
+    Converged(String),
+    /// The subproblem solver failed until the move limit collapsed: no
+    /// step was ever found, which is a solver failure, not an optimum.
+    SubproblemsFailed(String),
 }
 
 impl BoundScp {
@@ -58,7 +74,10 @@ impl BoundScp {
             move_limit,
             tolerance,
             current: None,
-            converged: None,
+            stop: None,
+            failures_in_a_row: 0,
+            last_failure: None,
+            records: Records::default(),
         }
     }
 
@@ -67,9 +86,9 @@ impl BoundScp {
         self.current.as_ref()
     }
 
-    /// Why it converged, when it did.
-    pub fn convergence(&self) -> Option<&str> {
-        self.converged.as_deref()
+    /// Why it stopped, when a test of its own fired.
+    pub fn stop(&self) -> Option<&Stop> {
+        self.stop.as_ref()
     }
 }
 
@@ -94,26 +113,45 @@ fn tracked_order(old: &Evaluation, new: &Evaluation) -> String {
         .join(" ")
 }
 
-fn record(
-    kv: &mut KV,
-    eval: &Evaluation,
-    move_limit: f64,
+/// What one iteration leaves in the history.
+struct Outcome<'a> {
+    eval: &'a Evaluation,
     step: f64,
-    status: &str,
+    status: Option<ClarabelStatus>,
     accepted: bool,
-    order: &str,
-) {
-    for (i, f) in eval.frequencies_hz().iter().enumerate() {
-        kv.insert(format!("f{}_hz", i + 1), KvValue::Float(*f));
+    order: String,
+}
+
+impl BoundScp {
+    fn record(&self, design: &Design, iteration: u64, o: Outcome<'_>) {
+        let mass_violation = o
+            .eval
+            .masses
+            .iter()
+            .zip(&design.mass_targets)
+            .map(|(m, (t, eq))| {
+                if *eq {
+                    (m - t).abs() / t
+                } else {
+                    ((m - t) / t).max(0.0)
+                }
+            })
+            .fold(0.0, f64::max);
+        history::push(
+            &self.records,
+            IterationRecord {
+                iteration,
+                frequencies_hz: o.eval.frequencies_hz(),
+                masses_kg: o.eval.masses.clone(),
+                mass_violation,
+                move_limit: self.move_limit,
+                step_norm: o.step,
+                subproblem: o.status,
+                accepted: o.accepted,
+                mode_order: o.order,
+            },
+        );
     }
-    for (k, m) in eval.masses.iter().enumerate() {
-        kv.insert(format!("mass{}_kg", k + 1), KvValue::Float(*m));
-    }
-    kv.insert("move_limit", KvValue::Float(move_limit));
-    kv.insert("step_norm", KvValue::Float(step));
-    kv.insert("subproblem", KvValue::Str(status.to_string()));
-    kv.insert("accepted", KvValue::Bool(accepted));
-    kv.insert("mode_order", KvValue::Str(order.to_string()));
 }
 
 impl Solver<Design, State> for BoundScp {
@@ -129,14 +167,26 @@ impl Solver<Design, State> for BoundScp {
             })?;
         let eval = problem.problem("evaluate", |d| Ok(d.evaluate(x)?))?;
         let cost = -eval.fundamental_hz();
-        let mut kv = KV::new();
         let order = (1..=eval.eigenvalues.len())
             .map(|i| i.to_string())
             .collect::<Vec<_>>()
             .join(" ");
-        record(&mut kv, &eval, self.move_limit, 0.0, "start", true, &order);
+        let design = problem.problem.as_ref();
+        if let Some(d) = design {
+            self.record(
+                d,
+                0,
+                Outcome {
+                    eval: &eval,
+                    step: 0.0,
+                    status: None,
+                    accepted: true,
+                    order,
+                },
+            );
+        }
         self.current = Some(eval);
-        Ok((state.cost(cost), Some(kv)))
+        Ok((state.cost(cost), None))
     }
 
     fn next_iter(
@@ -144,29 +194,49 @@ impl Solver<Design, State> for BoundScp {
         problem: &mut Problem<Design>,
         mut state: State,
     ) -> Result<(State, Option<KV>), Error> {
-        let x = state.take_param().expect("the state holds the design");
-        let current = self.current.clone().expect("init evaluated the design");
+        let iteration = state.get_iter() + 1;
+        let (Some(x), Some(current)) = (state.take_param(), self.current.clone()) else {
+            return Err(argmin::core::ArgminError::NotInitialized {
+                text: "the design and its evaluation".into(),
+            }
+            .into());
+        };
+        let Some(design) = problem.problem.clone() else {
+            return Err(argmin::core::ArgminError::NotInitialized {
+                text: "the design space".into(),
+            }
+            .into());
+        };
         let f0 = current.fundamental_hz();
-        let mut kv = KV::new();
+        let rejected = |solver: &mut Self, step: f64, status: Option<ClarabelStatus>| {
+            solver.move_limit *= SHRINK;
+            solver.record(
+                &design,
+                iteration,
+                Outcome {
+                    eval: &current,
+                    step,
+                    status,
+                    accepted: false,
+                    order: "-".into(),
+                },
+            );
+            solver.check_move_limit();
+        };
         let lp = problem.problem("subproblem", |d| {
             Ok(subproblem::solve(d, &x, &current, self.move_limit))
-        });
-        let step = match lp? {
-            Ok(step) => step,
+        })?;
+        let step = match lp {
+            Ok(step) => {
+                self.failures_in_a_row = 0;
+                step
+            }
             Err(e) => {
                 // No step at this move limit: shrink it and stay.
-                self.move_limit *= SHRINK;
-                record(
-                    &mut kv,
-                    &current,
-                    self.move_limit,
-                    0.0,
-                    &e.to_string(),
-                    false,
-                    "-",
-                );
-                self.check_move_limit();
-                return Ok((state.param(x).cost(-f0), Some(kv)));
+                self.failures_in_a_row += 1;
+                self.last_failure = Some(e.to_string());
+                rejected(self, 0.0, e.status());
+                return Ok((state.param(x).cost(-f0), None));
             }
         };
         let mut trial: Vec<f64> = x.iter().zip(&step.delta).map(|(a, b)| a + b).collect();
@@ -175,26 +245,15 @@ impl Solver<Design, State> for BoundScp {
             .iter()
             .zip(&x)
             .fold(0.0f64, |m, (d, v)| m.max((d / v).abs()));
-        let restored = problem.problem("restore", |d| Ok(d.restore_masses(&mut trial)))?;
-        let evaluated = match restored {
-            Some(()) if problem.problem("bounds", |d| Ok(d.bound_violation_m(&trial)))? <= BOUND_SLACK_M => {
-                Some(problem.problem("evaluate", |d| Ok(d.evaluate(&trial)?))?)
-            }
-            _ => None,
+        let restored = design.restore_masses(&mut trial).is_ok();
+        let evaluated = if restored && design.bound_violation_m(&trial) <= BOUND_SLACK_M {
+            Some(problem.problem("evaluate", |d| Ok(d.evaluate(&trial)?))?)
+        } else {
+            None
         };
         let Some(eval) = evaluated.filter(|e| e.fundamental_hz() > f0) else {
-            self.move_limit *= SHRINK;
-            record(
-                &mut kv,
-                &current,
-                self.move_limit,
-                rel_step,
-                step.status,
-                false,
-                "-",
-            );
-            self.check_move_limit();
-            return Ok((state.param(x).cost(-f0), Some(kv)));
+            rejected(self, rel_step, Some(step.status));
+            return Ok((state.param(x).cost(-f0), None));
         };
         let f1 = eval.fundamental_hz();
         let predicted = (step.bound * current.eigenvalues[0]).max(0.0).sqrt() / std::f64::consts::TAU - f0;
@@ -202,36 +261,40 @@ impl Solver<Design, State> for BoundScp {
             self.move_limit = (self.move_limit * GROW).min(self.max_move);
         }
         let order = tracked_order(&current, &eval);
-        record(
-            &mut kv,
-            &eval,
-            self.move_limit,
-            rel_step,
-            step.status,
-            true,
-            &order,
+        self.record(
+            &design,
+            iteration,
+            Outcome {
+                eval: &eval,
+                step: rel_step,
+                status: Some(step.status),
+                accepted: true,
+                order,
+            },
         );
         let change = (f1 - f0) / f0;
         if rel_step < self.tolerance {
-            self.converged = Some(format!(
+            self.stop = Some(Stop::Converged(format!(
                 "relative step {rel_step:.3e} < tolerance {:e}",
                 self.tolerance
-            ));
+            )));
         } else if change < self.tolerance {
-            self.converged = Some(format!(
+            self.stop = Some(Stop::Converged(format!(
                 "relative objective change {change:.3e} < tolerance {:e}",
                 self.tolerance
-            ));
+            )));
         }
         self.current = Some(eval);
-        Ok((state.param(trial).cost(-f1), Some(kv)))
+        Ok((state.param(trial).cost(-f1), None))
     }
 
     fn terminate(&mut self, _state: &State) -> TerminationStatus {
-        if self.converged.is_some() {
-            TerminationStatus::Terminated(TerminationReason::SolverConverged)
-        } else {
-            TerminationStatus::NotTerminated
+        match &self.stop {
+            Some(Stop::Converged(_)) => TerminationStatus::Terminated(TerminationReason::SolverConverged),
+            Some(Stop::SubproblemsFailed(why)) => {
+                TerminationStatus::Terminated(TerminationReason::SolverExit(why.clone()))
+            }
+            None => TerminationStatus::NotTerminated,
         }
     }
 }
@@ -240,12 +303,26 @@ impl Solver<Design, State> for BoundScp {
 const BOUND_SLACK_M: f64 = 1e-15;
 
 impl BoundScp {
+    /// A collapsed move limit ends the run: converged when steps were
+    /// found but none improved (no improving step nearby), a solver failure
+    /// when it collapsed on failed subproblems (at a feasible design Δ = 0
+    /// is always feasible, so a sound subproblem never fails).
     fn check_move_limit(&mut self) {
-        if self.move_limit < self.tolerance {
-            self.converged = Some(format!(
-                "move limit {:.3e} < tolerance {:e}",
-                self.move_limit, self.tolerance
-            ));
+        if self.move_limit >= self.tolerance {
+            return;
         }
+        let collapsed = format!(
+            "move limit {:.3e} < tolerance {:e}",
+            self.move_limit, self.tolerance
+        );
+        self.stop = Some(if self.failures_in_a_row > 0 {
+            Stop::SubproblemsFailed(format!(
+                "the subproblems failed ({} in a row; last: {}) until the {collapsed}",
+                self.failures_in_a_row,
+                self.last_failure.as_deref().unwrap_or("unknown")
+            ))
+        } else {
+            Stop::Converged(collapsed)
+        });
     }
 }

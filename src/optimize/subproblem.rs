@@ -27,18 +27,31 @@ pub struct Step {
     /// β: the predicted least eigenvalue after the step, over λ_ref.
     pub bound: f64,
     /// Clarabel's status (`Solved` or `AlmostSolved`).
-    pub status: &'static str,
+    pub status: SolverStatus,
 }
+
+/// Clarabel's status, re-exported: the typed value the history keeps.
+pub use clarabel::solver::SolverStatus as ClarabelStatus;
 
 /// Why a subproblem gave no step.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SubproblemError {
-    #[error("the subproblem is infeasible ({0})")]
-    Infeasible(&'static str),
-    #[error("the subproblem solver stopped without a solution ({0})")]
-    Failed(&'static str),
+    #[error("the subproblem is infeasible (Clarabel: {})", status_name(*.0))]
+    Infeasible(SolverStatus),
+    #[error("the subproblem solver stopped without a solution (Clarabel: {})", status_name(*.0))]
+    Failed(SolverStatus),
     #[error("the subproblem could not be set up: {0}")]
     Setup(String),
+}
+
+impl SubproblemError {
+    /// Clarabel's status, when it ran.
+    pub fn status(&self) -> Option<SolverStatus> {
+        match self {
+            Self::Infeasible(s) | Self::Failed(s) => Some(*s),
+            Self::Setup(_) => None,
+        }
+    }
 }
 
 /// Solves the subproblem at `x` (evaluated as `eval`) with `move_limit`.
@@ -111,8 +124,8 @@ pub fn solve(
         .map_err(|e| SubproblemError::Setup(e.to_string()))?;
     solver.solve();
     let sol = &solver.solution;
-    let status = status_name(sol.status);
-    match sol.status {
+    let status = sol.status;
+    match status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Step {
             delta: (0..n).map(|j| sol.x[j] * x[j]).collect(),
             bound: sol.x[beta],
@@ -131,7 +144,8 @@ pub fn solve(
     }
 }
 
-fn status_name(s: SolverStatus) -> &'static str {
+/// Clarabel's status in words.
+pub fn status_name(s: SolverStatus) -> &'static str {
     match s {
         SolverStatus::Unsolved => "unsolved",
         SolverStatus::Solved => "solved",

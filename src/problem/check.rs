@@ -12,6 +12,8 @@ pub enum Allowed {
     NonNegative,
     /// Closed interval [lo, hi].
     Within(f64, f64),
+    /// Half-open interval (lo, hi].
+    Above(f64, f64),
     /// Integer interval [lo, hi].
     Count(i64, i64),
 }
@@ -22,6 +24,7 @@ impl std::fmt::Display for Allowed {
             Allowed::Positive => write!(f, "> 0"),
             Allowed::NonNegative => write!(f, "≥ 0"),
             Allowed::Within(lo, hi) => write!(f, "in [{lo}, {hi}]"),
+            Allowed::Above(lo, hi) => write!(f, "in ({lo}, {hi}]"),
             Allowed::Count(lo, hi) if *hi == i64::MAX => write!(f, "≥ {lo}"),
             Allowed::Count(lo, hi) => write!(f, "in {lo}..={hi}"),
         }
@@ -42,7 +45,9 @@ impl Checker<'_> {
                 Allowed::Positive => x > 0.0,
                 Allowed::NonNegative => x >= 0.0,
                 Allowed::Within(lo, hi) => (lo..=hi).contains(&x),
-                Allowed::Count(..) => unreachable!("counts are integers"),
+                Allowed::Above(lo, hi) => x > lo && x <= hi,
+                // Counts are integers: a real is never within one.
+                Allowed::Count(..) => false,
             };
         if ok {
             Ok(x)
@@ -66,8 +71,9 @@ impl Checker<'_> {
 
     /// An integer within `allowed` (a `Count`).
     pub fn count(&self, v: &Spanned<i64>, key: &str, allowed: Allowed) -> Result<usize, InputError> {
-        let Allowed::Count(lo, hi) = allowed else {
-            unreachable!("counts take Allowed::Count")
+        let (lo, hi) = match allowed {
+            Allowed::Count(lo, hi) => (lo, hi),
+            _ => (i64::MIN, i64::MAX),
         };
         let x = *v.get_ref();
         if (lo..=hi).contains(&x) {

@@ -8,12 +8,15 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum ProblemError {
     /// The file could not be read at all.
-    #[error("{}: cannot read the problem file: {source}", path.display())]
+    #[error("{}: cannot read the problem file", path.display())]
     Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
+    /// The file is larger than any problem file can be.
+    #[error("{}: is larger than {limit_bytes} bytes, the most a problem file may hold", path.display())]
+    TooLarge { path: PathBuf, limit_bytes: u64 },
     /// The file was read, but something in it is wrong.
     #[error(transparent)]
     Input(#[from] InputError),

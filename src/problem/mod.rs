@@ -1,4 +1,4 @@
-//! Problem files (SPEC §3): TOML → raw serde structs (`raw.rs`) → a
+//! Problem files (docs/problem-file.md): TOML → raw serde structs (`raw.rs`) → a
 //! validated [`Problem`] whose every value is in range. Errors name the
 //! file, line, column, key, allowed range and the value found.
 
@@ -13,7 +13,9 @@ mod write;
 use std::path::Path;
 
 pub use error::{InputError, ProblemError, SourceMap};
-pub use sweep::{Sweep, SweepValue};
+pub use raw::json_schema;
+pub use sweep::{Sweep, SweepValue, sweep_folder};
+pub use validate::{MAX_ELEMENTS, MAX_MODE_COUNT, MAX_STEPS};
 pub use write::to_toml;
 
 use crate::analysis::{Simulation, TorqueProfile};
@@ -39,13 +41,44 @@ pub struct Problem {
     pub sweep: Option<Sweep>,
 }
 
+/// Largest problem file read, in bytes: far above any real study (the
+/// finest allowed mesh written out node by node is well under 1 MiB), far
+/// below what would exhaust memory (`/dev/zero` is refused at once).
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
 impl Problem {
     /// Reads and validates a problem file.
     pub fn load(path: &Path) -> Result<Self, ProblemError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ProblemError::Io {
+        use std::io::Read;
+        let io = |source| ProblemError::Io {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let mut bytes = Vec::new();
+        file.take(MAX_FILE_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io)?;
+        if bytes.len() as u64 > MAX_FILE_BYTES {
+            return Err(ProblemError::TooLarge {
+                path: path.to_path_buf(),
+                limit_bytes: MAX_FILE_BYTES,
+            });
+        }
+        let text = match String::from_utf8(bytes) {
+            Ok(text) => text,
+            Err(e) => {
+                let valid = e.utf8_error().valid_up_to();
+                let prefix = String::from_utf8_lossy(&e.as_bytes()[..valid]).into_owned();
+                let map = SourceMap::new(path, &prefix);
+                let error = map.error(
+                    valid..valid,
+                    "(encoding)",
+                    "is not valid UTF-8 (a TOML file must be)",
+                );
+                return Err(error.into());
+            }
+        };
         Ok(Self::parse(path, &text)?)
     }
 
@@ -56,6 +89,15 @@ impl Problem {
         let raw: raw::RawProblem = deserialize(&map, text)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
         validate::problem(&check::Checker { map }, raw, stem, path, text)
+    }
+
+    /// Validates problem text that has no file: errors name it `<text>`
+    /// and the default name is `problem`.
+    pub fn parse_str(text: &str) -> Result<Self, InputError> {
+        Self::parse(Path::new("<text>/problem.toml"), text).map_err(|mut e| {
+            e.file = "<text>".into();
+            e
+        })
     }
 }
 

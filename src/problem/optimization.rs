@@ -1,4 +1,4 @@
-//! Validation of `[optimization]` (SPEC §3), including feasibility: the
+//! Validation of `[optimization]` (docs/problem-file.md), including feasibility: the
 //! mass targets must be reachable within the diameter bounds.
 
 use toml::Spanned;
@@ -114,16 +114,12 @@ pub fn settings(
         Some(m) => c.count(m, "optimization.max_iterations", Allowed::Count(1, 100_000))? as u64,
         None => 100,
     };
-    let move_limit = match &o.move_limit {
-        Some(m) if *m.get_ref() <= 0.0 => {
-            return Err(c.error(
-                m.span(),
-                "optimization.move_limit",
-                format!("must be in (0, 1], got {}", m.get_ref()),
-            ));
-        }
-        m => c.real_or(m, "optimization.move_limit", Allowed::Within(0.0, 1.0), 0.1)?,
-    };
+    let move_limit = c.real_or(
+        &o.move_limit,
+        "optimization.move_limit",
+        Allowed::Above(0.0, 1.0),
+        0.1,
+    )?;
     let tolerance = c.real_or(
         &o.tolerance,
         "optimization.tolerance",

@@ -1,134 +1,232 @@
 //! Stage one of reading a problem file: serde structs that mirror the TOML
-//! schema of SPEC §3 one to one. Every value that later gets a range check
+//! schema of docs/problem-file.md one to one. Every value that later gets a range check
 //! carries its source span; nothing here is validated beyond its TOML type.
 
+use schemars::JsonSchema;
 use serde::Deserialize;
 use toml::Spanned;
 
 /// A whole problem file as written.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawProblem {
+    #[schemars(with = "Option<String>")]
     pub name: Option<Spanned<String>>,
     pub description: Option<String>,
+    #[schemars(with = "Vec<RawLink>")]
     pub links: Spanned<Vec<Spanned<RawLink>>>,
+    #[schemars(with = "Option<RawHub>")]
     pub hub: Option<Spanned<RawHub>>,
     #[serde(default)]
+    #[schemars(with = "Option<Vec<RawLumped>>")]
     pub joints: Option<Spanned<Vec<Spanned<RawLumped>>>>,
+    #[schemars(with = "Option<RawLumped>")]
     pub payload: Option<Spanned<RawLumped>>,
     pub modes: Option<RawModes>,
+    #[schemars(with = "Option<Vec<RawTorque>>")]
     pub torques: Option<Spanned<Vec<Spanned<RawTorque>>>>,
     pub simulation: Option<RawSimulation>,
+    #[schemars(with = "Option<RawSweep>")]
     pub sweep: Option<Spanned<RawSweep>>,
+    #[schemars(with = "Option<RawOptimization>")]
     pub optimization: Option<Spanned<RawOptimization>>,
 }
 
 /// One `[[links]]` entry.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawLink {
+    #[schemars(with = "f64")]
     pub length_m: Spanned<f64>,
+    #[schemars(with = "i64")]
     pub elements: Spanned<i64>,
+    #[schemars(with = "f64")]
     pub youngs_modulus_pa: Spanned<f64>,
+    #[schemars(with = "f64")]
     pub density_kg_m3: Spanned<f64>,
+    #[schemars(with = "Option<f64>")]
     pub diameter_m: Option<Spanned<f64>>,
+    #[schemars(with = "Option<Vec<f64>>")]
     pub diameters_m: Option<Spanned<Vec<Spanned<f64>>>>,
+    #[schemars(with = "Option<RawTaper>")]
     pub taper: Option<Spanned<RawTaper>>,
 }
 
 /// `taper = { root_m = …, tip_m = … }`: diameter linear from root to tip.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawTaper {
+    #[schemars(with = "f64")]
     pub root_m: Spanned<f64>,
+    #[schemars(with = "f64")]
     pub tip_m: Spanned<f64>,
 }
 
 /// `[hub]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawHub {
+    #[schemars(with = "Option<f64>")]
     pub inertia_kg_m2: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
     pub mass_ratio: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
     pub radius_m: Option<Spanned<f64>>,
+    #[schemars(with = "Option<bool>")]
     pub clamped: Option<Spanned<bool>>,
 }
 
 /// A `[[joints]]` entry or the `[payload]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawLumped {
+    #[schemars(with = "Option<f64>")]
     pub mass_ratio: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
     pub mass_kg: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
     pub inertia_kg_m2: Option<Spanned<f64>>,
 }
 
 /// `[modes]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawModes {
+    #[schemars(with = "Option<i64>")]
     pub count: Option<Spanned<i64>>,
 }
 
 /// A `[[torques]]` entry: one actuator's profile.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawTorque {
+    #[schemars(with = "Option<ProfileName>")]
     pub profile: Option<Spanned<String>>,
+    #[schemars(with = "Option<f64>")]
     pub amplitude_nm: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
     pub duration_s: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
     pub ramp_fraction: Option<Spanned<f64>>,
+    #[schemars(with = "Option<Vec<f64>>")]
     pub times_s: Option<Spanned<Vec<Spanned<f64>>>>,
+    #[schemars(with = "Option<Vec<f64>>")]
     pub values_nm: Option<Spanned<Vec<Spanned<f64>>>>,
 }
 
 /// `[simulation]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawSimulation {
+    #[schemars(with = "Option<f64>")]
     pub end_time_s: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
     pub time_step_s: Option<Spanned<f64>>,
     pub newmark: Option<RawNewmark>,
     pub rayleigh: Option<RawRayleigh>,
 }
 
 /// `newmark = { beta = …, gamma = … }`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawNewmark {
+    #[schemars(with = "Option<f64>")]
     pub beta: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
     pub gamma: Option<Spanned<f64>>,
 }
 
 /// `rayleigh = { alpha = …, beta = … }`: C = alpha M + beta K.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawRayleigh {
+    #[schemars(with = "Option<f64>")]
     pub alpha: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
     pub beta: Option<Spanned<f64>>,
 }
 
 /// `[optimization]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawOptimization {
+    #[schemars(with = "Option<Vec<i64>>")]
     pub links: Option<Spanned<Vec<Spanned<i64>>>>,
     /// `"nodal"`, `"linear"` or `{ bspline = k }`.
+    #[schemars(with = "Option<ParametrizationSchema>")]
     pub parametrization: Option<Spanned<toml::Value>>,
+    #[schemars(with = "f64")]
     pub diameter_min_m: Spanned<f64>,
+    #[schemars(with = "f64")]
     pub diameter_max_m: Spanned<f64>,
+    #[schemars(with = "Option<MassKeyword>")]
     pub mass: Option<Spanned<String>>,
+    #[schemars(with = "Option<Vec<f64>>")]
     pub mass_max_kg: Option<Spanned<Vec<Spanned<f64>>>>,
+    #[schemars(with = "Option<i64>")]
     pub modes_in_bound: Option<Spanned<i64>>,
+    #[schemars(with = "Option<i64>")]
     pub max_iterations: Option<Spanned<i64>>,
+    #[schemars(with = "Option<f64>")]
     pub move_limit: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
     pub tolerance: Option<Spanned<f64>>,
 }
 
 /// `[sweep]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawSweep {
+    #[schemars(with = "String")]
     pub parameter: Spanned<String>,
+    #[schemars(with = "Vec<serde_json::Value>")]
     pub values: Spanned<Vec<Spanned<toml::Value>>>,
+}
+
+/// The torque profiles (docs/problem-file.md), for the JSON Schema only:
+/// validation reads the string and names the allowed ones in its error.
+#[derive(JsonSchema)]
+#[schemars(rename_all = "kebab-case")]
+#[allow(dead_code)]
+enum ProfileName {
+    Sine,
+    BangBang,
+    Triangular,
+    Trapezoidal,
+    Table,
+    None,
+}
+
+/// `mass = "initial"`: each designed link keeps its initial mass.
+#[derive(JsonSchema)]
+#[schemars(rename_all = "kebab-case")]
+#[allow(dead_code)]
+enum MassKeyword {
+    Initial,
+}
+
+/// `"nodal"`, `"linear"` or `{ bspline = k }`, for the JSON Schema only.
+#[derive(JsonSchema)]
+#[schemars(rename_all = "kebab-case", untagged)]
+#[allow(dead_code)]
+enum ParametrizationSchema {
+    Keyword(ParametrizationKeyword),
+    Bspline {
+        /// Control points per link (≥ 2).
+        bspline: u32,
+    },
+}
+
+#[derive(JsonSchema)]
+#[schemars(rename_all = "kebab-case")]
+#[allow(dead_code)]
+enum ParametrizationKeyword {
+    Nodal,
+    Linear,
+}
+
+/// The JSON Schema (draft 2020-12) of a problem file, from the raw types.
+pub fn json_schema() -> String {
+    let schema = schemars::schema_for!(RawProblem);
+    serde_json::to_string_pretty(&schema).unwrap_or_default() + "\n"
 }

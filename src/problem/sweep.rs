@@ -1,4 +1,4 @@
-//! `[sweep]` (SPEC §3): one full problem per value. Each variant is the
+//! `[sweep]` (docs/problem-file.md): one full problem per value. Each variant is the
 //! problem file's own TOML with the swept key set, validated exactly like a
 //! file of its own, so a variant can never be something a file could not.
 //!
@@ -19,6 +19,36 @@ use super::raw::RawSweep;
 pub enum SweepValue {
     Number(f64),
     Text(String),
+}
+
+impl serde::Serialize for SweepValue {
+    /// A number as a JSON number, text as a string.
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Number(x) => s.serialize_f64(*x),
+            Self::Text(t) => s.serialize_str(t),
+        }
+    }
+}
+
+/// Longest folder name of a sweep run, in bytes (most file systems take 255).
+const FOLDER_MAX_BYTES: usize = 255;
+
+/// The folder of run `i` (0-based): its 1-based index and value, safe
+/// characters only.
+pub fn sweep_folder(i: usize, value: &SweepValue) -> String {
+    let v: String = value
+        .to_string()
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("{:02}-{v}", i + 1)
 }
 
 impl std::fmt::Display for SweepValue {
@@ -78,6 +108,15 @@ pub fn sweep(c: &Checker, path: &Path, text: &str, raw: &Spanned<RawSweep>) -> R
                 return Err(c.error(v.span(), &key, msg));
             }
         };
+        let folder = sweep_folder(i, &value);
+        if folder.len() > FOLDER_MAX_BYTES {
+            let msg = format!(
+                "gives the run folder name {}…, {} bytes long; at most {FOLDER_MAX_BYTES} allowed",
+                &folder[..32],
+                folder.len()
+            );
+            return Err(c.error(v.span(), &key, msg));
+        }
         let mut doc = document.clone();
         set(&mut doc, &segments, v.get_ref())
             .map_err(|msg| c.error(r.parameter.span(), "sweep.parameter", msg))?;

@@ -12,9 +12,28 @@ use super::raw::{RawHub, RawLink, RawLumped, RawProblem, RawSimulation, RawTorqu
 use crate::analysis::{Newmark, Rayleigh, Simulation, TorqueProfile};
 use crate::model::{Arm, Hub, Link, LumpedBody};
 
-/// Most elements a link may have: beyond this the dense eigen solve of
-/// the assembled model would not fit in memory anyway.
-const MAX_ELEMENTS: i64 = 100_000;
+/// Most elements a link may have: the finest mesh the eigensolver resolves
+/// (see [`crate::analysis::MAX_RESOLVED_ELEMENTS`]).
+pub const MAX_ELEMENTS: i64 = crate::analysis::MAX_RESOLVED_ELEMENTS as i64;
+/// Most links an arm may have.
+const MAX_LINKS: usize = 100;
+/// Most unknowns of a model: every link at its finest mesh for ten links.
+/// The profile storage holds O(DOFs × border) entries, the border growing
+/// with the number of links; this keeps a model within a few hundred MB.
+const MAX_DOFS: usize = 40_002;
+/// Most natural frequencies a run may report: subspace iteration costs
+/// O(DOFs · count²) per iteration, and modal results beyond the lowest few
+/// hundred modes of a beam discretization are not converged anyway.
+pub const MAX_MODE_COUNT: usize = 500;
+/// Most steps of a simulation.
+pub const MAX_STEPS: f64 = 1e8;
+/// Most output values a simulation keeps in memory: the residual tip
+/// deflections after the excitation window (the spectrum needs them all),
+/// 8 bytes each: 1 GiB.
+const MAX_RECORDED_VALUES: f64 = 134_217_728.0;
+/// Longest `name` in bytes: a folder name (255) less room for the
+/// staging suffix of the results folder.
+const MAX_NAME_BYTES: usize = 200;
 
 pub fn problem(
     c: &Checker,
@@ -24,8 +43,14 @@ pub fn problem(
     text: &str,
 ) -> Result<Problem, InputError> {
     let name = match &raw.name {
-        Some(n) => checked_name(c, n)?,
-        None => stem.to_string(),
+        Some(n) => checked_name(c, n.get_ref(), n.span())?,
+        None => checked_name(c, stem, 0..0).map_err(|mut e| {
+            e.message = format!(
+                "is not set and the file name {stem:?} is not a valid default ({}); set name = \"…\"",
+                e.message
+            );
+            e
+        })?,
     };
     let links_span = raw.links.span();
     let links = raw
@@ -37,6 +62,17 @@ pub fn problem(
         .collect::<Result<Vec<_>, _>>()?;
     if links.is_empty() {
         return Err(c.error(links_span, "links", "needs at least one [[links]] entry, got 0"));
+    }
+    if links.len() > MAX_LINKS {
+        let msg = format!("must have at most {MAX_LINKS} entries, got {}", links.len());
+        return Err(c.error(links_span, "links", msg));
+    }
+    let dofs: usize = 2 * links.iter().map(Link::elements).sum::<usize>() + links.len();
+    if dofs > MAX_DOFS {
+        let msg = format!(
+            "give {dofs} unknowns in all (2 per node and 1 per joint); at most {MAX_DOFS} allowed: use fewer elements"
+        );
+        return Err(c.error(links_span, "links", msg));
     }
     let total_mass_kg: f64 = links.iter().map(Link::mass_kg).sum();
     let hub = match &raw.hub {
@@ -80,20 +116,21 @@ pub fn problem(
         joints,
         payload,
     };
-    let elastic =
-        2 * arm.links.iter().map(Link::elements).sum::<usize>() + arm.links.len() - arm.rigid_modes();
+    // Every coordinate but the rigid rotations carries an elastic mode.
+    let elastic = crate::model::DofMap::new(&arm).len - arm.rigid_modes();
     let mode_count = match raw.modes.as_ref().and_then(|m| m.count.as_ref()) {
-        Some(n) => c.count(n, "modes.count", Allowed::Count(1, elastic as i64))?,
+        Some(n) => c.count(
+            n,
+            "modes.count",
+            Allowed::Count(1, elastic.min(MAX_MODE_COUNT) as i64),
+        )?,
         None => 6.min(elastic),
     };
     let torques = match &raw.torques {
         None => vec![TorqueProfile::None; arm.links.len()],
         Some(ts) => torques(c, ts, &arm)?,
     };
-    let simulation = match &raw.simulation {
-        None => Simulation::default(),
-        Some(s) => simulation(c, s)?,
-    };
+    let simulation = simulation(c, raw.simulation.as_ref(), arm.links.len())?;
     let optimization = match &raw.optimization {
         None => None,
         Some(o) => Some(super::optimization::settings(c, o, &arm)?),
@@ -114,22 +151,34 @@ pub fn problem(
     })
 }
 
-/// Names become folder names under results/: keep them to a safe alphabet.
-fn checked_name(c: &Checker, n: &Spanned<String>) -> Result<String, InputError> {
-    let s = n.get_ref();
+/// Names become folder names under results/: keep them to a safe alphabet
+/// and a length a file system takes. `span` locates the value (0..0 for
+/// the default taken from the file name).
+fn checked_name(c: &Checker, s: &str, span: Range<usize>) -> Result<String, InputError> {
     let ok = !s.is_empty()
         && s.chars()
             .all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch))
         && !s.starts_with('.');
-    if ok {
-        Ok(s.clone())
-    } else {
-        Err(c.error(
-            n.span(),
+    if !ok {
+        return Err(c.error(
+            span,
             "name",
-            format!("must be letters, digits, '-', '_' or '.' (a folder name), got {s:?}"),
-        ))
+            format!(
+                "must be letters, digits, '-', '_' or '.', not starting with '.' (a folder name), got {s:?}"
+            ),
+        ));
     }
+    if s.len() > MAX_NAME_BYTES {
+        return Err(c.error(
+            span,
+            "name",
+            format!(
+                "must be at most {MAX_NAME_BYTES} characters (a folder name), got {}",
+                s.len()
+            ),
+        ));
+    }
+    Ok(s.to_string())
 }
 
 fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link, InputError> {
@@ -336,16 +385,12 @@ fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<T
         }
         "trapezoidal" => {
             only(&["amplitude_nm", "duration_s", "ramp_fraction"])?;
-            let ramp_fraction = match &t.ramp_fraction {
-                Some(r) if *r.get_ref() <= 0.0 => {
-                    return Err(c.error(
-                        r.span(),
-                        &k("ramp_fraction"),
-                        format!("must be in (0, 0.5], got {}", r.get_ref()),
-                    ));
-                }
-                r => c.real_or(r, &k("ramp_fraction"), Allowed::Within(0.0, 0.5), 0.25)?,
-            };
+            let ramp_fraction = c.real_or(
+                &t.ramp_fraction,
+                &k("ramp_fraction"),
+                Allowed::Above(0.0, 0.5),
+                0.25,
+            )?;
             TorqueProfile::Trapezoidal {
                 amplitude_nm: amplitude()?,
                 duration_s: duration()?,
@@ -395,26 +440,50 @@ fn table(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<To
     Ok(TorqueProfile::Table { times_s, values_nm })
 }
 
-fn simulation(c: &Checker, s: &RawSimulation) -> Result<Simulation, InputError> {
+fn simulation(c: &Checker, s: Option<&RawSimulation>, links: usize) -> Result<Simulation, InputError> {
     let d = Simulation::default();
-    let end_time_s = c.real_or(
-        &s.end_time_s,
-        "simulation.end_time_s",
-        Allowed::Positive,
-        d.end_time_s,
-    )?;
-    let time_step_s = c.real_or(
-        &s.time_step_s,
-        "simulation.time_step_s",
-        Allowed::Within(1e-9, end_time_s),
-        d.time_step_s,
-    )?;
-    if let Some(dt) = &s.time_step_s {
-        let steps = end_time_s / time_step_s;
-        if steps > 1e8 {
-            let msg = format!("gives {steps:.3e} steps for end_time_s = {end_time_s}; at most 1e8 allowed");
-            return Err(c.error(dt.span(), "simulation.time_step_s", msg));
+    let Some(s) = s else {
+        return Ok(d);
+    };
+    let end_key = "simulation.end_time_s";
+    let dt_key = "simulation.time_step_s";
+    let end_time_s = c.real_or(&s.end_time_s, end_key, Allowed::Positive, d.end_time_s)?;
+    // The default step passes the same checks as a written one; the error
+    // then points at end_time_s, the value that made it fail.
+    let (dt_span, dt_name) = match (&s.time_step_s, &s.end_time_s) {
+        (Some(dt), _) => (dt.span(), dt_key.to_string()),
+        (None, Some(end)) => (
+            end.span(),
+            format!("{end_key} (with the default {dt_key} = {})", d.time_step_s),
+        ),
+        (None, None) => (0..0, dt_key.to_string()),
+    };
+    let time_step_s = match &s.time_step_s {
+        Some(dt) => c.real(dt, dt_key, Allowed::Within(1e-9, end_time_s))?,
+        None if d.time_step_s > end_time_s => {
+            let msg = format!(
+                "must be ≥ the time step {} s, got {end_time_s}; set {dt_key} ≤ {end_time_s}",
+                d.time_step_s
+            );
+            return Err(c.error(dt_span, &dt_name, msg));
         }
+        None => d.time_step_s,
+    };
+    let steps = end_time_s / time_step_s;
+    if steps > MAX_STEPS {
+        let msg =
+            format!("gives {steps:.3e} steps (end_time_s / time_step_s); at most {MAX_STEPS:e} allowed");
+        return Err(c.error(dt_span, &dt_name, msg));
+    }
+    // The residual window can be the whole run: its tip deflections are kept.
+    let recorded = steps * links as f64;
+    if recorded > MAX_RECORDED_VALUES {
+        let msg = format!(
+            "needs {:.1} GiB for the residual tip deflections ({steps:.3e} steps × {links} tips × 8 bytes); at most {:.1} GiB allowed",
+            recorded * 8.0 / 1073741824.0,
+            MAX_RECORDED_VALUES * 8.0 / 1073741824.0
+        );
+        return Err(c.error(dt_span, &dt_name, msg));
     }
     let newmark = match &s.newmark {
         None => d.newmark,

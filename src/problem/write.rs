@@ -1,4 +1,4 @@
-//! A [`Problem`] written back as a problem file (SPEC §3) that reads in to
+//! A [`Problem`] written back as a problem file (docs/problem-file.md) that reads in to
 //! the same problem: lumped bodies in kg, diameters nodal, numbers in
 //! Rust's shortest round-trip form, no `[optimization]` or `[sweep]`.
 

@@ -1,9 +1,36 @@
-//! The results folder. Every file is written to a temporary name in the
-//! same folder and renamed into place, so a reader never sees half a file
-//! and an interrupted run leaves the previous file intact (SPEC §5).
+//! The results folder. A run writes into a private staging folder next to
+//! its target and, when every file is written, swaps it into place: a
+//! reader never sees half a file or a mix of two runs' files, and a run
+//! that fails leaves the previous results untouched (docs/results.md).
+//!
+//! The staging folder is created exclusively (`mkdir`, never through an
+//! existing name or link) with a unique name; it is removed when the run
+//! fails, and staging folders of runs that were killed are removed by the
+//! next run into the same target.
 
-use std::io;
+use std::fs::{File, OpenOptions};
+use std::io::{self, BufWriter};
 use std::path::{Path, PathBuf};
+
+/// The file that marks a folder as flexarm's results.
+const MARKER: &str = "summary.json";
+/// Longest file or folder name most file systems accept, in bytes.
+pub const NAME_MAX_BYTES: usize = 255;
+
+/// Why a results folder cannot be used (found before any computation).
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("{} exists and is not a flexarm results folder (it holds other files and no {MARKER}); give a new or empty folder", path.display())]
+    Foreign { path: PathBuf },
+    #[error("{} exists and is not a folder", path.display())]
+    NotAFolder { path: PathBuf },
+    #[error("cannot prepare the results folder {}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: io::Error,
+    },
+}
 
 /// A folder that results are written into.
 #[derive(Debug, Clone)]
@@ -12,29 +39,160 @@ pub struct OutputDir {
 }
 
 impl OutputDir {
-    /// Creates the folder (and its parents) if needed.
-    pub fn create(path: &Path) -> io::Result<Self> {
-        std::fs::create_dir_all(path)?;
-        Ok(Self {
-            path: path.to_path_buf(),
-        })
-    }
-
     pub fn path(&self) -> &Path {
         &self.path
     }
 
     /// A subfolder, created.
     pub fn subdir(&self, name: &str) -> io::Result<Self> {
-        Self::create(&self.path.join(name))
+        let path = self.path.join(name);
+        std::fs::create_dir(&path)?;
+        Ok(Self { path })
     }
 
-    /// Writes `name` atomically: temporary file, then rename.
+    /// Writes the new file `name` (the folder is private to this run).
     pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> io::Result<()> {
-        let tmp = self.path.join(format!(".{name}.tmp-{}", std::process::id()));
-        std::fs::write(&tmp, contents)?;
-        std::fs::rename(&tmp, self.path.join(name)).inspect_err(|_| {
-            let _ = std::fs::remove_file(&tmp);
+        use std::io::Write;
+        let mut f = self.create(name)?;
+        f.write_all(contents.as_ref())?;
+        f.into_inner().map_err(io::IntoInnerError::into_error)?.sync_all()
+    }
+
+    /// A buffered writer for the new file `name`, for files written row by row.
+    pub fn create(&self, name: &str) -> io::Result<BufWriter<File>> {
+        let f = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(self.path.join(name))?;
+        Ok(BufWriter::new(f))
+    }
+}
+
+/// A run's results before they replace the target folder.
+#[derive(Debug)]
+pub struct Staging {
+    target: PathBuf,
+    dir: tempfile::TempDir,
+}
+
+impl Staging {
+    /// Checks that `target` may be replaced (absent, empty, or an earlier
+    /// results folder) and creates the staging folder beside it, so that an
+    /// unwritable target is found before any computation.
+    pub fn new(target: &Path) -> Result<Self, OutputError> {
+        let io_error = |source| OutputError::Io {
+            path: target.to_path_buf(),
+            source,
+        };
+        match std::fs::symlink_metadata(target) {
+            Ok(meta) if !meta.is_dir() => {
+                return Err(OutputError::NotAFolder {
+                    path: target.to_path_buf(),
+                });
+            }
+            Ok(_) => {
+                let mut entries = std::fs::read_dir(target).map_err(io_error)?;
+                let empty = entries.next().is_none();
+                if !empty && !target.join(MARKER).is_file() {
+                    return Err(OutputError::Foreign {
+                        path: target.to_path_buf(),
+                    });
+                }
+            }
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+            Err(e) => return Err(io_error(e)),
+        }
+        let name = target
+            .file_name()
+            .and_then(|n| n.to_str())
+            .filter(|n| !n.is_empty() && *n != "..")
+            .ok_or_else(|| {
+                io_error(io::Error::new(
+                    io::ErrorKind::InvalidInput,
+                    "the results folder needs a name of its own",
+                ))
+            })?;
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent).map_err(io_error)?;
+        let prefix = staging_prefix(name);
+        remove_abandoned(&parent, &prefix);
+        let dir = tempfile::Builder::new()
+            .prefix(&format!("{prefix}{}-", std::process::id()))
+            .tempdir_in(&parent)
+            .map_err(io_error)?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o755)).map_err(io_error)?;
+        }
+        Ok(Self {
+            target: target.to_path_buf(),
+            dir,
         })
+    }
+
+    /// The staging folder to write into.
+    pub fn dir(&self) -> OutputDir {
+        OutputDir {
+            path: self.dir.path().to_path_buf(),
+        }
+    }
+
+    /// The folder the results will have.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Replaces the target folder by the staged results.
+    pub fn commit(self) -> io::Result<PathBuf> {
+        let staged = self.dir.keep();
+        let old = if self.target.exists() {
+            let parent = staged.parent().unwrap_or(Path::new("."));
+            let old = tempfile::Builder::new()
+                .prefix(".flexarm-old-")
+                .tempdir_in(parent)?
+                .keep();
+            std::fs::rename(&self.target, old.join("previous"))?;
+            Some(old)
+        } else {
+            None
+        };
+        std::fs::rename(&staged, &self.target)?;
+        if let Some(old) = old {
+            std::fs::remove_dir_all(old)?;
+        }
+        Ok(self.target)
+    }
+}
+
+/// `.<name>.flexarm-tmp-`: staging folders of one target, then the PID.
+fn staging_prefix(name: &str) -> String {
+    format!(".{name}.flexarm-tmp-")
+}
+
+/// Removes staging folders of `prefix` whose process is gone (Linux: no
+/// `/proc/<pid>`); elsewhere, and for live processes, leaves them.
+fn remove_abandoned(parent: &Path, prefix: &str) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(prefix)) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
+        if is_dir && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
     }
 }

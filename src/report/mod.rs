@@ -1,4 +1,4 @@
-//! Results (SPEC §5): the results folder, CSV tables, SVG plots and the
+//! Results (docs/results.md): the results folder, CSV tables, SVG plots and the
 //! JSON summary. Sees only result types, never a problem file.
 
 mod files;
@@ -10,11 +10,11 @@ mod summary;
 mod sweep;
 mod table;
 
-pub use files::OutputDir;
+pub use files::{NAME_MAX_BYTES, OutputDir, OutputError, Staging};
 pub use modes::{mode_shape_table, modes_figure, modes_table};
 pub use optimization::{Comparison, OptimizationSummary, history_table, shape_figure};
-pub use plot::{Figure, Panel, Series};
-pub use response::{response_figure, response_table};
-pub use summary::{LinkSummary, Summary};
-pub use sweep::{SweepRow, metrics_figure, sweep_table};
-pub use table::Table;
+pub use plot::{Axis, CHAR_W_11PX, Curve, Figure, Guide, Panel, Series};
+pub use response::{ResponseCsv, ResponseTraces, Trace, response_figure, response_table};
+pub use summary::{Inputs, LinkSummary, SCHEMA_VERSION, Summary, to_json};
+pub use sweep::{SweepRow, metrics_figure, sweep_table, unit_of};
+pub use table::{CsvStream, Table};

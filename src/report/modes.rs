@@ -3,7 +3,7 @@
 use crate::analysis::ModalBasis;
 use crate::model::{Model, deflection};
 
-use super::plot::{Figure, Panel, Series};
+use super::plot::{Axis, Figure, Guide, Panel, Series};
 use super::table::Table;
 
 /// Points per element at which shapes are sampled (Hermite interpolation).
@@ -76,7 +76,9 @@ pub fn mode_shape_table(model: &Model, modes: &ModalBasis, count: usize) -> Stri
     t.into_string()
 }
 
-/// The lowest mode shapes along the arm, each scaled to unit peak |y|.
+/// The lowest mode shapes along the arm, each scaled to unit peak |y|;
+/// the joints are marked, and the flexural deflection, which restarts at
+/// zero in each link's frame, is drawn link by link.
 pub fn modes_figure(title: &str, model: &Model, modes: &ModalBasis) -> Figure {
     let freqs = modes.frequencies_hz();
     let mut lateral = Vec::new();
@@ -91,30 +93,53 @@ pub fn modes_figure(title: &str, model: &Model, modes: &ModalBasis) -> Figure {
             1.0
         };
         let label = format!("mode {} ({f:.3} Hz)", i + 1);
-        lateral.push(Series {
-            label: label.clone(),
-            points: pts.iter().map(|p| (p.s_m, sign * p.y_m / peak)).collect(),
-        });
-        flexural.push(Series {
-            label,
-            points: pts.iter().map(|p| (p.s_m, sign * p.w_m / peak)).collect(),
-        });
+        lateral.push(Series::line(
+            label.clone(),
+            pts.iter().map(|p| (p.s_m, sign * p.y_m / peak)).collect(),
+        ));
+        let mut w = Vec::with_capacity(pts.len() + model.arm.links.len());
+        for (j, p) in pts.iter().enumerate() {
+            if j > 0 && pts[j - 1].link != p.link {
+                w.push((f64::NAN, f64::NAN));
+            }
+            w.push((p.s_m, sign * p.w_m / peak));
+        }
+        flexural.push(Series::line(label, w));
     }
+    let joints: Vec<Guide> = model
+        .arm
+        .links
+        .iter()
+        .scan(0.0, |s, l| {
+            *s += l.length_m;
+            Some(*s)
+        })
+        .enumerate()
+        .take(model.arm.links.len().saturating_sub(1))
+        .map(|(k, s)| Guide {
+            vertical: true,
+            value: s,
+            label: format!("joint {}", k + 1),
+        })
+        .collect();
+    let s = || Axis::new("arc length from hub s", "m");
     Figure {
         title: format!("{title}: lowest mode shapes"),
         columns: 2,
         panels: vec![
             Panel {
                 title: "absolute lateral displacement y".into(),
-                x_label: "arc length from hub s (m)".into(),
-                y_label: "y / max|y| (-)".into(),
+                x: s(),
+                y: Axis::new("y / max|y|", "-"),
                 series: lateral,
+                guides: joints.clone(),
             },
             Panel {
                 title: "flexural deflection w (moving frames)".into(),
-                x_label: "arc length from hub s (m)".into(),
-                y_label: "w / max|y| (-)".into(),
+                x: s(),
+                y: Axis::new("w / max|y|", "-"),
                 series: flexural,
+                guides: joints,
             },
         ],
     }

@@ -3,10 +3,10 @@
 
 use serde::Serialize;
 
-use super::plot::{Figure, Panel, Series};
+use super::plot::{Axis, Figure, Guide, Panel, Series};
 use super::table::Table;
 use crate::analysis::ResponseMetrics;
-use crate::optimize::{IterationRecord, OptimizationOutcome};
+use crate::optimize::{IterationRecord, OptimizationOutcome, status_name};
 
 /// Responses of the initial and the optimized design.
 #[derive(Debug, Clone, Serialize)]
@@ -27,6 +27,9 @@ pub struct OptimizationSummary {
     pub optimized_mass_kg: Vec<f64>,
     pub iterations: u64,
     pub termination: String,
+    /// Set when the subproblem solver failed (the run exits 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solver_failure: Option<String>,
     /// Present when the run stopped at `max_iterations`, or the start was projected.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
@@ -54,6 +57,7 @@ impl OptimizationSummary {
             optimized_mass_kg: out.optimized_mass_kg.clone(),
             iterations: out.iterations,
             termination: out.termination.clone(),
+            solver_failure: out.solver_failure.clone(),
             warnings,
             diameters_m: out
                 .links
@@ -93,7 +97,9 @@ pub fn history_table(records: &[IterationRecord]) -> String {
             r.mass_violation.to_string(),
             r.move_limit.to_string(),
             r.step_norm.to_string(),
-            format!("\"{}\"", r.subproblem.replace('"', "'")),
+            r.subproblem
+                .map_or(if r.iteration == 0 { "start" } else { "not set up" }, status_name)
+                .to_string(),
             r.accepted.to_string(),
             r.mode_order.clone(),
         ]);
@@ -102,28 +108,39 @@ pub fn history_table(records: &[IterationRecord]) -> String {
     t.into_string()
 }
 
-/// Diameter along each designed link, initial vs optimized.
-pub fn shape_figure(title: &str, out: &OptimizationOutcome) -> Figure {
+/// Diameter along each designed link, initial vs optimized, with the
+/// diameter bounds `(min, max)` of the optimization.
+pub fn shape_figure(title: &str, out: &OptimizationOutcome, bounds_m: (f64, f64)) -> Figure {
     let panels = out
         .links
         .iter()
         .map(|&k| {
-            let curve = |label: &str, d: &[f64], length: f64| Series {
-                label: label.into(),
-                points: d
-                    .iter()
-                    .enumerate()
-                    .map(|(j, &v)| (length * j as f64 / (d.len() - 1) as f64, 1e3 * v))
-                    .collect(),
+            let curve = |label: &str, d: &[f64], length: f64| {
+                Series::line(
+                    label,
+                    d.iter()
+                        .enumerate()
+                        .map(|(j, &v)| (length * j as f64 / (d.len() - 1) as f64, v))
+                        .collect(),
+                )
             };
             let (a, b) = (&out.initial_arm.links[k], &out.optimized_arm.links[k]);
+            let bound = |value: f64, label: &str| Guide {
+                vertical: false,
+                value,
+                label: label.into(),
+            };
             Panel {
                 title: format!("link {}", k + 1),
-                x_label: "position along the link x (m)".into(),
-                y_label: "diameter d (mm)".into(),
+                x: Axis::new("position along the link x", "m"),
+                y: Axis::new("diameter d", "m"),
                 series: vec![
                     curve("initial", &a.diameters_m, a.length_m),
                     curve("optimized", &b.diameters_m, b.length_m),
+                ],
+                guides: vec![
+                    bound(bounds_m.0, "diameter_min_m"),
+                    bound(bounds_m.1, "diameter_max_m"),
                 ],
             }
         })

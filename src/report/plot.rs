@@ -1,24 +1,79 @@
 //! Line plots as self-contained SVG: panels in a grid, each with axes,
-//! "nice" ticks, axis labels with units, one polyline per series and a
-//! legend. No fonts are loaded (text is left to the viewer), so the output
-//! is byte-for-byte reproducible and needs no system library.
+//! round ticks in scaled units (µm, not 4.00e-5 m), axis labels, one curve
+//! per series and a legend beside the plot area, never over the data. No
+//! fonts are loaded (text is left to the viewer), so the output is
+//! byte-for-byte reproducible and needs no system library.
+//!
+//! A series is a polyline (a non-finite point breaks it, so curves of
+//! separate links are not joined), optionally with point markers, or a
+//! min/max band per time bucket drawn with transparency, so that a dense
+//! oscillation stays a readable envelope and overlaid bands stay visible.
+//! Any input is drawn: non-finite values are skipped, empty or constant
+//! data get a unit range.
 
 use std::fmt::Write;
 
-/// One curve.
+/// How a series is drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Curve {
+    /// Points joined in order; a non-finite point breaks the line.
+    Line(Vec<(f64, f64)>),
+    /// Points joined, each marked by a dot.
+    Points(Vec<(f64, f64)>),
+    /// (x, lower, upper) per bucket: the envelope of a dense signal.
+    Band(Vec<(f64, f64, f64)>),
+}
+
+/// One labelled curve.
 #[derive(Debug, Clone)]
 pub struct Series {
     pub label: String,
-    pub points: Vec<(f64, f64)>,
+    pub curve: Curve,
+}
+
+impl Series {
+    pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            label: label.into(),
+            curve: Curve::Line(points),
+        }
+    }
+}
+
+/// A reference line across the plot: a joint position, a bound.
+#[derive(Debug, Clone)]
+pub struct Guide {
+    /// Vertical (at an x value) or horizontal (at a y value).
+    pub vertical: bool,
+    pub value: f64,
+    pub label: String,
+}
+
+/// A quantity on an axis: its name and SI unit (`"m"`, `"rad"`, `"Hz"`,
+/// `"-"` for none); ticks are scaled by an SI prefix chosen from the data.
+#[derive(Debug, Clone)]
+pub struct Axis {
+    pub name: String,
+    pub unit: String,
+}
+
+impl Axis {
+    pub fn new(name: impl Into<String>, unit: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            unit: unit.into(),
+        }
+    }
 }
 
 /// One set of axes.
 #[derive(Debug, Clone)]
 pub struct Panel {
     pub title: String,
-    pub x_label: String,
-    pub y_label: String,
+    pub x: Axis,
+    pub y: Axis,
     pub series: Vec<Series>,
+    pub guides: Vec<Guide>,
 }
 
 /// Panels laid out in `columns` columns.
@@ -29,26 +84,44 @@ pub struct Figure {
     pub panels: Vec<Panel>,
 }
 
-const PANEL_W: f64 = 520.0;
-const PANEL_H: f64 = 340.0;
+const PLOT_W: f64 = 424.0;
+const PLOT_H: f64 = 254.0;
 const MARGIN_L: f64 = 78.0;
 const MARGIN_R: f64 = 18.0;
 const MARGIN_T: f64 = 34.0;
 const MARGIN_B: f64 = 52.0;
 const TITLE_H: f64 = 36.0;
+/// Width of one character of 11-pixel text, generously (sans-serif
+/// averages ~0.55 em): used to size legends and check that text fits.
+pub const CHAR_W_11PX: f64 = 6.6;
 const COLORS: [&str; 8] = [
     "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
 ];
-/// Most vertices drawn per series; longer series are decimated keeping
-/// each bucket's extremes, so peaks survive.
+/// Most vertices drawn per line; longer lines are decimated keeping each
+/// bucket's extremes, so peaks survive.
 const MAX_VERTICES: usize = 1500;
 
 impl Figure {
+    /// Width of the legend column: the longest label, or none.
+    fn legend_w(&self) -> f64 {
+        let longest = self
+            .panels
+            .iter()
+            .filter(|p| p.has_legend())
+            .flat_map(|p| p.series.iter().map(|s| s.label.chars().count()))
+            .max();
+        longest.map_or(0.0, |n| 44.0 + CHAR_W_11PX * n as f64)
+    }
+
     pub fn to_svg(&self) -> String {
         let columns = self.columns.max(1);
-        let rows = self.panels.len().div_ceil(columns);
-        let width = PANEL_W * columns as f64;
-        let height = TITLE_H + PANEL_H * rows as f64;
+        let rows = self.panels.len().div_ceil(columns).max(1);
+        let legend_w = self.legend_w();
+        let panel_w = MARGIN_L + PLOT_W + MARGIN_R + legend_w;
+        let panel_h = MARGIN_T + PLOT_H + MARGIN_B;
+        let title_w = 40.0 + 17.0 * 0.6 * self.title.chars().count() as f64;
+        let width = (panel_w * columns as f64).max(title_w).ceil();
+        let height = TITLE_H + panel_h * rows as f64;
         let mut s = String::new();
         let _ = writeln!(
             s,
@@ -62,8 +135,8 @@ impl Figure {
             escape(&self.title)
         );
         for (i, panel) in self.panels.iter().enumerate() {
-            let x0 = PANEL_W * (i % columns) as f64;
-            let y0 = TITLE_H + PANEL_H * (i / columns) as f64;
+            let x0 = panel_w * (i % columns) as f64;
+            let y0 = TITLE_H + panel_h * (i / columns) as f64;
             panel.draw(&mut s, x0, y0);
         }
         s.push_str("</svg>\n");
@@ -71,28 +144,58 @@ impl Figure {
     }
 }
 
+/// The finite range of some values, or (∞, −∞) for none.
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        })
+}
+
 impl Panel {
-    fn draw(&self, s: &mut String, x0: f64, y0: f64) {
-        let (left, top) = (x0 + MARGIN_L, y0 + MARGIN_T);
-        let (w, h) = (PANEL_W - MARGIN_L - MARGIN_R, PANEL_H - MARGIN_T - MARGIN_B);
-        let finite = self
+    fn has_legend(&self) -> bool {
+        self.series.len() > 1 || self.series.iter().any(|c| !c.label.is_empty())
+    }
+
+    fn xs(&self) -> impl Iterator<Item = f64> + '_ {
+        let curves = self
             .series
             .iter()
-            .flat_map(|c| &c.points)
-            .filter(|p| p.0.is_finite() && p.1.is_finite());
-        let (mut xr, mut yr) = (
-            (f64::INFINITY, f64::NEG_INFINITY),
-            (f64::INFINITY, f64::NEG_INFINITY),
-        );
-        for &(x, y) in finite {
-            xr = (xr.0.min(x), xr.1.max(x));
-            yr = (yr.0.min(y), yr.1.max(y));
-        }
-        let (xt, yt) = (ticks(xr), ticks(yr));
-        let (xa, xb) = (xt[0], *xt.last().unwrap());
-        let (ya, yb) = (yt[0], *yt.last().unwrap());
-        let px = |x: f64| left + (x - xa) / (xb - xa) * w;
-        let py = |y: f64| top + h - (y - ya) / (yb - ya) * h;
+            .flat_map(|c| -> Box<dyn Iterator<Item = f64> + '_> {
+                match &c.curve {
+                    Curve::Line(p) | Curve::Points(p) => Box::new(p.iter().map(|q| q.0)),
+                    Curve::Band(b) => Box::new(b.iter().map(|q| q.0)),
+                }
+            });
+        let guides = self.guides.iter().filter(|g| g.vertical).map(|g| g.value);
+        curves.chain(guides)
+    }
+
+    fn ys(&self) -> impl Iterator<Item = f64> + '_ {
+        let curves = self
+            .series
+            .iter()
+            .flat_map(|c| -> Box<dyn Iterator<Item = f64> + '_> {
+                match &c.curve {
+                    Curve::Line(p) | Curve::Points(p) => Box::new(p.iter().map(|q| q.1)),
+                    Curve::Band(b) => Box::new(b.iter().flat_map(|q| [q.1, q.2])),
+                }
+            });
+        let guides = self.guides.iter().filter(|g| !g.vertical).map(|g| g.value);
+        curves.chain(guides)
+    }
+
+    fn draw(&self, s: &mut String, x0: f64, y0: f64) {
+        let (left, top) = (x0 + MARGIN_L, y0 + MARGIN_T);
+        let (w, h) = (PLOT_W, PLOT_H);
+        let (xt, yt) = (ticks(range(self.xs())), ticks(range(self.ys())));
+        let (xa, xb) = (xt[0], xt[xt.len() - 1]);
+        let (ya, yb) = (yt[0], yt[yt.len() - 1]);
+        // Halves first: spans near f64::MAX stay finite.
+        let px = |x: f64| left + (0.5 * x - 0.5 * xa) / (0.5 * xb - 0.5 * xa) * w;
+        let py = |y: f64| top + h - (0.5 * y - 0.5 * ya) / (0.5 * yb - 0.5 * ya) * h;
+        let (xs, ys) = (Scale::of(&xt, &self.x.unit), Scale::of(&yt, &self.y.unit));
         let _ = writeln!(
             s,
             r#"<text x="{}" y="{}" font-size="14" text-anchor="middle">{}</text>"#,
@@ -108,7 +211,7 @@ impl Panel {
                 top,
                 top + h,
                 top + h + 15.0,
-                label(t, &xt)
+                xs.label(t)
             );
         }
         for &t in &yt {
@@ -120,7 +223,7 @@ impl Panel {
                 left + w,
                 left - 5.0,
                 py(t) + 4.0,
-                label(t, &yt)
+                ys.label(t)
             );
         }
         let _ = writeln!(
@@ -132,50 +235,80 @@ impl Panel {
             r#"<text x="{:.2}" y="{:.2}" font-size="12" text-anchor="middle">{}</text>"#,
             left + w / 2.0,
             top + h + 36.0,
-            escape(&self.x_label)
+            escape(&xs.axis_label(&self.x))
         );
         let (lx, ly) = (x0 + 16.0, top + h / 2.0);
         let _ = writeln!(
             s,
             r#"<text x="{lx:.2}" y="{ly:.2}" font-size="12" text-anchor="middle" transform="rotate(-90 {lx:.2} {ly:.2})">{}</text>"#,
-            escape(&self.y_label)
+            escape(&ys.axis_label(&self.y))
         );
-        for (i, c) in self.series.iter().enumerate() {
-            let mut path = String::new();
-            for &(x, y) in &decimate(&c.points) {
-                if x.is_finite() && y.is_finite() {
-                    let _ = write!(path, "{:.2},{:.2} ", px(x), py(y));
-                }
+        for g in &self.guides {
+            if !g.value.is_finite() {
+                continue;
             }
+            let (x1, y1, x2, y2, tx, ty, anchor) = if g.vertical {
+                let x = px(g.value);
+                (x, top, x, top + h, x + 3.0, top + 12.0, "start")
+            } else {
+                let y = py(g.value);
+                (left, y, left + w, y, left + w - 4.0, y - 4.0, "end")
+            };
             let _ = writeln!(
                 s,
-                r#"<polyline fill="none" stroke="{}" stroke-width="1.5" points="{}"/>"#,
-                COLORS[i % COLORS.len()],
-                path.trim_end()
+                r##"<line x1="{x1:.2}" y1="{y1:.2}" x2="{x2:.2}" y2="{y2:.2}" stroke="#777777" stroke-dasharray="5 4"/><text x="{tx:.2}" y="{ty:.2}" font-size="10" fill="#555555" text-anchor="{anchor}">{}</text>"##,
+                escape(&g.label)
             );
         }
-        self.legend(s, left + w - 154.0, top + 4.0);
+        for (i, c) in self.series.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            match &c.curve {
+                Curve::Line(points) | Curve::Points(points) => {
+                    let d = path(&decimate(points), &px, &py);
+                    if !d.is_empty() {
+                        let _ = writeln!(
+                            s,
+                            r#"<path fill="none" stroke="{color}" stroke-width="1.5" d="{d}"/>"#
+                        );
+                    }
+                    if matches!(c.curve, Curve::Points(_)) {
+                        for &(x, y) in points.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
+                            let _ = writeln!(
+                                s,
+                                r#"<circle cx="{:.2}" cy="{:.2}" r="3" fill="{color}"/>"#,
+                                px(x),
+                                py(y)
+                            );
+                        }
+                    }
+                }
+                Curve::Band(band) => {
+                    let d = band_path(band, &px, &py);
+                    if !d.is_empty() {
+                        let _ = writeln!(
+                            s,
+                            r#"<path fill="{color}" fill-opacity="0.35" stroke="{color}" stroke-width="0.8" stroke-opacity="0.9" d="{d}"/>"#
+                        );
+                    }
+                }
+            }
+        }
+        if self.has_legend() {
+            self.legend(s, left + w + 12.0, top);
+        }
     }
 
-    /// A boxed legend over the curves, top right; none for one unlabelled curve.
+    /// The legend in the column right of the plot area.
     fn legend(&self, s: &mut String, x: f64, y: f64) {
-        if self.series.len() < 2 && self.series.iter().all(|c| c.label.is_empty()) {
-            return;
-        }
-        let _ = writeln!(
-            s,
-            r##"<rect x="{x:.2}" y="{y:.2}" width="146" height="{:.2}" fill="white" fill-opacity="0.85" stroke="#bbbbbb"/>"##,
-            15.0 * self.series.len() as f64 + 6.0
-        );
         for (i, c) in self.series.iter().enumerate() {
             let ly = y + 10.0 + 15.0 * i as f64;
             let _ = writeln!(
                 s,
-                r#"<line x1="{:.2}" y1="{ly:.2}" x2="{:.2}" y2="{ly:.2}" stroke="{}" stroke-width="2"/><text x="{:.2}" y="{:.2}" font-size="11">{}</text>"#,
-                x + 4.0,
-                x + 26.0,
+                r#"<line x1="{:.2}" y1="{ly:.2}" x2="{:.2}" y2="{ly:.2}" stroke="{}" stroke-width="3"/><text x="{:.2}" y="{:.2}" font-size="11">{}</text>"#,
+                x,
+                x + 22.0,
                 COLORS[i % COLORS.len()],
-                x + 32.0,
+                x + 28.0,
                 ly + 4.0,
                 escape(&c.label)
             );
@@ -183,17 +316,61 @@ impl Panel {
     }
 }
 
+/// SVG path data of a polyline; non-finite points start a new piece.
+fn path(points: &[(f64, f64)], px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64) -> f64) -> String {
+    let mut d = String::new();
+    let mut pen_down = false;
+    for &(x, y) in points {
+        if x.is_finite() && y.is_finite() {
+            let _ = write!(
+                d,
+                "{}{:.2},{:.2} ",
+                if pen_down { "L" } else { "M" },
+                px(x),
+                py(y)
+            );
+            pen_down = true;
+        } else {
+            pen_down = false;
+        }
+    }
+    d.trim_end().to_string()
+}
+
+/// A closed outline: the upper edge forward, the lower edge back; each run
+/// of finite buckets is its own piece.
+fn band_path(band: &[(f64, f64, f64)], px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64) -> f64) -> String {
+    let mut d = String::new();
+    for piece in band
+        .split(|b| !(b.0.is_finite() && b.1.is_finite() && b.2.is_finite()))
+        .filter(|p| !p.is_empty())
+    {
+        for (i, &(x, _, hi)) in piece.iter().enumerate() {
+            let _ = write!(d, "{}{:.2},{:.2} ", if i == 0 { "M" } else { "L" }, px(x), py(hi));
+        }
+        for &(x, lo, _) in piece.iter().rev() {
+            let _ = write!(d, "L{:.2},{:.2} ", px(x), py(lo));
+        }
+        d.push_str("Z ");
+    }
+    d.trim_end().to_string()
+}
+
 /// Round tick positions covering `range` (at least two).
 fn ticks((lo, hi): (f64, f64)) -> Vec<f64> {
     let (lo, hi) = if !lo.is_finite() || !hi.is_finite() {
         (0.0, 1.0)
-    } else if hi - lo <= 1e-12 * lo.abs().max(hi.abs()).max(1e-300) {
+    } else if hi - lo <= 1e-12 * lo.abs().max(hi.abs()) || hi - lo < f64::MIN_POSITIVE {
         let pad = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
         (lo - pad, hi + pad)
     } else {
         (lo, hi)
     };
     let raw = (hi - lo) / 5.0;
+    // A span beyond f64's range (e.g. ±1e308) gets the widest ticks there are.
+    if !raw.is_finite() {
+        return vec![-f64::MAX, 0.0, f64::MAX];
+    }
     let mag = 10f64.powf(raw.log10().floor());
     let step = [1.0, 2.0, 2.5, 5.0, 10.0]
         .iter()
@@ -202,25 +379,83 @@ fn ticks((lo, hi): (f64, f64)) -> Vec<f64> {
         .unwrap_or(10.0 * mag);
     let first = (lo / step).floor();
     let last = (hi / step).ceil();
-    (0..=((last - first) as usize))
-        .map(|i| (first + i as f64) * step)
-        .collect()
+    let count = ((last - first) as usize).clamp(1, 20);
+    (0..=count).map(|i| (first + i as f64) * step).collect()
 }
 
-fn label(t: f64, all: &[f64]) -> String {
-    let step = (all[1] - all[0]).abs();
-    let big = all.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if t.abs() < step * 1e-9 {
-        "0".to_string()
-    } else if big >= 1e4 || step < 1e-3 {
-        format!("{t:.2e}")
-    } else {
-        let decimals = (-step.log10().floor()).max(0.0) as usize + 1;
-        format!("{:.*}", decimals.min(6), t)
+/// Tick labels in a unit scaled by an SI prefix (or a power of ten for
+/// unitless quantities), with as many decimals as the step needs.
+struct Scale {
+    factor: f64,
+    unit: String,
+    decimals: usize,
+}
+
+const PREFIXES: [(i32, &str); 9] = [
+    (-15, "f"),
+    (-12, "p"),
+    (-9, "n"),
+    (-6, "µ"),
+    (-3, "m"),
+    (0, ""),
+    (3, "k"),
+    (6, "M"),
+    (9, "G"),
+];
+
+impl Scale {
+    fn of(ticks: &[f64], unit: &str) -> Self {
+        let big = ticks.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // The prefix that puts the largest tick in [0.1, 100): 0.3 rad stays
+        // rad, 4e-5 m becomes 40 µm, 0.02 m becomes 20 mm.
+        let exponent = if big > 0.0 && big.is_finite() {
+            ((big.log10() + 1.0) / 3.0).floor() as i32 * 3
+        } else {
+            0
+        };
+        let (exponent, unit) = match (unit, PREFIXES.iter().find(|p| p.0 == exponent)) {
+            // Units whose prefixed forms read badly stay as they are within 1e±3.
+            ("-", _) | ("", _) | (_, None) if exponent == 0 => (0, unit.to_string()),
+            ("-", _) | ("", _) => (exponent, format!("×1e{exponent}")),
+            (u, None) => (exponent, format!("×1e{exponent} {u}")),
+            (u, Some((_, p))) => (exponent, format!("{p}{u}")),
+        };
+        let factor = 10f64.powi(-exponent);
+        let step = (ticks[1] - ticks[0]).abs() * factor;
+        let decimals = if step.is_finite() && step > 0.0 {
+            ((-step.log10()).ceil().max(0.0) as usize).min(6)
+        } else {
+            0
+        };
+        Self {
+            factor,
+            unit,
+            decimals,
+        }
+    }
+
+    fn label(&self, t: f64) -> String {
+        let v = t * self.factor;
+        if v.abs() < 1e-9 * (10f64).powi(-(self.decimals as i32)) {
+            return "0".into();
+        }
+        if !v.is_finite() || v.abs() >= 1e6 {
+            return format!("{t:.1e}");
+        }
+        format!("{v:.*}", self.decimals)
+    }
+
+    fn axis_label(&self, axis: &Axis) -> String {
+        if self.unit.is_empty() || self.unit == "-" {
+            axis.name.clone()
+        } else {
+            format!("{} ({})", axis.name, self.unit)
+        }
     }
 }
 
-/// At most [`MAX_VERTICES`] points: per bucket the first, min and max.
+/// At most [`MAX_VERTICES`] points: per bucket the first, min and max
+/// (breaks, non-finite points, are kept as they are).
 fn decimate(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     if points.len() <= MAX_VERTICES {
         return points.to_vec();
@@ -228,19 +463,28 @@ fn decimate(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let per = points.len().div_ceil(MAX_VERTICES / 3);
     let mut out = Vec::with_capacity(MAX_VERTICES + 2);
     for chunk in points.chunks(per) {
-        let lo = chunk
+        let finite: Vec<(f64, f64)> = chunk
             .iter()
             .copied()
-            .fold(chunk[0], |a, b| if b.1 < a.1 { b } else { a });
-        let hi = chunk
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        if finite.len() < chunk.len() || finite.is_empty() {
+            out.extend_from_slice(chunk);
+            continue;
+        }
+        let lo = finite
             .iter()
             .copied()
-            .fold(chunk[0], |a, b| if b.1 > a.1 { b } else { a });
-        let mut three = [chunk[0], lo, hi];
+            .fold(finite[0], |a, b| if b.1 < a.1 { b } else { a });
+        let hi = finite
+            .iter()
+            .copied()
+            .fold(finite[0], |a, b| if b.1 > a.1 { b } else { a });
+        let mut three = [finite[0], lo, hi];
         three.sort_by(|a, b| a.0.total_cmp(&b.0));
         out.extend(three);
     }
-    out.push(*points.last().unwrap());
+    out.extend(points.last().copied());
     out
 }
 
@@ -248,6 +492,7 @@ fn escape(text: &str) -> String {
     text.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 #[cfg(test)]
@@ -265,9 +510,21 @@ mod tests {
     }
 
     #[test]
-    fn constant_and_empty_series_still_get_a_range() {
+    fn constant_empty_and_huge_series_still_get_a_range() {
         assert!(ticks((2.0, 2.0)).len() >= 2);
         assert!(ticks((f64::INFINITY, f64::NEG_INFINITY)).len() >= 2);
+        assert!(ticks((-1e308, 1e308)).iter().all(|t| t.is_finite()));
+        assert!(ticks((0.0, 5e-324)).len() >= 2);
+    }
+
+    #[test]
+    fn ticks_of_micrometres_are_labelled_in_micrometres() {
+        let t = ticks((-4e-5, 4e-5));
+        let s = Scale::of(&t, "m");
+        assert_eq!(s.unit, "µm");
+        assert_eq!(s.label(t[t.len() - 1]), "40");
+        assert_eq!(Scale::of(&ticks((0.0, 0.3)), "rad").unit, "rad");
+        assert_eq!(Scale::of(&ticks((0.0, 3e-5)), "-").unit, "×1e-6");
     }
 
     #[test]
@@ -279,5 +536,23 @@ mod tests {
         assert!(d.len() <= MAX_VERTICES + 2);
         let max = d.iter().fold(f64::MIN, |m, p| m.max(p.1));
         assert!((max - 999.0).abs() < 1e-12);
+    }
+
+    /// A non-finite point breaks the line into two pieces.
+    #[test]
+    fn non_finite_points_break_lines() {
+        let id = |v: f64| v;
+        let d = path(
+            &[
+                (0.0, 0.0),
+                (1.0, 1.0),
+                (f64::NAN, f64::NAN),
+                (2.0, 0.0),
+                (3.0, 1.0),
+            ],
+            &id,
+            &id,
+        );
+        assert_eq!(d.matches('M').count(), 2, "{d}");
     }
 }

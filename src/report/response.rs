@@ -1,64 +1,192 @@
-//! Results of a simulation: `response.csv` and the four-panel
-//! `response.svg` (hub angle, joint angle, residual tip 1, residual tip 2;
-//! for other N one panel per angle and per tip). The same figure overlays
-//! several labelled responses (sweeps, initial vs optimized).
+//! Results of a simulation: `response.csv`, streamed row by row, and the
+//! response figure (hub angle, joint angle, residual tip 1, residual tip 2;
+//! for other N one panel per angle and per tip), drawn from a bounded
+//! envelope of each output. The same figure overlays several labelled
+//! responses (sweeps, initial vs optimized).
 
-use crate::analysis::Response;
+use std::io::{self, Write};
 
-use super::plot::{Figure, Panel, Series};
-use super::table::Table;
+use crate::analysis::{Response, Sample};
 
-/// `t_s, theta1_rad, …, thetaN_rad, tip1_m, …, tipN_m, y_tip_m`.
-pub fn response_table(r: &Response) -> String {
-    let n = r.theta_rad.len();
+use super::plot::{Axis, Curve, Figure, Panel, Series};
+use super::table::CsvStream;
+
+/// Time buckets of an envelope: about two per pixel column of a panel.
+const BUCKETS: usize = 800;
+
+/// The header of `response.csv` for `n` links.
+fn header(n: usize) -> Vec<String> {
     let mut header: Vec<String> = vec!["t_s".into()];
     header.extend((1..=n).map(|k| format!("theta{k}_rad")));
     header.extend((1..=n).map(|k| format!("tip{k}_m")));
     header.push("y_tip_m".into());
-    let mut t = Table::new(&header);
-    let mut row = Vec::with_capacity(header.len());
-    for i in 0..r.time_s.len() {
-        row.clear();
-        row.push(r.time_s[i]);
-        row.extend(r.theta_rad.iter().map(|x| x[i]));
-        row.extend(r.tip_m.iter().map(|x| x[i]));
-        row.push(r.y_tip_m[i]);
-        t.numbers(&row);
-    }
-    t.into_string()
+    header
 }
 
-/// One curve per run of `quantity(run)` against time, at times `keep` accepts.
-fn curves(
-    runs: &[(String, &Response)],
-    quantity: impl Fn(&Response) -> &[f64],
-    keep: impl Fn(&Response, f64) -> bool,
-) -> Vec<Series> {
-    runs.iter()
-        .map(|(label, r)| Series {
-            label: label.clone(),
-            points: r
-                .time_s
-                .iter()
-                .copied()
-                .zip(quantity(r).iter().copied())
-                .filter(|&(t, _)| keep(r, t))
-                .collect(),
+/// `response.csv` (`t_s, theta1_rad, …, thetaN_rad, tip1_m, …, tipN_m,
+/// y_tip_m`), one row per sample as it is computed.
+pub struct ResponseCsv<W: Write> {
+    table: CsvStream<W>,
+    row: Vec<f64>,
+}
+
+impl<W: Write> ResponseCsv<W> {
+    pub fn new(w: W, links: usize) -> io::Result<Self> {
+        Ok(Self {
+            table: CsvStream::new(w, &header(links))?,
+            row: Vec::with_capacity(2 * links + 2),
         })
-        .collect()
+    }
+
+    pub fn push(&mut self, s: Sample<'_>) -> io::Result<()> {
+        self.row.clear();
+        self.row.push(s.time_s);
+        self.row.extend_from_slice(s.theta_rad);
+        self.row.extend_from_slice(s.tip_m);
+        self.row.push(s.y_tip_m);
+        self.table.numbers(&self.row)
+    }
+
+    pub fn finish(self) -> io::Result<W> {
+        self.table.finish()
+    }
+}
+
+/// `response.csv` of a response in memory.
+pub fn response_table(r: &Response) -> String {
+    let mut csv = match ResponseCsv::new(Vec::new(), r.theta_rad.len()) {
+        Ok(csv) => csv,
+        Err(_) => return String::new(),
+    };
+    for s in r.samples() {
+        let _ = csv.push(s.view());
+    }
+    csv.finish()
+        .ok()
+        .and_then(|b| String::from_utf8(b).ok())
+        .unwrap_or_default()
+}
+
+/// One output over a time window: every sample when they are few, the
+/// min and max per time bucket when they are many (bounded memory).
+#[derive(Debug, Clone)]
+pub struct Trace {
+    start_s: f64,
+    end_s: f64,
+    /// Samples kept as they are, while at most 2 × [`BUCKETS`].
+    raw: Vec<(f64, f64)>,
+    /// (min, max) per bucket, once the raw samples overflowed.
+    buckets: Vec<(f64, f64)>,
+}
+
+impl Trace {
+    fn new(start_s: f64, end_s: f64) -> Self {
+        Self {
+            start_s,
+            end_s,
+            raw: Vec::new(),
+            buckets: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, t: f64, v: f64) {
+        if t < self.start_s || t > self.end_s {
+            return;
+        }
+        if self.buckets.is_empty() {
+            self.raw.push((t, v));
+            if self.raw.len() <= 2 * BUCKETS {
+                return;
+            }
+            self.buckets = vec![(f64::INFINITY, f64::NEG_INFINITY); BUCKETS];
+            for (t, v) in std::mem::take(&mut self.raw) {
+                self.bucket(t, v);
+            }
+        } else {
+            self.bucket(t, v);
+        }
+    }
+
+    fn bucket(&mut self, t: f64, v: f64) {
+        let span = (self.end_s - self.start_s).max(f64::MIN_POSITIVE);
+        let i = (((t - self.start_s) / span) * BUCKETS as f64) as usize;
+        let b = &mut self.buckets[i.min(BUCKETS - 1)];
+        *b = (b.0.min(v), b.1.max(v));
+    }
+
+    /// The curve to draw: a line through the samples, or the band.
+    pub fn curve(&self) -> Curve {
+        if self.buckets.is_empty() {
+            return Curve::Line(self.raw.clone());
+        }
+        let width = (self.end_s - self.start_s) / BUCKETS as f64;
+        Curve::Band(
+            self.buckets
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| b.0 <= b.1)
+                .map(|(i, b)| (self.start_s + (i as f64 + 0.5) * width, b.0, b.1))
+                .collect(),
+        )
+    }
+}
+
+/// What the response figure needs of one run: each angle over the whole
+/// run, each tip after the excitation window (over the whole run when the
+/// window covers it all or there is none).
+#[derive(Debug, Clone)]
+pub struct ResponseTraces {
+    pub theta: Vec<Trace>,
+    pub tip: Vec<Trace>,
+    /// Where the tip traces start: the end of the excitation, or 0.
+    pub residual_from_s: Option<f64>,
+}
+
+impl ResponseTraces {
+    pub fn new(links: usize, end_time_s: f64, excitation_end_s: f64) -> Self {
+        let residual = excitation_end_s > 0.0 && excitation_end_s < end_time_s;
+        let from = if residual { excitation_end_s } else { 0.0 };
+        Self {
+            theta: vec![Trace::new(0.0, end_time_s); links],
+            tip: vec![Trace::new(from, end_time_s); links],
+            residual_from_s: residual.then_some(excitation_end_s),
+        }
+    }
+
+    /// The traces of a response in memory.
+    pub fn of(r: &Response) -> Self {
+        let end = r.time_s.last().copied().unwrap_or(0.0);
+        let mut traces = Self::new(r.theta_rad.len(), end, r.excitation_end_s);
+        for s in r.samples() {
+            traces.push(s.view());
+        }
+        traces
+    }
+
+    pub fn push(&mut self, s: Sample<'_>) {
+        for (trace, &v) in self.theta.iter_mut().zip(s.theta_rad) {
+            trace.push(s.time_s, v);
+        }
+        for (trace, &v) in self.tip.iter_mut().zip(s.tip_m) {
+            trace.push(s.time_s, v);
+        }
+    }
 }
 
 /// One panel per joint angle (whole run) and per tip (after the
-/// excitation window, where it has one), one curve per response.
-pub fn response_figure(title: &str, runs: &[(String, &Response)]) -> Figure {
-    let Some((_, first)) = runs.first() else {
-        return Figure {
-            title: title.to_string(),
-            columns: 2,
-            panels: vec![],
-        };
+/// excitation window, where it has one), one curve per labelled run.
+pub fn response_figure(title: &str, runs: &[(String, &ResponseTraces)]) -> Figure {
+    let n = runs.first().map_or(0, |(_, r)| r.theta.len());
+    let residual_from = runs.first().and_then(|(_, r)| r.residual_from_s);
+    let time = || Axis::new("time t", "s");
+    let series = |pick: &dyn Fn(&ResponseTraces) -> &Trace| -> Vec<Series> {
+        runs.iter()
+            .map(|(label, r)| Series {
+                label: label.clone(),
+                curve: pick(r).curve(),
+            })
+            .collect()
     };
-    let n = first.theta_rad.len();
     let mut panels = Vec::new();
     for k in 0..n {
         panels.push(Panel {
@@ -67,23 +195,22 @@ pub fn response_figure(title: &str, runs: &[(String, &Response)]) -> Figure {
             } else {
                 format!("joint angle θ{}", k + 1)
             },
-            x_label: "time t (s)".into(),
-            y_label: format!("θ{} (rad)", k + 1),
-            series: curves(runs, |r| &r.theta_rad[k], |_, _| true),
+            x: time(),
+            y: Axis::new(format!("θ{}", k + 1), "rad"),
+            series: series(&|r| &r.theta[k]),
+            guides: vec![],
         });
     }
-    let start = first.excitation_end_s;
-    let residual = start > 0.0 && start < *first.time_s.last().unwrap_or(&0.0);
     for k in 0..n {
         panels.push(Panel {
-            title: if residual {
-                format!("residual tip {} (t > {start} s)", k + 1)
-            } else {
-                format!("tip {} deflection", k + 1)
+            title: match residual_from {
+                Some(t) => format!("residual tip {} (t > {t} s)", k + 1),
+                None => format!("tip {} deflection", k + 1),
             },
-            x_label: "time t (s)".into(),
-            y_label: format!("w{0}(L{0}) (m)", k + 1),
-            series: curves(runs, |r| &r.tip_m[k], |r, t| !residual || t >= r.excitation_end_s),
+            x: time(),
+            y: Axis::new(format!("w{0}(L{0})", k + 1), "m"),
+            series: series(&|r| &r.tip[k]),
+            guides: vec![],
         });
     }
     // The seed's layout for N = 2: angles on the top row, tips below.

@@ -1,11 +1,87 @@
-//! `summary.json` (SPEC §5): what a script checks after a run.
+//! `summary.json` (docs/results.md): what a script checks after a run.
 
 use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::analysis::{ModalBasis, ResponseMetrics};
-use crate::model::Arm;
+use crate::analysis::{ModalBasis, ResponseMetrics, Simulation, TorqueProfile};
+use crate::model::{Arm, Hub, LumpedBody};
+
+/// Version of the layout of `summary.json`; raised when a key changes
+/// meaning or disappears (new keys do not raise it).
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// Pretty JSON with a final newline. The summaries hold plain numbers,
+/// strings and lists only, so serialization cannot fail; non-finite
+/// numbers (never written: runs check them first) would become `null`.
+pub fn to_json<T: Serialize>(value: &T) -> String {
+    serde_json::to_string_pretty(value).unwrap_or_default() + "\n"
+}
+
+/// The inputs as resolved: lumped masses in kg, every default applied.
+#[derive(Debug, Clone, Serialize)]
+pub struct Inputs {
+    pub hub: HubSummary,
+    pub joints: Vec<LumpedSummary>,
+    pub payload: LumpedSummary,
+    pub torques: Vec<TorqueProfile>,
+    pub simulation: SimulationSummary,
+    pub mode_count: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct HubSummary {
+    pub clamped: bool,
+    pub inertia_kg_m2: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LumpedSummary {
+    pub mass_kg: f64,
+    pub inertia_kg_m2: f64,
+}
+
+impl From<&LumpedBody> for LumpedSummary {
+    fn from(b: &LumpedBody) -> Self {
+        Self {
+            mass_kg: b.mass_kg,
+            inertia_kg_m2: b.inertia_kg_m2,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulationSummary {
+    #[serde(flatten)]
+    pub settings: Simulation,
+    pub steps: usize,
+}
+
+impl Inputs {
+    pub fn new(arm: &Arm, torques: &[TorqueProfile], simulation: &Simulation, mode_count: usize) -> Self {
+        let hub = match arm.hub {
+            Hub::Free { inertia_kg_m2 } => HubSummary {
+                clamped: false,
+                inertia_kg_m2,
+            },
+            Hub::Clamped => HubSummary {
+                clamped: true,
+                inertia_kg_m2: 0.0,
+            },
+        };
+        Self {
+            hub,
+            joints: arm.joints.iter().map(LumpedSummary::from).collect(),
+            payload: LumpedSummary::from(&arm.payload),
+            torques: torques.to_vec(),
+            simulation: SimulationSummary {
+                settings: *simulation,
+                steps: simulation.steps(),
+            },
+            mode_count,
+        }
+    }
+}
 
 /// One link as built.
 #[derive(Debug, Clone, Serialize)]
@@ -20,17 +96,24 @@ pub struct LinkSummary {
 /// The whole summary; blocks of later stages are present only after them.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
+    pub schema_version: u32,
     pub name: String,
     pub tool_version: &'static str,
     pub command: String,
     pub links: Vec<LinkSummary>,
     pub total_link_mass_kg: f64,
+    /// The resolved inputs (when the run came from a problem).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Inputs>,
     pub dofs: usize,
     /// Nonzero natural frequencies, ascending (the `[modes] count` lowest).
     pub frequencies_hz: Vec<f64>,
     pub omega_rad_s: Vec<f64>,
     /// Wall time per stage, s.
     pub timings_s: BTreeMap<String, f64>,
+    /// Legal but doubtful inputs or runs, also printed on stderr.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub response: Option<ResponseMetrics>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -47,7 +130,7 @@ impl Summary {
                 elements: l.elements(),
                 mass_kg: l.mass_kg(),
                 root_diameter_m: l.diameters_m[0],
-                tip_diameter_m: *l.diameters_m.last().expect("a link has nodes"),
+                tip_diameter_m: l.diameters_m.last().copied().unwrap_or(f64::NAN),
             })
             .collect();
         let mut frequencies_hz = modes.frequencies_hz();
@@ -55,21 +138,24 @@ impl Summary {
         frequencies_hz.truncate(count);
         omega_rad_s.truncate(count);
         Self {
+            schema_version: SCHEMA_VERSION,
             name: name.to_string(),
             tool_version: env!("CARGO_PKG_VERSION"),
             command: command.to_string(),
             links,
             total_link_mass_kg: arm.total_link_mass_kg(),
+            inputs: None,
             dofs: modes.vectors.nrows(),
             frequencies_hz,
             omega_rad_s,
             timings_s: BTreeMap::new(),
+            warnings: Vec::new(),
             response: None,
             optimization: None,
         }
     }
 
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("a summary of finite numbers serializes") + "\n"
+        to_json(self)
     }
 }

@@ -2,7 +2,7 @@
 //! plot of the metrics against a numeric swept value. The overlays of the
 //! responses are [`super::response_figure`] with one curve per value.
 
-use super::plot::{Figure, Panel, Series};
+use super::plot::{Axis, Curve, Figure, Panel, Series};
 use super::table::Table;
 use crate::analysis::ResponseMetrics;
 
@@ -39,7 +39,7 @@ pub fn sweep_table(rows: &[SweepRow]) -> String {
     t.into_string()
 }
 
-/// Metrics against the swept value (numeric sweeps).
+/// Metrics against the swept value (numeric sweeps), each run a marked point.
 pub fn metrics_figure(title: &str, parameter: &str, rows: &[SweepRow]) -> Figure {
     let n = rows.first().map_or(0, |r| r.metrics.final_theta_rad.len());
     let points =
@@ -48,15 +48,17 @@ pub fn metrics_figure(title: &str, parameter: &str, rows: &[SweepRow]) -> Figure
         (0..n)
             .map(|k| Series {
                 label: format!("{name}{}", k + 1),
-                points: points(&|r| f(r, k)),
+                curve: Curve::Points(points(&|r| f(r, k))),
             })
             .collect()
     };
-    let panel = |title: &str, y_label: &str, series: Vec<Series>| Panel {
+    let x = || Axis::new(parameter, unit_of(parameter));
+    let panel = |title: &str, y: Axis, series: Vec<Series>| Panel {
         title: title.into(),
-        x_label: parameter.into(),
-        y_label: y_label.into(),
+        x: x(),
+        y,
         series,
+        guides: vec![],
     };
     Figure {
         title: format!("{title}: metrics against {parameter}"),
@@ -64,27 +66,45 @@ pub fn metrics_figure(title: &str, parameter: &str, rows: &[SweepRow]) -> Figure
         panels: vec![
             panel(
                 "fundamental frequency",
-                "f1 (Hz)",
+                Axis::new("f1", "Hz"),
                 vec![Series {
                     label: String::new(),
-                    points: points(&|r| r.fundamental_hz),
+                    curve: Curve::Points(points(&|r| r.fundamental_hz)),
                 }],
             ),
             panel(
                 "final angles",
-                "θ (rad)",
+                Axis::new("θ", "rad"),
                 per("θ", &|r, k| r.metrics.final_theta_rad[k]),
             ),
             panel(
                 "residual vibration peak",
-                "max |w| (m)",
+                Axis::new("max |w|", "m"),
                 per("tip ", &|r, k| r.metrics.residual[k].peak_m),
             ),
             panel(
                 "residual vibration RMS",
-                "RMS w (m)",
+                Axis::new("RMS w", "m"),
                 per("tip ", &|r, k| r.metrics.residual[k].rms_m),
             ),
         ],
+    }
+}
+
+/// The SI unit a key's suffix names (`_m` → m, `_nm` → N·m, …); `-` for
+/// ratios, counts and text.
+pub fn unit_of(key: &str) -> &'static str {
+    let last = key.rsplit(['.', '_']).next().unwrap_or("");
+    match last {
+        "m" => "m",
+        "s" => "s",
+        "kg" => "kg",
+        "m2" => "kg·m²",
+        "nm" => "N·m",
+        "pa" => "Pa",
+        "m3" => "kg/m³",
+        "hz" => "Hz",
+        "rad" => "rad",
+        _ => "-",
     }
 }

@@ -60,7 +60,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "zero elements",
             with("elements = 4", "elements = 0"),
-            "bad.toml:3:12: links[1].elements: must be in 1..=100000, got 0",
+            "bad.toml:3:12: links[1].elements: must be in 1..=2000, got 0",
         ),
         (
             "NaN",
@@ -153,7 +153,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "ramp fraction",
             format!("{LINK}[[torques]]\nprofile = \"trapezoidal\"\nramp_fraction = 0.7\n"),
-            "bad.toml:9:17: torques[1].ramp_fraction: must be in [0, 0.5], got 0.7",
+            "bad.toml:9:17: torques[1].ramp_fraction: must be in (0, 0.5], got 0.7",
         ),
         (
             "table not increasing",
@@ -261,7 +261,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "bad name",
             format!("name = \"../up\"\n{LINK}"),
-            "bad.toml:1:8: name: must be letters, digits, '-', '_' or '.' (a folder name), got \"../up\"",
+            "bad.toml:1:8: name: must be letters, digits, '-', '_' or '.', not starting with '.' (a folder name), got \"../up\"",
         ),
         (
             "syntax",
@@ -288,6 +288,6 @@ fn fixtures_give_their_exact_messages() {
 #[test]
 fn message_shows_the_source_line_with_a_caret() {
     let e = Problem::parse(Path::new("bad.toml"), &with("elements = 4", "elements = -3")).unwrap_err();
-    let expected = "bad.toml:3:12: links[1].elements: must be in 1..=100000, got -3\n  |\n3 | elements = -3\n  |            ^";
+    let expected = "bad.toml:3:12: links[1].elements: must be in 1..=2000, got -3\n  |\n3 | elements = -3\n  |            ^";
     assert_eq!(e.to_string(), expected);
 }

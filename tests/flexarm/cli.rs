@@ -26,18 +26,10 @@ fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
-/// A well-formed SVG: one root element, closed, with drawn content.
+/// A well-formed figure (see [`crate::figures::assert_figure`]).
 fn assert_svg(path: &Path) {
     let s = std::fs::read_to_string(path).unwrap();
-    assert!(
-        s.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""),
-        "{}",
-        path.display()
-    );
-    assert!(s.trim_end().ends_with("</svg>"));
-    assert_eq!(s.matches("<svg").count(), 1);
-    assert!(s.contains("<polyline"));
-    assert!(!s.contains("NaN"));
+    crate::figures::assert_figure(&s, &path.display().to_string());
 }
 
 #[test]
@@ -143,7 +135,7 @@ fn simulate_writes_response_files() {
         "residual tip 1",
         "residual tip 2",
         "(rad)",
-        "(m)",
+        "(µm)",
         "time t (s)",
     ] {
         assert!(svg.contains(panel), "missing {panel}");

@@ -21,7 +21,7 @@ fn run(p: &Problem, dt: f64) -> (Model, ModalBasis, Response) {
         time_step_s: dt,
         ..p.simulation
     };
-    let r = simulate(&model, &basis, &p.torques, &sim, &mut |_, _| {});
+    let r = simulate(&model, &basis, &p.torques, &sim).unwrap();
     (model, basis, r)
 }
 
@@ -197,7 +197,7 @@ fn modal_newmark_equals_physical_newmark() {
     let model = Model::new(p.arm.clone());
     let basis = ModalBasis::dense(&model).unwrap();
     let sim = p.simulation;
-    let r = simulate(&model, &basis, &p.torques, &sim, &mut |_, _| {});
+    let r = simulate(&model, &basis, &p.torques, &sim).unwrap();
     let (md, kd) = (model.mass.to_dense(), model.stiffness.to_dense());
     let (m, k) = (&md, &kd);
     let c = m * sim.rayleigh.alpha + k * sim.rayleigh.beta;

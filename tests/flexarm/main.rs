@@ -5,6 +5,7 @@ mod bad_input;
 mod cli;
 mod dynamics;
 mod exact;
+mod figures;
 mod invariants;
 mod modes;
 mod optimize;

@@ -105,7 +105,7 @@ fn sensitivities_match_central_differences() {
 fn optimal_cantilever_raises_the_fundamental_by_about_3_6() {
     let arm = cantilever(40);
     let s = settings(vec![0], Parametrization::Nodal, 0.0025, 0.03);
-    let out = optimize(&arm, &s, false).unwrap();
+    let out = optimize(&arm, &s, None).unwrap();
     assert!(out.gain() >= 3.5, "gain {}", out.gain());
     assert!((out.optimized_mass_kg[0] - out.initial_mass_kg[0]).abs() < 1e-9 * out.initial_mass_kg[0]);
     let d = &out.optimized_arm.links[0].diameters_m;
@@ -122,7 +122,7 @@ fn optimal_cantilever_raises_the_fundamental_by_about_3_6() {
 fn returned_design_admits_no_improving_step() {
     let arm = cantilever(40);
     let s = settings(vec![0], Parametrization::Nodal, 0.0025, 0.03);
-    let out = optimize(&arm, &s, false).unwrap();
+    let out = optimize(&arm, &s, None).unwrap();
     let design = Design::new(arm, s);
     let rate = |x: &[f64]| {
         let e = design.evaluate(x).unwrap();
@@ -152,7 +152,7 @@ fn returned_design_admits_no_improving_step() {
 #[test]
 fn linear_and_bspline_parametrizations_optimize_within_the_bounds() {
     let arm = two_link(false);
-    let run = |p| optimize(&arm, &settings(vec![0, 1], p, 0.005, 0.02), false).unwrap();
+    let run = |p| optimize(&arm, &settings(vec![0, 1], p, 0.005, 0.02), None).unwrap();
     let nodal = run(Parametrization::Nodal);
     for p in [Parametrization::Linear, Parametrization::Bspline(4)] {
         let out = run(p);

@@ -91,8 +91,8 @@ fn direct_and_modal_newmark_agree() {
     };
     sim.rayleigh.alpha = 0.3;
     sim.rayleigh.beta = 1e-5;
-    let a = simulate(&model, &full, &torques, &sim, &mut |_, _| {});
-    let b = simulate(&model, &partial, &torques, &sim, &mut |_, _| {});
+    let a = simulate(&model, &full, &torques, &sim).unwrap();
+    let b = simulate(&model, &partial, &torques, &sim).unwrap();
     let peak = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for k in 0..2 {
         for (x, y) in [(&a.theta_rad[k], &b.theta_rad[k]), (&a.tip_m[k], &b.tip_m[k])] {
@@ -149,7 +149,7 @@ fn issue_direct_newmark_stays_stable_on_a_1000_element_mesh() {
         let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
         (
             basis.is_complete(),
-            simulate(&model, &basis, &p.torques, &p.simulation, &mut |_, _| {}),
+            simulate(&model, &basis, &p.torques, &p.simulation).unwrap(),
         )
     };
     let (complete_fine, fine) = run(1000);
@@ -187,5 +187,40 @@ fn profile_storage_grows_linearly_with_the_mesh() {
             "{n} elements per link: {} entries for {dofs} DOFs",
             model.mass.stored()
         );
+    }
+}
+
+/// The finest mesh a problem file may ask for (`links[k].elements` ≤
+/// MAX_ELEMENTS): the lowest six frequencies of five arms there against
+/// the exact solution. Measured worst 1.3e-7 (the heavy-payload arm; the
+/// seed arm 1.0e-8): the conditioning of K grows as h⁻⁴ and the error as
+/// its square. 5e-7 allows for other machines' roundoff.
+#[test]
+fn finest_allowed_mesh_matches_the_exact_solution() {
+    let n = flexarm::problem::MAX_ELEMENTS as usize;
+    for (c, arm) in two_link_configurations(n).iter().enumerate() {
+        let fe = ModalBasis::solve(&Model::new(arm.clone()), 6)
+            .unwrap()
+            .omega_rad_s();
+        let exact = exact::natural_omegas(arm, 6, 0.05 * fe[0]);
+        for i in 0..6 {
+            let rel = (fe[i] - exact[i]).abs() / exact[i];
+            assert!(rel < 5e-7, "config {c} mode {}: {rel:e}", i + 1);
+        }
+    }
+}
+
+/// Regression (adversarial run): at 4000 elements per link the seed arm's
+/// frequencies came out 1.2e-4 off, at 10 000 15 % off, with exit 0.
+/// Beyond what double precision resolves the solver now refuses, naming
+/// the reason.
+#[test]
+fn issue_meshes_beyond_double_precision_are_refused_not_answered() {
+    let model = Model::new(two_link_configurations(4000).remove(0));
+    match ModalBasis::solve(&model, 6) {
+        Err(flexarm::analysis::ModalError::TooFine { link, elements, .. }) => {
+            assert_eq!((link, elements), (1, 4000))
+        }
+        other => panic!("expected a refusal, got {:?}", other.map(|b| b.frequencies_hz())),
     }
 }
