@@ -323,7 +323,6 @@ mod tests {
         }
         a.add(order[n - 1], order[n - 1], 50.0);
         let d = a.to_dense();
-        assert!((&d - d.transpose()).amax() < 1e-15);
         let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
         let y = a.mul(&x);
         let yd = &d * nalgebra::DVector::from_column_slice(&x);

@@ -365,3 +365,90 @@ fn smallest_root(a: f64, b: f64, c: f64) -> f64 {
     let q = -0.5 * (b + b.signum() * disc);
     c / q
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Hub, Link, LumpedBody};
+
+    fn design(parametrization: Parametrization) -> Design {
+        let arm = Arm {
+            links: vec![Link::uniform(1.0, 20, 69e9, 2766.7, 0.01)],
+            hub: Hub::Free { inertia_kg_m2: 0.01 },
+            joints: vec![],
+            payload: LumpedBody::default(),
+        };
+        let settings = OptimizationSettings {
+            links: vec![0],
+            parametrization,
+            diameter_min_m: 0.005,
+            diameter_max_m: 0.012,
+            mass: MassTarget::Initial,
+            modes_in_bound: 2,
+            max_iterations: 10,
+            move_limit: 0.1,
+            tolerance: 1e-6,
+        };
+        Design::new(arm, settings)
+    }
+
+    /// Regression: restoration clamped the variables to the diameter
+    /// bounds, which agrees with bounding d = B x only for nodal variables.
+    /// A B-spline whose interior control point lies above d_max while its
+    /// curve stays below: the mass is restored exactly, no node leaves the
+    /// bounds, and the control point is not pulled back to d_max.
+    #[test]
+    fn issue_restoration_bounds_the_diameters_not_the_variables() {
+        let d = design(Parametrization::Bspline(6));
+        let b = &d.blocks[0];
+        let (lo, hi) = (d.settings.diameter_min_m, d.settings.diameter_max_m);
+        let mut x = vec![0.006, 0.008, 0.0122, 0.0122, 0.008, 0.006];
+        let peak = b.diameters(&x).into_iter().fold(0.0f64, f64::max);
+        assert!(
+            peak < hi && x[2] > hi,
+            "the start has a control point above d_max, its curve below"
+        );
+        d.restore_masses(&mut x).unwrap();
+        let mass = d.masses(&x)[0];
+        let target = d.mass_targets[0].0;
+        assert!((mass - target).abs() <= 1e-12 * target, "mass {mass} vs {target}");
+        for v in b.diameters(&x) {
+            assert!(
+                v >= lo - 1e-15 && v <= hi + 1e-15,
+                "node diameter {v} outside [{lo}, {hi}]"
+            );
+        }
+        assert!(
+            x.iter().any(|&v| v > hi),
+            "control points may lie outside the bounds: {x:?}"
+        );
+    }
+
+    /// Raising the mass with nodes already at d_max moves only the others.
+    #[test]
+    fn restoration_holds_nodes_at_a_bound() {
+        for p in [
+            Parametrization::Nodal,
+            Parametrization::Linear,
+            Parametrization::Bspline(5),
+        ] {
+            let d = design(p);
+            let b = &d.blocks[0];
+            let hi = d.settings.diameter_max_m;
+            // A start below the target mass, touching d_max at the root.
+            let nodes = b.basis.nrows();
+            let start: Vec<f64> = (0..nodes)
+                .map(|j| hi - 0.006 * j as f64 / (nodes - 1) as f64)
+                .collect();
+            let mut x = d.settings.parametrization.fit(&start);
+            d.restore_masses(&mut x).unwrap();
+            let target = d.mass_targets[0].0;
+            assert!((d.masses(&x)[0] - target).abs() <= 1e-12 * target, "{p:?}");
+            assert!(
+                d.bound_violation_m(&x) <= 1e-15,
+                "{p:?}: {}",
+                d.bound_violation_m(&x)
+            );
+        }
+    }
+}

@@ -326,3 +326,41 @@ impl BoundScp {
         });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: with every Clarabel call failing, the move limit
+    /// collapsed and the run reported "converged" (exit 0). A collapse on
+    /// failed subproblems is argmin's `SolverExit`; one on rejected (solved
+    /// but not improving) steps is convergence.
+    #[test]
+    fn issue_a_move_limit_collapsed_by_failures_is_a_solver_exit() {
+        let mut failed = BoundScp::new(0.1, 1e-6);
+        failed.failures_in_a_row = 18;
+        failed.last_failure =
+            Some("the subproblem solver stopped without a solution (Clarabel: numerical error)".into());
+        failed.move_limit = 1e-7;
+        failed.check_move_limit();
+        match failed.terminate(&State::new()) {
+            TerminationStatus::Terminated(TerminationReason::SolverExit(why)) => {
+                assert!(
+                    why.contains("18 in a row") && why.contains("numerical error"),
+                    "{why}"
+                )
+            }
+            other => panic!("{other:?}"),
+        }
+        let mut rejected = BoundScp::new(0.1, 1e-6);
+        rejected.move_limit = 1e-7;
+        rejected.check_move_limit();
+        assert_eq!(
+            rejected.terminate(&State::new()),
+            TerminationStatus::Terminated(TerminationReason::SolverConverged)
+        );
+        let mut running = BoundScp::new(0.1, 1e-6);
+        running.check_move_limit();
+        assert_eq!(running.terminate(&State::new()), TerminationStatus::NotTerminated);
+    }
+}

@@ -196,3 +196,40 @@ fn remove_abandoned(parent: &Path, prefix: &str) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run that fails (the staging is dropped, not committed) leaves no
+    /// trace and the previous results as they were; a commit replaces them.
+    #[test]
+    fn staged_results_replace_the_folder_or_vanish() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("out");
+        let first = Staging::new(&target).unwrap();
+        first.dir().write("summary.json", "{}").unwrap();
+        first.dir().write("old.csv", "1").unwrap();
+        first.commit().unwrap();
+        let failed = Staging::new(&target).unwrap();
+        failed.dir().write("summary.json", "{\"new\": 1}").unwrap();
+        drop(failed);
+        assert_eq!(
+            std::fs::read_to_string(target.join("summary.json")).unwrap(),
+            "{}"
+        );
+        let second = Staging::new(&target).unwrap();
+        second.dir().write("summary.json", "{\"new\": 2}").unwrap();
+        assert!(
+            second.dir().write("summary.json", "again").is_err(),
+            "files are created, never overwritten"
+        );
+        second.commit().unwrap();
+        assert!(!target.join("old.csv").exists());
+        let names: Vec<_> = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["out"]);
+    }
+}

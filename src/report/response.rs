@@ -220,3 +220,45 @@ pub fn response_figure(title: &str, runs: &[(String, &ResponseTraces)]) -> Figur
         panels,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Memory does not grow with the number of steps: a million samples
+    /// leave at most 2 × BUCKETS values per trace, and the envelope keeps
+    /// the extremes of a dense oscillation exactly.
+    #[test]
+    fn traces_stay_bounded_and_keep_the_extremes() {
+        let steps = 1_000_000;
+        let mut traces = ResponseTraces::new(1, 1.0, 0.5);
+        let mut max_after = f64::MIN;
+        for i in 0..=steps {
+            let t = i as f64 / steps as f64;
+            let w = (t * 9000.0).sin() * (1.0 + t);
+            if t >= 0.5 {
+                max_after = max_after.max(w);
+            }
+            traces.push(Sample {
+                step: i,
+                time_s: t,
+                theta_rad: &[t],
+                tip_m: &[w],
+                y_tip_m: w,
+            });
+        }
+        for trace in traces.theta.iter().chain(&traces.tip) {
+            assert!(trace.raw.len() + trace.buckets.len() <= 2 * BUCKETS);
+        }
+        let Curve::Band(band) = traces.tip[0].curve() else {
+            panic!("a dense signal is drawn as a band");
+        };
+        let top = band.iter().fold(f64::MIN, |m, b| m.max(b.2));
+        assert_eq!(
+            top.to_bits(),
+            max_after.to_bits(),
+            "the largest sample survives exactly"
+        );
+        assert!(band.first().unwrap().0 >= 0.5, "tips start after the excitation");
+    }
+}

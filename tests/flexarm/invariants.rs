@@ -180,6 +180,8 @@ fn link_file(section: &str) -> String {
     )
 }
 
+/// The three spellings of a uniform link (`diameter_m`, a zero taper,
+/// equal nodal diameters) build the same arm.
 #[test]
 fn zero_taper_equals_uniform_link() {
     let uniform = Problem::parse(Path::new("u.toml"), &link_file("diameter_m = 0.01")).unwrap();
@@ -193,15 +195,8 @@ fn zero_taper_equals_uniform_link() {
         &link_file(&format!("diameters_m = [{}]", ["0.01"; 9].join(", "))),
     )
     .unwrap();
-    let w = |p: &Problem| {
-        ModalBasis::dense(&Model::new(p.arm.clone()))
-            .unwrap()
-            .omega_rad_s()
-    };
-    let (wu, wt, wn) = (w(&uniform), w(&taper), w(&nodal));
-    for i in 0..6 {
-        assert!((wu[i] - wt[i]).abs() < 1e-12 * wu[i] && (wu[i] - wn[i]).abs() < 1e-12 * wu[i]);
-    }
+    assert_eq!(uniform.arm, taper.arm);
+    assert_eq!(uniform.arm, nodal.arm);
 }
 
 /// A linear taper's mass is ρπ/4 · L (a² + ab + b²)/3 exactly, whatever the

@@ -6,6 +6,7 @@ mod cli;
 mod dynamics;
 mod exact;
 mod figures;
+mod hardening;
 mod invariants;
 mod modes;
 mod optimize;

@@ -1,0 +1,474 @@
+//! Regressions from the review and the adversarial run: every error path
+//! ends in one clear message and the right exit code, nothing half-written,
+//! no panic; the results folder holds one run's files; the library refuses
+//! what it cannot build.
+
+use std::io::Read;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+use flexarm::analysis::{ModalBasis, ModalError};
+use flexarm::model::{Arm, ArmError, Hub, Link, LumpedBody, Model};
+use flexarm::optimize::{MassTarget, OptimizationSettings, OptimizeError, Parametrization, optimize};
+use flexarm::problem::Problem;
+
+const LINK: &str = "[[links]]\nlength_m = 1.0\nelements = 10\nyoungs_modulus_pa = 69.0e9\ndensity_kg_m3 = 2766.7\ndiameter_m = 0.01\n";
+
+fn run(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flexarm"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Writes `text` as `name` in `dir` and runs `command` on it into `out/`.
+fn run_text(dir: &Path, name: &str, text: &str, command: &str) -> Output {
+    std::fs::write(dir.join(name), text).unwrap();
+    run(dir, &[command, name, "--out", "out", "--quiet"])
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Nothing but `keep` in `dir`: no results folder, no staging leftovers.
+fn assert_only(dir: &Path, keep: &[&str]) {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, keep, "left in {}", dir.display());
+}
+
+#[test]
+fn issue_each_cause_is_printed_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = run(tmp.path(), &["modes", "missing.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert_eq!(e.matches("No such file or directory").count(), 1, "{e}");
+    std::fs::write(tmp.path().join("p.toml"), LINK).unwrap();
+    std::fs::write(tmp.path().join("taken"), "a file").unwrap();
+    let o = run(tmp.path(), &["modes", "p.toml", "--out", "taken"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).trim_end(), "error: taken exists and is not a folder");
+}
+
+/// Regression: `--json | head -c 10` panicked on the closed pipe.
+#[test]
+fn issue_a_closed_stdout_is_a_clean_exit() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("p.toml"), LINK).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_flexarm"))
+        .args(["simulate", "p.toml", "--json", "--out", "out"])
+        .current_dir(tmp.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(0), "{err}");
+    assert!(err.is_empty(), "{err}");
+}
+
+#[test]
+fn help_of_help_and_the_generated_references() {
+    let tmp = tempfile::tempdir().unwrap();
+    for args in [
+        &["help", "--help"][..],
+        &["help", "simulate"],
+        &["man"],
+        &["completions", "bash"],
+    ] {
+        let o = run(tmp.path(), args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert!(!o.stdout.is_empty(), "{args:?}");
+    }
+    let man = String::from_utf8(run(tmp.path(), &["man"]).stdout).unwrap();
+    assert!(man.contains(".TH flexarm") && man.contains("simulate"));
+    let bash = String::from_utf8(run(tmp.path(), &["completions", "bash"]).stdout).unwrap();
+    assert!(bash.contains("optimize") && bash.contains("--require-gain"));
+    assert_eq!(run(tmp.path(), &["help", "nonsense"]).status.code(), Some(2));
+}
+
+/// Regression (adversarial run): results that overflow were reported as
+/// success. Each is now exit 1, one message, nothing written.
+#[test]
+fn issue_non_finite_results_are_exit_1_with_nothing_written() {
+    let sine = "[[torques]]\nprofile = \"sine\"\namplitude_nm = 0.2\n";
+    let cases = [
+        ("modulus", LINK.replace("69.0e9", "1e308"), "modes"),
+        (
+            "hub radius",
+            format!("{LINK}[hub]\nmass_ratio = 5.0\nradius_m = 1e308\n"),
+            "simulate",
+        ),
+        (
+            "stiffness damping",
+            format!("{LINK}{sine}[simulation]\nrayleigh = {{ beta = 1e300 }}\n"),
+            "simulate",
+        ),
+        (
+            "modulus, sparse path",
+            LINK.replace("69.0e9", "1e300")
+                .replace("elements = 10", "elements = 200"),
+            "modes",
+        ),
+    ];
+    for (what, text, command) in cases {
+        let tmp = tempfile::tempdir().unwrap();
+        let o = run_text(tmp.path(), "p.toml", &text, command);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{what}: {e}");
+        assert!(e.contains("not finite") && e.lines().count() == 1, "{what}: {e}");
+        assert_only(tmp.path(), &["p.toml"]);
+    }
+}
+
+/// Regression (adversarial run): `rayleigh = { alpha = 1e308 }` with
+/// short sine torques panicked in report/plot.rs, leaving a partial
+/// folder. It now either succeeds with finite numbers or fails cleanly.
+#[test]
+fn issue_huge_mass_damping_neither_panics_nor_leaves_half_a_result() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sine = "[[torques]]\nprofile = \"sine\"\namplitude_nm = 0.2\nduration_s = 0.25\n";
+    let text = format!("{LINK}{LINK}{sine}{sine}[simulation]\nrayleigh = {{ alpha = 1e308 }}\n");
+    let o = run_text(tmp.path(), "p.toml", &text, "simulate");
+    assert!(!stderr(&o).contains("panicked"));
+    match o.status.code() {
+        Some(0) => {
+            for f in ["summary.json", "response.csv", "response.svg", "modes.csv"] {
+                assert!(tmp.path().join("out").join(f).is_file(), "{f}");
+            }
+            let svg = std::fs::read_to_string(tmp.path().join("out/response.svg")).unwrap();
+            crate::figures::assert_figure(&svg, "alpha = 1e308");
+        }
+        Some(1) => assert_only(tmp.path(), &["p.toml"]),
+        other => panic!("exit {other:?}: {}", stderr(&o)),
+    }
+}
+
+/// Regression: with the default time step the step-count cap was skipped
+/// (1e9 s allocated 8 TB, 1e308 s never ended, 1e-6 s ran past the end).
+#[test]
+fn issue_the_default_time_step_is_checked_like_an_explicit_one() {
+    for (end, expect) in [
+        ("1e9", "gives 1.000e12 steps"),
+        ("1e308", "gives inf steps"),
+        ("1e-6", "must be ≥ the time step 0.001 s"),
+    ] {
+        let text = format!("{LINK}[simulation]\nend_time_s = {end}\n");
+        let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+        assert_eq!(
+            e.key,
+            "simulation.end_time_s (with the default simulation.time_step_s = 0.001)"
+        );
+        assert_eq!((e.line, e.column), (8, 14), "{end}");
+        assert!(e.message.contains(expect), "{end}: {}", e.message);
+    }
+}
+
+/// Regression: a file named `...toml` without `name` wrote into the current
+/// folder (its stem `..`); over-long names failed only after the run.
+#[test]
+fn issue_names_and_folder_names_are_checked_before_any_run() {
+    let e = Problem::parse(Path::new("dir/...toml"), LINK).unwrap_err();
+    assert_eq!(e.key, "name");
+    assert!(
+        e.message
+            .starts_with("is not set and the file name \"..\" is not a valid default"),
+        "{}",
+        e.message
+    );
+    let long = "a".repeat(256);
+    let e = Problem::parse(Path::new("p.toml"), &format!("name = \"{long}\"\n{LINK}")).unwrap_err();
+    assert_eq!(
+        e.message,
+        "must be at most 200 characters (a folder name), got 256"
+    );
+    let value = "x".repeat(260);
+    let text = format!("{LINK}[sweep]\nparameter = \"description\"\nvalues = [\"{value}\"]\n");
+    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    assert_eq!(e.key, "sweep.values[1]");
+    assert!(
+        e.message.contains("263 bytes long; at most 255 allowed"),
+        "{}",
+        e.message
+    );
+}
+
+/// Limits that keep a run within the machine, each refused with a located
+/// message before anything is allocated.
+#[test]
+fn issue_inputs_beyond_the_machine_are_refused_up_front() {
+    let twenty: String = (0..20)
+        .map(|_| LINK.replace("elements = 10", "elements = 100000"))
+        .collect();
+    let e = Problem::parse(Path::new("p.toml"), &twenty).unwrap_err();
+    assert_eq!(
+        e.to_string().lines().next().unwrap(),
+        "p.toml:3:12: links[1].elements: must be in 1..=2000, got 100000"
+    );
+    let many: String = (0..20)
+        .map(|_| LINK.replace("elements = 10", "elements = 2000"))
+        .collect();
+    let e = Problem::parse(Path::new("p.toml"), &many).unwrap_err();
+    assert!(
+        e.message.starts_with("give 80020 unknowns in all"),
+        "{}",
+        e.message
+    );
+    let e = Problem::parse(Path::new("p.toml"), &format!("{LINK}[modes]\ncount = 400000\n")).unwrap_err();
+    assert_eq!(e.message, "must be in 1..=20, got 400000");
+    let text = format!("{LINK}[simulation]\nend_time_s = 1.1e4\ntime_step_s = 1e-4\n");
+    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    assert_eq!(e.key, "simulation.time_step_s");
+    assert!(e.message.starts_with("gives 1.100e8 steps"), "{}", e.message);
+    let text = format!("{LINK}{LINK}[simulation]\nend_time_s = 9e3\ntime_step_s = 1e-4\n");
+    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    assert!(
+        e.message
+            .starts_with("needs 1.3 GiB for the residual tip deflections"),
+        "{}",
+        e.message
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let o = run(tmp.path(), &["check", "/dev/zero"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        stderr(&o).trim_end(),
+        "error: /dev/zero: is larger than 16777216 bytes, the most a problem file may hold"
+    );
+}
+
+#[test]
+fn issue_small_validation_slips() {
+    // A clamped hub leaves 2 × elements elastic modes, not one more.
+    let clamped = LINK.replace("elements = 10", "elements = 2") + "[hub]\nclamped = true\n";
+    assert!(Problem::parse(Path::new("p.toml"), &format!("{clamped}[modes]\ncount = 4\n")).is_ok());
+    let e = Problem::parse(Path::new("p.toml"), &format!("{clamped}[modes]\ncount = 5\n")).unwrap_err();
+    assert_eq!(e.message, "must be in 1..=4, got 5");
+    // Invalid UTF-8 is located.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut bytes = LINK.as_bytes().to_vec();
+    bytes.extend_from_slice(b"description = \"caf\xe9\"\n");
+    std::fs::write(tmp.path().join("p.toml"), bytes).unwrap();
+    let e = Problem::load(&tmp.path().join("p.toml")).unwrap_err().to_string();
+    assert!(e.contains("p.toml:7:19: (encoding): is not valid UTF-8"), "{e}");
+}
+
+/// Regression: a second command into the same folder left a mix of old and
+/// new files; a run that fails leaves the previous results untouched.
+#[test]
+fn issue_a_results_folder_holds_one_runs_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("p.toml"), LINK).unwrap();
+    assert!(
+        run(tmp.path(), &["simulate", "p.toml", "--out", "out", "--quiet"])
+            .status
+            .success()
+    );
+    assert!(tmp.path().join("out/response.csv").is_file());
+    assert!(
+        run(tmp.path(), &["modes", "p.toml", "--out", "out", "--quiet"])
+            .status
+            .success()
+    );
+    assert!(
+        !tmp.path().join("out/response.csv").exists(),
+        "simulate's files are gone"
+    );
+    assert!(tmp.path().join("out/mode_shapes.csv").is_file());
+    std::fs::write(tmp.path().join("bad.toml"), LINK.replace("69.0e9", "1e308")).unwrap();
+    assert_eq!(
+        run(tmp.path(), &["modes", "bad.toml", "--out", "out"])
+            .status
+            .code(),
+        Some(1)
+    );
+    assert!(
+        tmp.path().join("out/mode_shapes.csv").is_file(),
+        "the earlier results stay"
+    );
+    assert_only(tmp.path(), &["bad.toml", "out", "p.toml"]);
+}
+
+/// A folder that is not flexarm's, or a link planted at the target, is
+/// never written through; an unusable target is found before computing.
+#[test]
+fn issue_foreign_folders_links_and_unwritable_targets_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("p.toml"), LINK).unwrap();
+    std::fs::create_dir(tmp.path().join("mine")).unwrap();
+    std::fs::write(tmp.path().join("mine/thesis.tex"), "precious").unwrap();
+    let o = run(tmp.path(), &["modes", "p.toml", "--out", "mine"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("mine exists and is not a flexarm results folder"));
+    assert_eq!(
+        std::fs::read_to_string(tmp.path().join("mine/thesis.tex")).unwrap(),
+        "precious"
+    );
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(tmp.path().join("mine"), tmp.path().join("link")).unwrap();
+        let o = run(tmp.path(), &["modes", "p.toml", "--out", "link"]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert_eq!(std::fs::read_dir(tmp.path().join("mine")).unwrap().count(), 1);
+    }
+    let o = run(tmp.path(), &["simulate", "p.toml", "--out", "p.toml/sub"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).starts_with("error: cannot prepare the results folder p.toml/sub"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// Regression: killed runs left hidden temporary files behind forever. The
+/// next run into the same target removes the staging folders of dead runs.
+#[test]
+fn issue_staging_folders_of_killed_runs_are_removed() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("p.toml"), LINK).unwrap();
+    // No process has PID 4294967294 (above Linux's pid_max).
+    let stale = tmp.path().join(".out.flexarm-tmp-4294967294-abc123");
+    std::fs::create_dir(&stale).unwrap();
+    std::fs::write(stale.join("response.csv"), "half").unwrap();
+    assert!(
+        run(tmp.path(), &["modes", "p.toml", "--out", "out", "--quiet"])
+            .status
+            .success()
+    );
+    if Path::new("/proc/self").exists() {
+        assert!(!stale.exists());
+        assert_only(tmp.path(), &["out", "p.toml"]);
+    }
+}
+
+/// Regression: a sweep over text values with a comma wrote a 7-field row
+/// under a 6-field header.
+#[test]
+fn issue_csv_fields_with_commas_are_quoted() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text =
+        format!("{LINK}[sweep]\nparameter = \"description\"\nvalues = [\"a, b\", \"say \\\"hi\\\"\"]\n");
+    let o = run_text(tmp.path(), "p.toml", &text, "sweep");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(tmp.path().join("out/sweep.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let width = reader.headers().unwrap().len();
+    let values: Vec<String> = reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            assert_eq!(r.len(), width);
+            r[0].to_string()
+        })
+        .collect();
+    assert_eq!(values, ["a, b", "say \"hi\""]);
+}
+
+#[test]
+fn library_construction_refuses_invalid_arms_and_settings() {
+    let link = Link::uniform(1.0, 4, 69e9, 2766.7, 0.01);
+    let arm = |links: Vec<Link>, joints: usize| Arm {
+        links,
+        hub: Hub::Free { inertia_kg_m2: 0.0 },
+        joints: vec![LumpedBody::default(); joints],
+        payload: LumpedBody::default(),
+    };
+    assert_eq!(Model::try_new(arm(vec![], 0)).unwrap_err(), ArmError::NoLinks);
+    let no_elements = Link {
+        diameters_m: vec![0.01],
+        ..link.clone()
+    };
+    assert!(matches!(
+        Model::try_new(arm(vec![no_elements], 0)),
+        Err(ArmError::NoElements { link: 1, nodes: 1 })
+    ));
+    let negative = link.clone().with_diameters(vec![0.01, 0.01, -0.01, 0.01, 0.01]);
+    assert!(matches!(
+        Model::try_new(arm(vec![link.clone(), negative], 1)),
+        Err(ArmError::Diameter { link: 2, node: 3, .. })
+    ));
+    assert!(matches!(
+        Model::try_new(arm(vec![link.clone()], 1)),
+        Err(ArmError::Joints { .. })
+    ));
+    let settings = |p| OptimizationSettings {
+        links: vec![0],
+        parametrization: p,
+        diameter_min_m: 0.005,
+        diameter_max_m: 0.02,
+        mass: MassTarget::Initial,
+        modes_in_bound: 2,
+        max_iterations: 10,
+        move_limit: 0.1,
+        tolerance: 1e-6,
+    };
+    let good = arm(vec![link.clone()], 0);
+    let e = optimize(&good, &settings(Parametrization::Bspline(6)), None).unwrap_err();
+    assert!(
+        matches!(e, OptimizeError::Settings(ref m) if m.contains("needs 2 to 5")),
+        "{e}"
+    );
+    // Count honoured on the dense path too.
+    let basis = ModalBasis::solve(&Model::new(good.clone()), 3).unwrap();
+    assert_eq!(basis.frequencies_hz().len(), 3);
+    // A mesh the solver cannot resolve is refused, not answered.
+    let fine = arm(vec![Link::uniform(1.0, 2001, 69e9, 2766.7, 0.01)], 0);
+    assert!(matches!(
+        ModalBasis::solve(&Model::new(fine), 3),
+        Err(ModalError::TooFine {
+            link: 1,
+            elements: 2001,
+            ..
+        })
+    ));
+}
+
+/// `StartInfeasible` names the link whose mass the bounds cannot hold.
+#[test]
+fn issue_an_infeasible_start_names_its_link() {
+    let links = vec![
+        Link::uniform(1.0, 4, 69e9, 2766.7, 0.01),
+        Link::uniform(1.0, 4, 69e9, 2766.7, 0.03),
+    ];
+    let arm = Arm {
+        links,
+        hub: Hub::Free { inertia_kg_m2: 0.01 },
+        joints: vec![LumpedBody::default()],
+        payload: LumpedBody::default(),
+    };
+    let s = OptimizationSettings {
+        links: vec![0, 1],
+        parametrization: Parametrization::Nodal,
+        diameter_min_m: 0.005,
+        diameter_max_m: 0.02,
+        mass: MassTarget::Initial,
+        modes_in_bound: 2,
+        max_iterations: 10,
+        move_limit: 0.1,
+        tolerance: 1e-6,
+    };
+    match optimize(&arm, &s, None) {
+        Err(OptimizeError::StartInfeasible { link }) => assert_eq!(link, 2),
+        other => panic!("{:?}", other.map(|o| o.termination)),
+    }
+}
+
+#[test]
+fn problem_text_parses_without_a_path() {
+    let p = Problem::parse_str(LINK).unwrap();
+    assert_eq!(p.name, "problem");
+    let e = Problem::parse_str(&LINK.replace("1.0", "-1.0")).unwrap_err();
+    assert_eq!(
+        e.to_string().lines().next().unwrap(),
+        "<text>:2:12: links[1].length_m: must be > 0, got -1"
+    );
+}
