@@ -1,14 +1,20 @@
 //! The dominant frequency of a sampled signal: the peak of its
-//! Hann-windowed discrete-time Fourier transform. A zero-padded radix-2 FFT
-//! finds the peak bin; golden-section search on |X(f)|, evaluated directly,
-//! then refines it between the neighbouring bins.
+//! Hann-windowed discrete-time Fourier transform. A zero-padded real FFT
+//! (`realfft`) finds the peak bin; Brent's method (Brent, *Algorithms for
+//! Minimization without Derivatives*, 1973, ch. 5), on |X(f)| evaluated
+//! directly, then refines it between the neighbouring bins.
 
 use std::f64::consts::TAU;
 
+use realfft::RealFftPlanner;
+
 /// Zero-padding factor of the coarse FFT: bins 2× finer than 1/T.
 const PADDING: usize = 2;
-/// Golden-section iterations: shrink the two-bin bracket by 0.618⁴⁵ ≈ 4e-10.
-const REFINE_ITERATIONS: usize = 45;
+/// Brent's stopping width, relative to the bin spacing: 1e-10 of a bin
+/// (the Hann peak is smooth; its leakage bias, ~1e-4, dominates anyway).
+const REFINE_TOLERANCE: f64 = 1e-10;
+/// Evaluations Brent's method may take; it needs 10–20.
+const REFINE_MAX_EVALUATIONS: usize = 100;
 
 /// Frequency (Hz) of the largest spectral peak of `x` sampled every `dt`
 /// (mean removed). `None` for fewer than 8 samples or a constant signal.
@@ -27,17 +33,17 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
         return None;
     }
     let size = (PADDING * n).next_power_of_two();
-    let mut re = windowed.clone();
-    re.resize(size, 0.0);
-    let mut im = vec![0.0; size];
-    fft(&mut re, &mut im);
-    let bin = (1..size / 2)
-        .max_by(|&a, &b| (re[a].hypot(im[a])).total_cmp(&re[b].hypot(im[b])))
-        .unwrap_or(1);
+    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(size);
+    let mut input = fft.make_input_vec();
+    input[..n].copy_from_slice(&windowed);
+    let mut spectrum = fft.make_output_vec();
+    fft.process(&mut input, &mut spectrum).ok()?;
+    let bin =
+        (1..spectrum.len() - 1).max_by(|&a, &b| spectrum[a].norm_sqr().total_cmp(&spectrum[b].norm_sqr()))?;
     let df = 1.0 / (size as f64 * dt);
-    // |X(f)| with e^{-iωnΔt} by repeated rotation (roundoff n·eps ≈ 1e-12
+    // −|X(f)| with e^{-iωnΔt} by repeated rotation (roundoff n·eps ≈ 1e-12
     // over 10⁴ samples) instead of a sine and cosine per sample.
-    let magnitude = |f: f64| -> f64 {
+    let minus_magnitude = |f: f64| -> f64 {
         let (wr, wi) = ((TAU * f * dt).cos(), -(TAU * f * dt).sin());
         let (mut zr, mut zi) = (1.0, 0.0);
         let (mut sr, mut si) = (0.0, 0.0);
@@ -46,69 +52,87 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
             si += v * zi;
             (zr, zi) = (zr * wr - zi * wi, zr * wi + zi * wr);
         }
-        sr.hypot(si)
+        -sr.hypot(si)
     };
-    let (mut lo, mut hi) = ((bin as f64 - 1.0) * df, (bin as f64 + 1.0) * df);
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut a, mut b) = (hi - g * (hi - lo), lo + g * (hi - lo));
-    let (mut fa, mut fb) = (magnitude(a), magnitude(b));
-    for _ in 0..REFINE_ITERATIONS {
-        if fa > fb {
-            hi = b;
-            b = a;
-            fb = fa;
-            a = hi - g * (hi - lo);
-            fa = magnitude(a);
-        } else {
-            lo = a;
-            a = b;
-            fa = fb;
-            b = lo + g * (hi - lo);
-            fb = magnitude(b);
-        }
-    }
-    Some(0.5 * (lo + hi))
+    let (lo, hi) = ((bin as f64 - 1.0) * df, (bin as f64 + 1.0) * df);
+    Some(brent_minimum(minus_magnitude, lo, hi, REFINE_TOLERANCE * df))
 }
 
-/// In-place iterative radix-2 Cooley–Tukey FFT; `re.len()` a power of two.
-fn fft(re: &mut [f64], im: &mut [f64]) {
-    let n = re.len();
-    let mut j = 0;
-    for i in 1..n {
-        let mut bit = n >> 1;
-        while j & bit != 0 {
-            j ^= bit;
-            bit >>= 1;
+/// Whether two abscissae are the same point (Brent's bookkeeping, exact).
+fn same(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits()
+}
+
+/// The minimum of `f` on [a, b] by Brent's method: golden-section steps
+/// where parabolic interpolation through the best three points is not
+/// trustworthy, parabolic steps where it is; stops when the bracket is
+/// narrower than about 4·`tol`.
+fn brent_minimum(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
+    let golden = 0.5 * (3.0 - 5f64.sqrt());
+    let mut x = a + golden * (b - a);
+    let (mut w, mut v) = (x, x);
+    let mut fx = f(x);
+    let (mut fw, mut fv) = (fx, fx);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    for _ in 0..REFINE_MAX_EVALUATIONS {
+        let m = 0.5 * (a + b);
+        let tol1 = tol + 1e-15 * x.abs();
+        let tol2 = 2.0 * tol1;
+        if (x - m).abs() <= tol2 - 0.5 * (b - a) {
+            break;
         }
-        j |= bit;
-        if i < j {
-            re.swap(i, j);
-            im.swap(i, j);
-        }
-    }
-    // Twiddles e^{-2πik/n} once; stage `len` uses every (n/len)-th.
-    let twiddles: Vec<(f64, f64)> = (0..n / 2)
-        .map(|k| {
-            let a = -TAU * k as f64 / n as f64;
-            (a.cos(), a.sin())
-        })
-        .collect();
-    let mut len = 2;
-    while len <= n {
-        let stride = n / len;
-        for start in (0..n).step_by(len) {
-            for k in 0..len / 2 {
-                let (wr, wi) = twiddles[k * stride];
-                let (a, b) = (start + k, start + k + len / 2);
-                let (xr, xi) = (re[b] * wr - im[b] * wi, re[b] * wi + im[b] * wr);
-                re[b] = re[a] - xr;
-                im[b] = im[a] - xi;
-                re[a] += xr;
-                im[a] += xi;
+        let mut golden_step = true;
+        if e.abs() > tol1 {
+            // Parabola through (v, fv), (w, fw), (x, fx).
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            if p.abs() < (0.5 * q * e).abs() && p > q * (a - x) && p < q * (b - x) {
+                e = d;
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = if x < m { tol1 } else { -tol1 };
+                }
+                golden_step = false;
             }
         }
-        len <<= 1;
+        if golden_step {
+            e = if x < m { b - x } else { a - x };
+            d = golden * e;
+        }
+        let u = if d.abs() >= tol1 {
+            x + d
+        } else {
+            x + tol1.copysign(d)
+        };
+        let fu = f(u);
+        if fu <= fx {
+            if u < x {
+                b = x
+            } else {
+                a = x
+            }
+            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+        } else {
+            if u < x {
+                a = u
+            } else {
+                b = u
+            }
+            if fu <= fw || same(w, x) {
+                (v, fv, w, fw) = (w, fw, u, fu);
+            } else if fu <= fv || same(v, x) || same(v, w) {
+                (v, fv) = (u, fu);
+            }
+        }
     }
+    x
 }
 
 #[cfg(test)]
@@ -129,6 +153,17 @@ mod tests {
             .collect();
         let f = dominant_frequency_hz(&x, dt).unwrap();
         assert!((f - 7.3).abs() < 1e-4 * 7.3, "{f}");
+    }
+
+    /// Brent's method finds the minimum of a smooth function to what
+    /// double precision can tell apart near a minimum (√eps ≈ 1.5e-8
+    /// relative to the curvature scale), and of a non-parabolic one.
+    #[test]
+    fn brent_finds_minima() {
+        let x = brent_minimum(|x| (x - 0.3).powi(2) + 1.0, 0.0, 1.0, 1e-12);
+        assert!((x - 0.3).abs() < 3e-8, "{x}");
+        let x = brent_minimum(|x: f64| (x - 2.0).abs().sqrt() - x.cos() * 1e-3, 1.0, 4.0, 1e-12);
+        assert!((x - 2.0).abs() < 1e-6, "{x}");
     }
 
     #[test]
