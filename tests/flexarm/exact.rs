@@ -1,5 +1,5 @@
 //! Exact natural frequencies of a chain of uniform Euler–Bernoulli links,
-//! from the characteristic determinant of the linearized PDEs (SPEC §1).
+//! from the characteristic determinant of the linearized PDEs (docs/model.md).
 //!
 //! On link k the absolute lateral displacement satisfies EI y'''' + m ÿ = 0,
 //! so a mode Y_k(x) e^{iωt} has κ_k⁴ = m_k ω² / EI_k and
