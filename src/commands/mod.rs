@@ -50,6 +50,8 @@ pub enum CommandError {
     Modal(#[from] ModalError),
     #[error("simulation failed")]
     Simulation(#[from] SimulationError),
+    #[error("invalid arm")]
+    Arm(#[from] crate::model::ArmError),
     /// The results folder cannot be used; found before any computation.
     #[error(transparent)]
     OutputUnusable(#[from] OutputError),
@@ -73,7 +75,7 @@ impl CommandError {
     /// 2 for bad input or usage, 1 for a failed requirement or solver.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Self::Problem(_) | Self::Usage(_) | Self::OutputUnusable(_) => 2,
+            Self::Problem(_) | Self::Arm(_) | Self::Usage(_) | Self::OutputUnusable(_) => 2,
             Self::Modal(_)
             | Self::Simulation(_)
             | Self::Optimize(_)
@@ -95,7 +97,7 @@ pub struct Analyzed {
 /// a simulation wants ([`ModalBasis::for_dynamics`]).
 pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result<Analyzed, CommandError> {
     let t0 = Instant::now();
-    let model = Model::new(problem.arm.clone());
+    let model = Model::try_new(problem.arm.clone())?;
     let t1 = Instant::now();
     let basis = if dynamics {
         ModalBasis::for_dynamics(&model, problem.mode_count)?

@@ -224,12 +224,17 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
             ));
         }
     };
-    Ok(Link {
+    let link = Link {
         length_m,
         youngs_modulus_pa,
         density_kg_m3,
         diameters_m,
-    })
+    };
+    if !link.mass_kg().is_finite() {
+        let msg = format!("has a mass of {} kg, beyond double precision", link.mass_kg());
+        return Err(c.error(span, key, msg));
+    }
+    Ok(link)
 }
 
 fn hub(c: &Checker, h: &RawHub, span: Range<usize>, total_mass_kg: f64) -> Result<Hub, InputError> {
@@ -252,10 +257,15 @@ fn hub(c: &Checker, h: &RawHub, span: Range<usize>, total_mass_kg: f64) -> Resul
             ));
         }
         (Some(j), None, None) => c.real(j, "hub.inertia_kg_m2", Allowed::NonNegative)?,
-        (None, Some(beta), Some(r)) => {
+        (None, Some(beta), Some(radius)) => {
             let beta = c.real(beta, "hub.mass_ratio", Allowed::NonNegative)?;
-            let r = c.real(r, "hub.radius_m", Allowed::Positive)?;
-            0.5 * beta * total_mass_kg * r * r
+            let r = c.real(radius, "hub.radius_m", Allowed::Positive)?;
+            let j = 0.5 * beta * total_mass_kg * r * r;
+            if !j.is_finite() {
+                let msg = format!("gives a hub inertia ½ m r² of {j} kg·m², beyond double precision");
+                return Err(c.error(radius.span(), "hub.radius_m", msg));
+            }
+            j
         }
         (None, Some(_), None) => {
             return Err(c.error(
@@ -281,7 +291,14 @@ fn lumped(
         (Some(_), Some(_)) => {
             return Err(c.error(span, key, "give either mass_ratio or mass_kg, not both"));
         }
-        (Some(r), None) => c.real(r, &format!("{key}.mass_ratio"), Allowed::NonNegative)? * total_mass_kg,
+        (Some(r), None) => {
+            let m = c.real(r, &format!("{key}.mass_ratio"), Allowed::NonNegative)? * total_mass_kg;
+            if !m.is_finite() {
+                let msg = format!("gives a mass of {m} kg, beyond double precision");
+                return Err(c.error(r.span(), &format!("{key}.mass_ratio"), msg));
+            }
+            m
+        }
         (None, Some(m)) => c.real(m, &format!("{key}.mass_kg"), Allowed::NonNegative)?,
         (None, None) => 0.0,
     };

@@ -104,11 +104,6 @@ fn issue_non_finite_results_are_exit_1_with_nothing_written() {
     let cases = [
         ("modulus", LINK.replace("69.0e9", "1e308"), "modes"),
         (
-            "hub radius",
-            format!("{LINK}[hub]\nmass_ratio = 5.0\nradius_m = 1e308\n"),
-            "simulate",
-        ),
-        (
             "stiffness damping",
             format!("{LINK}{sine}[simulation]\nrayleigh = {{ beta = 1e300 }}\n"),
             "simulate",
@@ -128,6 +123,21 @@ fn issue_non_finite_results_are_exit_1_with_nothing_written() {
         assert!(e.contains("not finite") && e.lines().count() == 1, "{what}: {e}");
         assert_only(tmp.path(), &["p.toml"]);
     }
+}
+
+/// Regression (adversarial run): `hub.radius_m = 1e308` gave NaN
+/// results with exit 0. The inertia it implies overflows: a located error.
+#[test]
+fn issue_overflowing_derived_inputs_are_located_errors() {
+    let text = format!("{LINK}[hub]\nmass_ratio = 5.0\nradius_m = 1e308\n");
+    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    assert_eq!(
+        e.to_string().lines().next().unwrap(),
+        "p.toml:9:12: hub.radius_m: gives a hub inertia ½ m r² of inf kg·m², beyond double precision"
+    );
+    let text = LINK.replace("diameter_m = 0.01", "diameter_m = 1e200");
+    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    assert_eq!(e.message, "has a mass of inf kg, beyond double precision");
 }
 
 /// Regression (adversarial run): `rayleigh = { alpha = 1e308 }` with
