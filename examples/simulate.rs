@@ -18,6 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             mass_kg: 0.05,
             inertia_kg_m2: 0.0,
         },
+        drives: vec![],
     };
     let model = Model::try_new(arm)?;
     let basis = ModalBasis::for_dynamics(&model, 6)?;

@@ -19,5 +19,6 @@ pub fn paper_arm(n: usize) -> Arm {
             mass_kg: 0.02 * m,
             inertia_kg_m2: 0.0,
         },
+        drives: vec![],
     }
 }

@@ -1,6 +1,7 @@
 //! Analyses of an assembled [`crate::model::Model`]: modes, and the
 //! response to joint torques.
 
+mod damped;
 mod metrics;
 mod modal;
 mod newmark;
@@ -10,6 +11,7 @@ mod settings;
 mod spectrum;
 mod torque;
 
+pub use damped::{DampedMode, damped_modes, damping_matrix, is_damped};
 pub use metrics::{MetricsRecorder, Residual, ResponseMetrics};
 pub use modal::{DENSE_MAX_DOFS, MAX_RESOLVED_ELEMENTS, MODAL_NEWMARK_MAX_DOFS, ModalBasis, ModalError};
 pub use newmark::ModalNewmark;

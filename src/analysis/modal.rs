@@ -146,7 +146,7 @@ impl ModalBasis {
         let eig = symmetric_eigen(a)?;
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-        let rigid = model.arm.rigid_modes();
+        let rigid = model.rigid_coordinates().len();
         let v = DMatrix::from_fn(n, n, |r, c| eig.eigenvectors[(r, order[c])]);
         let vectors = lt
             .solve_upper_triangular(&v)
@@ -387,10 +387,10 @@ fn shifted_factor(model: &Model, s: f64) -> Result<ProfileCholesky, ModalError> 
         .ok_or(ModalError::ShiftedStiffnessNotPositiveDefinite { shift: s })
 }
 
-/// The rigid modes, M-orthonormal: the joint-angle unit vectors span the
-/// null space of K exactly.
+/// The rigid modes, M-orthonormal: the unit vectors of the free joint
+/// angles span the null space of K exactly.
 fn rigid_modes(model: &Model) -> Result<DMatrix<f64>, ModalError> {
-    let thetas: Vec<usize> = model.dofs.theta.iter().flatten().copied().collect();
+    let thetas = model.rigid_coordinates();
     let n = model.len();
     let r = DMatrix::from_fn(n, thetas.len(), |i, j| if i == thetas[j] { 1.0 } else { 0.0 });
     let gram = DMatrix::from_fn(thetas.len(), thetas.len(), |a, b| {

@@ -9,17 +9,19 @@
 //! corrector  q' = q̃ + βΔt² q̈',              q̇' = ṽ + γΔt q̈'
 //! ```
 //!
-//! With C = αM + β_R K the effective matrix is (1 + γΔtα) M + (γΔtβ_R +
-//! βΔt²) K: one factorization per run in the profile of M, and a step costs
-//! four profile products and two solves (one refinement step, see
-//! `solve_refined`), O(DOFs · border).
+//! With C = αM + β_R K + D (D: the servo dampers k_d on their θ_k, which
+//! make C non-proportional) the effective matrix is (1 + γΔtα) M +
+//! (γΔtβ_R + βΔt²) K + γΔt D: one factorization per run in the profile of
+//! M, and a step costs four profile products and two solves (one refinement
+//! step, see `solve_refined`), O(DOFs · border). This integrator is exact
+//! to the scheme for any damping, so it runs whenever D ≠ 0.
 
 use super::response::Stepper;
 use super::settings::Simulation;
 use super::torque::TorqueProfile;
 use crate::model::{Model, ProfileCholesky};
 
-/// A Newmark integrator on M, K and Rayleigh C directly.
+/// A Newmark integrator on M, K and C (Rayleigh plus servo dampers) directly.
 #[derive(Debug, Clone)]
 pub struct DirectNewmark<'a> {
     model: &'a Model,
@@ -29,6 +31,8 @@ pub struct DirectNewmark<'a> {
     effective: (f64, f64),
     alpha: f64,
     beta_rayleigh: f64,
+    /// The servo dampers (index of θ_k, k_d).
+    dampers: Vec<(usize, f64)>,
     dt: f64,
     beta: f64,
     gamma: f64,
@@ -54,10 +58,12 @@ impl<'a> DirectNewmark<'a> {
             1.0 + gamma * dt * alpha,
             gamma * dt * beta_rayleigh + beta * dt * dt,
         );
-        let factor = model
-            .mass
-            .combine(effective.0, &model.stiffness, effective.1)
-            .cholesky()?;
+        let dampers = model.servo_damping();
+        let mut s_matrix = model.mass.combine(effective.0, &model.stiffness, effective.1);
+        for &(i, kd) in &dampers {
+            s_matrix.add(i, i, gamma * dt * kd);
+        }
+        let factor = s_matrix.cholesky()?;
         let mut s = Self {
             model,
             torques,
@@ -65,6 +71,7 @@ impl<'a> DirectNewmark<'a> {
             effective,
             alpha,
             beta_rayleigh,
+            dampers,
             dt,
             beta,
             gamma,
@@ -85,6 +92,9 @@ impl<'a> DirectNewmark<'a> {
         let kq: Vec<f64> = v.iter().zip(q).map(|(x, y)| self.beta_rayleigh * x + y).collect();
         let (m, k) = (self.model.mass.mul(&av), self.model.stiffness.mul(&kq));
         let mut f: Vec<f64> = m.iter().zip(&k).map(|(a, b)| -a - b).collect();
+        for &(i, kd) in &self.dampers {
+            f[i] -= kd * v[i];
+        }
         for (theta, profile) in self.model.dofs.theta.iter().zip(self.torques) {
             if let Some(i) = theta {
                 f[*i] += profile.torque_nm(t);
@@ -107,7 +117,10 @@ impl DirectNewmark<'_> {
         let mut a = self.factor.solve(r);
         let (m, k) = (self.model.mass.mul(&a), self.model.stiffness.mul(&a));
         let (cm, ck) = self.effective;
-        let residual: Vec<f64> = (0..r.len()).map(|i| r[i] - cm * m[i] - ck * k[i]).collect();
+        let mut residual: Vec<f64> = (0..r.len()).map(|i| r[i] - cm * m[i] - ck * k[i]).collect();
+        for &(i, kd) in &self.dampers {
+            residual[i] -= self.gamma * self.dt * kd * a[i];
+        }
         for (ai, d) in a.iter_mut().zip(self.factor.solve(&residual)) {
             *ai += d;
         }

@@ -119,7 +119,9 @@ fn output_rows(model: &Model) -> Vec<SparseRow> {
 
 /// Integrates from rest over the simulation window and gives the outputs
 /// of every step, t = 0 included, to `sink`: modal Newmark with a complete
-/// basis, profile-factored physical Newmark otherwise (the same scheme).
+/// basis and proportional damping, profile-factored physical Newmark
+/// otherwise (the same scheme; servo dampers make C non-proportional, and
+/// dropping the modal coupling they cause would not be exact).
 /// Stops at the first non-finite output or the first error of the sink.
 pub fn integrate(
     model: &Model,
@@ -131,7 +133,7 @@ pub fn integrate(
     let zero = vec![0.0; model.len()];
     let rows = output_rows(model);
     let links = model.arm.links.len();
-    if basis.is_complete() {
+    if basis.is_complete() && model.servo_damping().is_empty() {
         // Outputs over modal coordinates, row-major: O = R Φ.
         let n = basis.eigenvalues.len();
         let mut o = DMatrix::zeros(rows.len(), n);

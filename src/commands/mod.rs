@@ -24,7 +24,9 @@ pub fn schema() -> String {
     crate::problem::json_schema()
 }
 
-use crate::analysis::{ModalBasis, ModalError, ResponseMetrics, SimulationError};
+use crate::analysis::{
+    DENSE_MAX_DOFS, ModalBasis, ModalError, ResponseMetrics, SimulationError, damped_modes, is_damped,
+};
 use crate::model::Model;
 use crate::problem::{Problem, ProblemError};
 use crate::report::{Inputs, OutputDir, OutputError, Staging, Summary};
@@ -104,8 +106,21 @@ pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result
     } else {
         ModalBasis::solve(&model, problem.mode_count)?
     };
+    let damped = if is_damped(&model, &problem.simulation.rayleigh) {
+        damped_modes(&model, &problem.simulation.rayleigh)?
+    } else {
+        None
+    };
     let t2 = Instant::now();
     let mut summary = Summary::new(command, &problem.name, &problem.arm, &basis, problem.mode_count);
+    match &damped {
+        Some(modes) => summary.set_damped(modes),
+        None if is_damped(&model, &problem.simulation.rayleigh) => summary.warnings.push(format!(
+            "damping ratios are computed for models of at most {DENSE_MAX_DOFS} unknowns (this one has {})",
+            model.len()
+        )),
+        None => {}
+    }
     summary.inputs = Some(Inputs::new(
         &problem.arm,
         &problem.torques,
@@ -173,7 +188,12 @@ pub(crate) fn frequency_table(a: &Analyzed) -> String {
         a.model.len(),
         text::plain(p.arm.total_link_mass_kg(), 6)
     );
-    let mut t = TextTable::new(&["mode", "freq_hz", "omega_rad_s"]);
+    let zeta = a.summary.damping_ratios.as_deref();
+    let mut header = vec!["mode", "freq_hz", "omega_rad_s"];
+    if zeta.is_some() {
+        header.push("damping_ratio");
+    }
+    let mut t = TextTable::new(&header);
     for (i, (f, w)) in a
         .summary
         .frequencies_hz
@@ -181,7 +201,11 @@ pub(crate) fn frequency_table(a: &Analyzed) -> String {
         .zip(&a.summary.omega_rad_s)
         .enumerate()
     {
-        t.row(vec![(i + 1).to_string(), text::plain(*f, 8), text::plain(*w, 8)]);
+        let mut row = vec![(i + 1).to_string(), text::plain(*f, 8), text::plain(*w, 8)];
+        if let Some(z) = zeta {
+            row.push(z.get(i).map_or("-".into(), |z| text::plain(*z, 4)));
+        }
+        t.row(row);
     }
     s.push_str(&t.render());
     s

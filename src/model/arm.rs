@@ -6,6 +6,8 @@
 
 use std::f64::consts::PI;
 
+use super::drives::Drive;
+
 /// One Euler–Bernoulli link of circular section, diameter linear between
 /// the nodes of its uniform mesh.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,6 +104,9 @@ pub struct Arm {
     pub joints: Vec<LumpedBody>,
     /// At the tip of the last link: point mass, inertia turning with the tip slope.
     pub payload: LumpedBody,
+    /// One drive per actuator (hub, then each joint); empty means every
+    /// actuator is free (the seed's arm).
+    pub drives: Vec<Drive>,
 }
 
 impl Arm {
@@ -109,12 +114,21 @@ impl Arm {
         self.links.iter().map(Link::mass_kg).sum()
     }
 
-    /// Number of rigid-body modes: one per joint angle, less θ₁ when clamped.
+    /// The drive of actuator k (0 = hub).
+    pub fn drive(&self, k: usize) -> Drive {
+        self.drives.get(k).copied().unwrap_or_default()
+    }
+
+    /// Whether θ_k is a coordinate: not for a clamped hub or a locked drive.
+    pub fn moves(&self, k: usize) -> bool {
+        !(k == 0 && self.hub == Hub::Clamped) && self.drive(k) != Drive::Locked
+    }
+
+    /// Number of rigid-body modes: one per free actuator.
     pub fn rigid_modes(&self) -> usize {
-        match self.hub {
-            Hub::Free { .. } => self.links.len(),
-            Hub::Clamped => self.links.len() - 1,
-        }
+        (0..self.links.len())
+            .filter(|&k| self.moves(k) && self.drive(k) == Drive::Free)
+            .count()
     }
 }
 
@@ -140,6 +154,16 @@ pub enum ArmError {
         body: String,
         what: &'static str,
         value: f64,
+    },
+    #[error("needs {expected} drives (one per actuator) or none, got {found}")]
+    Drives { expected: usize, found: usize },
+    #[error(
+        "drive {actuator}: servo gains must be finite, k_p > 0 and k_d ≥ 0, got k_p = {stiffness}, k_d = {damping}"
+    )]
+    Gains {
+        actuator: usize,
+        stiffness: f64,
+        damping: f64,
     },
 }
 
@@ -181,6 +205,24 @@ impl Arm {
                 expected: self.links.len() - 1,
                 found: self.joints.len(),
             });
+        }
+        if !self.drives.is_empty() && self.drives.len() != self.links.len() {
+            return Err(ArmError::Drives {
+                expected: self.links.len(),
+                found: self.drives.len(),
+            });
+        }
+        for (k, d) in self.drives.iter().enumerate() {
+            let (kp, kd) = (d.stiffness_nm_rad(), d.damping_nms_rad());
+            if matches!(d, Drive::Servo { .. })
+                && !(kp.is_finite() && kp > 0.0 && kd.is_finite() && kd >= 0.0)
+            {
+                return Err(ArmError::Gains {
+                    actuator: k + 1,
+                    stiffness: kp,
+                    damping: kd,
+                });
+            }
         }
         let mut bodies: Vec<(String, LumpedBody)> = self
             .joints

@@ -21,7 +21,7 @@ pub struct Model {
     /// Symmetric positive definite, in fill-free profile storage.
     pub mass: ProfileMatrix,
     /// Symmetric positive semidefinite, `arm.rigid_modes()` zero
-    /// eigenvalues; the same profile as `mass`.
+    /// eigenvalues (servo stiffness included); the same profile as `mass`.
     pub stiffness: ProfileMatrix,
 }
 
@@ -55,6 +55,14 @@ impl Model {
             }
         }
         add_lumped(&arm, &dofs, &kinematics, &mut mass);
+        for (k, theta) in dofs.theta.iter().enumerate() {
+            if let Some(i) = *theta {
+                let kp = arm.drive(k).stiffness_nm_rad();
+                if kp > 0.0 {
+                    stiffness.add(i, i, kp);
+                }
+            }
+        }
         Self {
             arm,
             dofs,
@@ -66,6 +74,32 @@ impl Model {
 
     pub fn len(&self) -> usize {
         self.dofs.len
+    }
+
+    /// The servo dampers: (index of θ_k, k_d) for every servo with k_d > 0.
+    /// They make C non-proportional: C = αM + βK + Σ k_d e_k e_kᵀ.
+    pub fn servo_damping(&self) -> Vec<(usize, f64)> {
+        self.dofs
+            .theta
+            .iter()
+            .enumerate()
+            .filter_map(|(k, t)| {
+                let kd = self.arm.drive(k).damping_nms_rad();
+                t.filter(|_| kd > 0.0).map(|i| (i, kd))
+            })
+            .collect()
+    }
+
+    /// Indices of the θ_k of free actuators: the rigid modes are their
+    /// unit vectors (w is measured in moving frames).
+    pub fn rigid_coordinates(&self) -> Vec<usize> {
+        self.dofs
+            .theta
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| self.arm.drive(*k) == super::drives::Drive::Free)
+            .filter_map(|(_, t)| *t)
+            .collect()
     }
 
     pub fn is_empty(&self) -> bool {

@@ -2,7 +2,7 @@
 //!
 //! Order (docs/model.md): θ₁, link-1 nodal (w, w') for nodes 1..n₁, θ₂, link-2
 //! nodal values, … The root node of each link is clamped in its moving frame
-//! and carries no coordinate; a clamped hub removes θ₁.
+//! and carries no coordinate; a clamped hub removes θ₁, a locked drive θ_k.
 //!
 //! Every kinematic quantity below is linear in q and stored as a sparse row
 //! (coefficients over q):
@@ -16,7 +16,7 @@
 //!
 //! so that y_k(x) = P_k + x A_k + w_k(x).
 
-use super::arm::{Arm, Hub};
+use super::arm::Arm;
 
 /// A linear form over the generalized coordinates: Σ c_i q_i.
 pub type SparseRow = Vec<(usize, f64)>;
@@ -39,7 +39,7 @@ impl DofMap {
         let mut theta = Vec::with_capacity(arm.links.len());
         let mut first_nodal = Vec::with_capacity(arm.links.len());
         for (k, link) in arm.links.iter().enumerate() {
-            if k == 0 && arm.hub == Hub::Clamped {
+            if !arm.moves(k) {
                 theta.push(None);
             } else {
                 theta.push(Some(next));

@@ -17,14 +17,23 @@ use super::dofs::evaluate;
 use super::hermite;
 use super::quadrature::GAUSS6;
 
+/// (index of θ_k, k_p) of every servo.
+fn servo_springs(model: &Model) -> impl Iterator<Item = (usize, f64)> + '_ {
+    model.dofs.theta.iter().enumerate().filter_map(|(k, t)| {
+        let kp = model.arm.drive(k).stiffness_nm_rad();
+        t.filter(|_| kp > 0.0).map(|i| (i, kp))
+    })
+}
+
 /// The nodal Hermite values of element `e` of link `k` in `q` (root node 0).
 fn element_values(model: &Model, k: usize, e: usize, q: &[f64]) -> [f64; 4] {
     model.dofs.element_dofs(k, e).map(|i| i.map_or(0.0, |i| q[i]))
 }
 
-/// ½ ∫ EI w''² dx over every link: the strain energy of q.
+/// ½ ∫ EI w''² dx over every link, plus ½ k_p θ_k² of every servo: the
+/// strain energy of q.
 pub fn strain_energy(model: &Model, q: &[f64]) -> f64 {
-    let mut v = 0.0;
+    let mut v: f64 = servo_springs(model).map(|(i, kp)| kp * q[i] * q[i]).sum();
     for (k, link) in model.arm.links.iter().enumerate() {
         let h = link.element_length_m();
         let ei = link.youngs_modulus_pa * PI / 64.0;
@@ -132,6 +141,10 @@ pub fn energy_matrices(
                 outer(&mut mr, w * h * rho * d * d, &y);
             }
         }
+    }
+    for (i, kp) in servo_springs(model) {
+        let theta: Vec<f64> = (0..p).map(|j| col(j)[i]).collect();
+        outer(&mut kr, kp, &theta);
     }
     let mut lumped = |row: &super::dofs::SparseRow, m: f64| {
         if m > 0.0 {

@@ -5,6 +5,7 @@
 mod arm;
 mod assembly;
 mod dofs;
+mod drives;
 mod element;
 mod energy;
 mod field;
@@ -16,6 +17,7 @@ mod sensitivity;
 pub use arm::{Arm, ArmError, Hub, Link, LumpedBody};
 pub use assembly::Model;
 pub use dofs::{DofMap, Kinematics, SparseRow, evaluate};
+pub use drives::Drive;
 pub use element::{ElementMatrices, element_matrices};
 pub use energy::{energy_matrices, kinetic_energy, rayleigh_quotient, strain_energy};
 pub use field::{Deflection, deflection};

@@ -377,6 +377,7 @@ mod tests {
             hub: Hub::Free { inertia_kg_m2: 0.01 },
             joints: vec![],
             payload: LumpedBody::default(),
+            drives: vec![],
         };
         let settings = OptimizationSettings {
             links: vec![0],

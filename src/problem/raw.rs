@@ -25,6 +25,8 @@ pub struct RawProblem {
     pub modes: Option<RawModes>,
     #[schemars(with = "Option<Vec<RawTorque>>")]
     pub torques: Option<Spanned<Vec<Spanned<RawTorque>>>>,
+    #[schemars(with = "Option<Vec<RawDrive>>")]
+    pub drives: Option<Spanned<Vec<Spanned<RawDrive>>>>,
     pub simulation: Option<RawSimulation>,
     #[schemars(with = "Option<RawSweep>")]
     pub sweep: Option<Spanned<RawSweep>>,
@@ -114,6 +116,20 @@ pub struct RawTorque {
     pub values_nm: Option<Spanned<Vec<Spanned<f64>>>>,
 }
 
+/// A `[[drives]]` entry: how one actuator holds its joint.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawDrive {
+    #[schemars(with = "Option<DriveKind>")]
+    pub kind: Option<Spanned<String>>,
+    /// Servo: proportional gain k_p > 0, N·m/rad.
+    #[schemars(with = "Option<f64>")]
+    pub stiffness_nm_rad: Option<Spanned<f64>>,
+    /// Servo: derivative gain k_d ≥ 0, N·m·s/rad (default 0).
+    #[schemars(with = "Option<f64>")]
+    pub damping_nms_rad: Option<Spanned<f64>>,
+}
+
 /// `[simulation]`.
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -195,6 +211,16 @@ enum ProfileName {
     Trapezoidal,
     Table,
     None,
+}
+
+/// The drive kinds, for the JSON Schema only.
+#[derive(JsonSchema)]
+#[schemars(rename_all = "kebab-case")]
+#[allow(dead_code)]
+enum DriveKind {
+    Free,
+    Servo,
+    Locked,
 }
 
 /// `mass = "initial"`: each designed link keeps its initial mass.

@@ -110,11 +110,16 @@ pub fn problem(
         Some(p) => lumped(c, p.get_ref(), p.span(), "payload", total_mass_kg)?,
         None => LumpedBody::default(),
     };
+    let drives = match &raw.drives {
+        None => vec![],
+        Some(d) => super::drives::drives(c, d, links.len(), hub)?,
+    };
     let arm = Arm {
         links,
         hub,
         joints,
         payload,
+        drives,
     };
     // Every coordinate but the rigid rotations carries an elastic mode.
     let elastic = crate::model::DofMap::new(&arm).len - arm.rigid_modes();
@@ -339,6 +344,16 @@ fn torques(
             t.span(),
             "torques[1]",
             "a clamped hub has no actuator: profile must be \"none\"",
+        ));
+    }
+    if let Some(k) =
+        (0..n).find(|&k| arm.drive(k) == crate::model::Drive::Locked && profiles[k] != TorqueProfile::None)
+    {
+        let t = &ts.get_ref()[k];
+        return Err(c.error(
+            t.span(),
+            &format!("torques[{}]", k + 1),
+            "a locked drive holds its joint: profile must be \"none\"",
         ));
     }
     Ok(profiles)

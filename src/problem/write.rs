@@ -6,7 +6,7 @@ use std::fmt::Write;
 
 use super::Problem;
 use crate::analysis::TorqueProfile;
-use crate::model::Hub;
+use crate::model::{Drive, Hub};
 
 /// TOML text of `p`.
 pub fn to_toml(p: &Problem) -> String {
@@ -50,6 +50,19 @@ pub fn to_toml(p: &Problem) -> String {
         "\n[payload]\nmass_kg = {:?}\ninertia_kg_m2 = {:?}",
         pl.mass_kg, pl.inertia_kg_m2
     );
+    for d in &p.arm.drives {
+        let _ = writeln!(s, "\n[[drives]]\nkind = {}", quoted(d.name()));
+        if let Drive::Servo {
+            stiffness_nm_rad,
+            damping_nms_rad,
+        } = d
+        {
+            let _ = writeln!(
+                s,
+                "stiffness_nm_rad = {stiffness_nm_rad:?}\ndamping_nms_rad = {damping_nms_rad:?}"
+            );
+        }
+    }
     for t in &p.torques {
         let _ = writeln!(s, "\n[[torques]]\nprofile = {}", quoted(t.name()));
         match t {

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::analysis::{ModalBasis, ResponseMetrics, Simulation, TorqueProfile};
-use crate::model::{Arm, Hub, LumpedBody};
+use crate::model::{Arm, Drive, Hub, LumpedBody};
 
 /// Version of the layout of `summary.json`; raised when a key changes
 /// meaning or disappears (new keys do not raise it).
@@ -22,6 +22,8 @@ pub fn to_json<T: Serialize>(value: &T) -> String {
 #[derive(Debug, Clone, Serialize)]
 pub struct Inputs {
     pub hub: HubSummary,
+    /// One per actuator, hub first.
+    pub drives: Vec<Drive>,
     pub joints: Vec<LumpedSummary>,
     pub payload: LumpedSummary,
     pub torques: Vec<TorqueProfile>,
@@ -71,6 +73,7 @@ impl Inputs {
         };
         Self {
             hub,
+            drives: (0..arm.links.len()).map(|k| arm.drive(k)).collect(),
             joints: arm.joints.iter().map(LumpedSummary::from).collect(),
             payload: LumpedSummary::from(&arm.payload),
             torques: torques.to_vec(),
@@ -109,6 +112,14 @@ pub struct Summary {
     /// Nonzero natural frequencies, ascending (the `[modes] count` lowest).
     pub frequencies_hz: Vec<f64>,
     pub omega_rad_s: Vec<f64>,
+    /// With damping (Rayleigh or servo): ζ of the damped modes, ascending
+    /// in natural frequency (state-space eigenvalues), as many as
+    /// `frequencies_hz`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping_ratios: Option<Vec<f64>>,
+    /// With damping: the frequencies the damped modes oscillate at, Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damped_frequencies_hz: Option<Vec<f64>>,
     /// Wall time per stage, s.
     pub timings_s: BTreeMap<String, f64>,
     /// Legal but doubtful inputs or runs, also printed on stderr.
@@ -148,11 +159,20 @@ impl Summary {
             dofs: modes.vectors.nrows(),
             frequencies_hz,
             omega_rad_s,
+            damping_ratios: None,
+            damped_frequencies_hz: None,
             timings_s: BTreeMap::new(),
             warnings: Vec::new(),
             response: None,
             optimization: None,
         }
+    }
+
+    /// Adds the damped modes (as many as the undamped ones reported).
+    pub fn set_damped(&mut self, modes: &[crate::analysis::DampedMode]) {
+        let count = self.frequencies_hz.len();
+        self.damping_ratios = Some(modes.iter().take(count).map(|m| m.damping_ratio).collect());
+        self.damped_frequencies_hz = Some(modes.iter().take(count).map(|m| m.damped_hz).collect());
     }
 
     pub fn to_json(&self) -> String {

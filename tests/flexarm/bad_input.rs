@@ -30,7 +30,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "unknown section",
             format!("{LINK}[gravity]\ng = 9.81\n"),
-            "bad.toml:7:2: gravity: unknown field `gravity`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `simulation`, `sweep`, `optimization`",
+            "bad.toml:7:2: gravity: unknown field `gravity`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `drives`, `simulation`, `sweep`, `optimization`",
         ),
         (
             "wrong type",
@@ -267,6 +267,48 @@ fn fixtures_give_their_exact_messages() {
             "syntax",
             format!("{LINK}[hub\n"),
             "bad.toml:7:5: (syntax): unclosed table, expected `]`",
+        ),
+        (
+            "drive count",
+            format!("{two}[[drives]]\nkind = \"servo\"\nstiffness_nm_rad = 10.0\n"),
+            "bad.toml:13:1: drives: needs 2 entries (hub, then each joint), got 1",
+        ),
+        (
+            "drive kind",
+            format!("{LINK}[[drives]]\nkind = \"brake\"\n"),
+            "bad.toml:8:8: drives[1].kind: must be one of free, servo, locked; got \"brake\"",
+        ),
+        (
+            "servo without gain",
+            format!("{LINK}[[drives]]\nkind = \"servo\"\n"),
+            "bad.toml:7:1: drives[1].stiffness_nm_rad: a servo needs its proportional gain k_p > 0",
+        ),
+        (
+            "servo gain zero",
+            format!("{LINK}[[drives]]\nkind = \"servo\"\nstiffness_nm_rad = 0.0\n"),
+            "bad.toml:9:20: drives[1].stiffness_nm_rad: must be in (0, 1000000000000], got 0",
+        ),
+        (
+            "negative servo damping",
+            format!("{LINK}[[drives]]\nkind = \"servo\"\nstiffness_nm_rad = 5.0\ndamping_nms_rad = -1.0\n"),
+            "bad.toml:10:19: drives[1].damping_nms_rad: must be in [0, 1000000000000], got -1",
+        ),
+        (
+            "gain on a free drive",
+            format!("{LINK}[[drives]]\nkind = \"free\"\nstiffness_nm_rad = 5.0\n"),
+            "bad.toml:9:20: drives[1].stiffness_nm_rad: applies to servo drives only, not \"free\"",
+        ),
+        (
+            "servo on a clamped hub",
+            format!("{LINK}[hub]\nclamped = true\n[[drives]]\nkind = \"servo\"\nstiffness_nm_rad = 5.0\n"),
+            "bad.toml:9:1: drives[1].kind: a clamped hub is already locked: its drive must be \"free\" or \"locked\"",
+        ),
+        (
+            "torque on a locked joint",
+            format!(
+                "{two}[[drives]]\nkind = \"free\"\n[[drives]]\nkind = \"locked\"\n[[torques]]\nprofile = \"none\"\n[[torques]]\nprofile = \"sine\"\n"
+            ),
+            "bad.toml:19:1: torques[2]: a locked drive holds its joint: profile must be \"none\"",
         ),
         (
             "no links",

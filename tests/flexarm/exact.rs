@@ -14,11 +14,16 @@
 //!   Y_{k+1}(0) = Y_k(L_k);
 //! - tip: −EI Y''(L) + ω²J_p Y'(L) = 0 and EI Y'''(L) + ω² m_p Y(L) = 0.
 //!
+//! Drives: a servo is a torsional spring k_p on its actuator's angle, so
+//! the hub condition becomes EI₁Y₁''(0) + (ω²J_h − k_p)Y₁'(0) = 0 and a
+//! joint's spring moment k_p θ_rel, θ_rel = Y'_{k+1}(0) − Y'_k(L_k), enters
+//! both sides' moment balances; a locked actuator makes its angle zero.
+//!
 //! The roots of det(ω) are bracketed on a fine grid and bisected.
 
 use std::f64::consts::PI;
 
-use flexarm::model::{Arm, Hub};
+use flexarm::model::{Arm, Drive, Hub};
 use nalgebra::DMatrix;
 
 /// Y^(deriv)(x) coefficients of (a, b, c, d).
@@ -72,21 +77,49 @@ pub fn determinant(arm: &Arm, omega: f64) -> f64 {
     };
     put(&mut a, row, 0, 0.0, 0, 1.0);
     row += 1;
-    match arm.hub {
-        Hub::Clamped => put(&mut a, row, 0, 0.0, 1, 1.0),
-        Hub::Free { inertia_kg_m2 } => {
+    match (arm.hub, arm.drive(0)) {
+        (Hub::Clamped, _) | (_, Drive::Locked) => put(&mut a, row, 0, 0.0, 1, 1.0),
+        (Hub::Free { inertia_kg_m2 }, drive) => {
+            // A servo is a torsional spring k_p on θ₁ = Y₁'(0).
             put(&mut a, row, 0, 0.0, 2, sec[0].ei);
-            put(&mut a, row, 0, 0.0, 1, w2 * inertia_kg_m2);
+            put(
+                &mut a,
+                row,
+                0,
+                0.0,
+                1,
+                w2 * inertia_kg_m2 - drive.stiffness_nm_rad(),
+            );
         }
     }
     row += 1;
     for (k, joint) in arm.joints.iter().enumerate() {
         let l = sec[k].length;
-        put(&mut a, row, k, l, 2, sec[k].ei);
-        row += 1;
-        put(&mut a, row, k + 1, 0.0, 2, sec[k + 1].ei);
-        put(&mut a, row, k + 1, 0.0, 1, w2 * joint.inertia_kg_m2);
-        row += 1;
+        // The joint spring k on θ_rel = Y'_{k+1}(0) − Y'_k(L_k) carries the
+        // moment k θ_rel to both sides; a locked joint makes θ_rel = 0 and
+        // passes the moment on (the limit k → ∞).
+        match arm.drive(k + 1) {
+            Drive::Locked => {
+                put(&mut a, row, k + 1, 0.0, 1, 1.0);
+                put(&mut a, row, k, l, 1, -1.0);
+                row += 1;
+                put(&mut a, row, k, l, 2, sec[k].ei);
+                put(&mut a, row, k + 1, 0.0, 2, -sec[k + 1].ei);
+                put(&mut a, row, k + 1, 0.0, 1, -w2 * joint.inertia_kg_m2);
+                row += 1;
+            }
+            drive => {
+                let spring = drive.stiffness_nm_rad();
+                put(&mut a, row, k, l, 2, sec[k].ei);
+                put(&mut a, row, k + 1, 0.0, 1, -spring);
+                put(&mut a, row, k, l, 1, spring);
+                row += 1;
+                put(&mut a, row, k + 1, 0.0, 2, sec[k + 1].ei);
+                put(&mut a, row, k + 1, 0.0, 1, w2 * joint.inertia_kg_m2 - spring);
+                put(&mut a, row, k, l, 1, spring);
+                row += 1;
+            }
+        }
         put(&mut a, row, k, l, 3, sec[k].ei);
         put(&mut a, row, k + 1, 0.0, 3, -sec[k + 1].ei);
         put(&mut a, row, k, l, 0, w2 * joint.mass_kg);

@@ -391,6 +391,7 @@ fn library_construction_refuses_invalid_arms_and_settings() {
         hub: Hub::Free { inertia_kg_m2: 0.0 },
         joints: vec![LumpedBody::default(); joints],
         payload: LumpedBody::default(),
+        drives: vec![],
     };
     assert_eq!(Model::try_new(arm(vec![], 0)).unwrap_err(), ArmError::NoLinks);
     let no_elements = Link {
@@ -454,6 +455,7 @@ fn issue_an_infeasible_start_names_its_link() {
         hub: Hub::Free { inertia_kg_m2: 0.01 },
         joints: vec![LumpedBody::default()],
         payload: LumpedBody::default(),
+        drives: vec![],
     };
     let s = OptimizationSettings {
         links: vec![0, 1],

@@ -24,6 +24,7 @@ fn arm(hub: Hub) -> Arm {
             mass_kg: 0.1,
             inertia_kg_m2: 2e-5,
         },
+        drives: vec![],
     }
 }
 
@@ -127,6 +128,7 @@ fn rigid_body_kinetic_energy_equals_hand_computed_value() {
             mass_kg: 0.15,
             inertia_kg_m2: 5e-5,
         },
+        drives: vec![],
     };
     let model = Model::new(arm);
     let (a, b) = (0.7, -1.3);

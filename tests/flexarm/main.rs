@@ -3,6 +3,7 @@
 
 mod bad_input;
 mod cli;
+mod drives;
 mod dynamics;
 mod exact;
 mod figures;

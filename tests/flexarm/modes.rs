@@ -16,6 +16,7 @@ fn single(elements: usize, hub: Hub) -> Arm {
         hub,
         joints: vec![],
         payload: LumpedBody::default(),
+        drives: vec![],
     }
 }
 
@@ -84,30 +85,35 @@ pub fn two_link_configurations(elements: usize) -> Vec<Arm> {
             },
             joints: vec![body(0.01 * 0.43460, 0.0)],
             payload: body(0.02 * 0.43460, 0.0),
+            drives: vec![],
         },
         Arm {
             links: vec![link(0.8, 0.012), link(0.5, 0.008)],
             hub: Hub::Free { inertia_kg_m2: 0.02 },
             joints: vec![body(0.3, 2.0e-4)],
             payload: body(0.1, 1.0e-4),
+            drives: vec![],
         },
         Arm {
             links: vec![link(1.0, 0.009), link(0.7, 0.011)],
             hub: Hub::Free { inertia_kg_m2: 0.0 },
             joints: vec![body(0.0, 0.0)],
             payload: body(0.5, 0.0),
+            drives: vec![],
         },
         Arm {
             links: vec![link(0.6, 0.015), link(1.1, 0.007)],
             hub: Hub::Clamped,
             joints: vec![body(0.2, 5.0e-4)],
             payload: body(0.05, 3.0e-5),
+            drives: vec![],
         },
         Arm {
             links: vec![link(0.5, 0.01), link(0.4, 0.009), link(0.3, 0.008)],
             hub: Hub::Free { inertia_kg_m2: 0.01 },
             joints: vec![body(0.1, 1.0e-5), body(0.05, 2.0e-5)],
             payload: body(0.02, 1.0e-6),
+            drives: vec![],
         },
     ]
 }

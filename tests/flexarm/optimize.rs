@@ -25,6 +25,7 @@ fn cantilever(elements: usize) -> Arm {
         hub: Hub::Clamped,
         joints: vec![],
         payload: LumpedBody::default(),
+        drives: vec![],
     }
 }
 
@@ -47,6 +48,7 @@ fn two_link(tapered: bool) -> Arm {
             mass_kg: 0.03,
             inertia_kg_m2: 2e-6,
         },
+        drives: vec![],
     }
 }
 

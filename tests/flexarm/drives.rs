@@ -1,0 +1,338 @@
+//! Drives (docs/problem-file.md, `[[drives]]`): servo stiffness and
+//! locked joints against the exact continuous chain with torsional springs,
+//! damped modes against analytic values and their own characteristic
+//! equation, servo dynamics against an independent integrator.
+
+use std::f64::consts::{PI, TAU};
+
+use flexarm::analysis::{
+    DirectNewmark, ModalBasis, Rayleigh, Simulation, Stepper, TorqueProfile, damped_modes, damping_matrix,
+};
+use flexarm::model::{Arm, Drive, Hub, Link, LumpedBody, Model};
+use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::exact;
+
+const E: f64 = 69.0e9;
+const RHO: f64 = 2766.7;
+const D: f64 = 0.01;
+
+fn servo(kp: f64, kd: f64) -> Drive {
+    Drive::Servo {
+        stiffness_nm_rad: kp,
+        damping_nms_rad: kd,
+    }
+}
+
+fn one_link(elements: usize, hub_j: f64, drive: Drive) -> Arm {
+    Arm {
+        links: vec![Link::uniform(1.0, elements, E, RHO, D)],
+        hub: Hub::Free { inertia_kg_m2: hub_j },
+        joints: vec![],
+        payload: LumpedBody::default(),
+        drives: vec![drive],
+    }
+}
+
+/// Relative differences of the lowest `n` frequencies (rad/s).
+fn worst(fe: &[f64], exact: &[f64], n: usize) -> f64 {
+    (0..n)
+        .map(|i| ((fe[i] - exact[i]) / exact[i]).abs())
+        .fold(0.0, f64::max)
+}
+
+/// 100 elements: the fourth mode's Hermite error (κh)⁴/720 is ~2e-7.
+const MESH_TOL: f64 = 1e-6;
+
+/// A servo hub on a slewing link across the transition from free to
+/// clamped (EI/L = 3.4 N·m/rad): the exact spring-hub frequency equation.
+#[test]
+fn servo_hub_matches_the_exact_spring_hub_across_the_transition() {
+    for kp in [0.34, 3.4, 34.0] {
+        let arm = one_link(100, 0.003, servo(kp, 0.0));
+        let model = Model::new(arm.clone());
+        assert_eq!(model.rigid_coordinates().len(), 0, "a servo leaves no rigid mode");
+        let fe = ModalBasis::solve(&model, 4).unwrap().omega_rad_s();
+        let exact = exact::natural_omegas(&arm, 4, 0.05 * fe[0]);
+        assert!(
+            worst(&fe, &exact, 4) < MESH_TOL,
+            "k_p = {kp}: {:e}",
+            worst(&fe, &exact, 4)
+        );
+    }
+}
+
+/// The limits by closed forms: k_p → 0 is the free slewing link (a slow
+/// spring mode ω² = k_p / J₀, then the pinned-free roots tan x = tanh x),
+/// k_p → ∞ the cantilever (βL = 1.8751, 4.6941, 7.8548).
+#[test]
+fn servo_hub_limits_are_the_free_and_the_clamped_link() {
+    let m = RHO * PI * D * D / 4.0;
+    let ei = E * PI * D.powi(4) / 64.0;
+    let omega = |x: f64| x * x * (ei / m).sqrt();
+    let kp = 1e-9;
+    let fe = ModalBasis::solve(&Model::new(one_link(100, 0.0, servo(kp, 0.0))), 4)
+        .unwrap()
+        .omega_rad_s();
+    let j0 = m / 3.0;
+    assert!(
+        (fe[0] - (kp / j0).sqrt()).abs() < 1e-6 * fe[0],
+        "spring mode {}",
+        fe[0]
+    );
+    for (i, x) in [
+        3.926_602_312_047_919,
+        7.068_582_745_628_732,
+        10.210_176_122_813_031,
+    ]
+    .iter()
+    .enumerate()
+    {
+        assert!(
+            (fe[i + 1] - omega(*x)).abs() < MESH_TOL * omega(*x),
+            "free mode {}",
+            i + 1
+        );
+    }
+    let fe = ModalBasis::solve(&Model::new(one_link(100, 0.0, servo(1e9, 0.0))), 3)
+        .unwrap()
+        .omega_rad_s();
+    for (i, x) in [
+        1.875_104_068_711_961,
+        4.694_091_132_974_175,
+        7.854_757_438_237_613,
+    ]
+    .iter()
+    .enumerate()
+    {
+        assert!(
+            (fe[i] - omega(*x)).abs() < MESH_TOL * omega(*x),
+            "clamped mode {}: {}",
+            i + 1,
+            fe[i]
+        );
+    }
+}
+
+/// Two links: servos at hub and joint; a servo hub with a locked joint; a
+/// locked hub with a servo joint; each against the exact chain.
+#[test]
+fn two_link_drives_match_the_exact_chain() {
+    let body = |m: f64, j: f64| LumpedBody {
+        mass_kg: m,
+        inertia_kg_m2: j,
+    };
+    for drives in [
+        vec![servo(40.0, 0.0), servo(8.0, 0.0)],
+        vec![servo(40.0, 0.0), Drive::Locked],
+        vec![Drive::Locked, servo(3.0, 0.0)],
+        vec![Drive::Free, servo(3.0, 0.0)],
+    ] {
+        let arm = Arm {
+            links: vec![
+                Link::uniform(1.0, 100, E, RHO, 0.012),
+                Link::uniform(0.8, 100, E, RHO, 0.008),
+            ],
+            hub: Hub::Free { inertia_kg_m2: 0.02 },
+            joints: vec![body(0.1, 2e-4)],
+            payload: body(0.05, 1e-5),
+            drives: drives.clone(),
+        };
+        let model = Model::new(arm.clone());
+        let fe = ModalBasis::solve(&model, 4).unwrap().omega_rad_s();
+        let exact = exact::natural_omegas(&arm, 4, 0.05 * fe[0]);
+        assert!(
+            worst(&fe, &exact, 4) < MESH_TOL,
+            "{drives:?}: {:e}",
+            worst(&fe, &exact, 4)
+        );
+    }
+}
+
+fn small_arm(drives: Vec<Drive>) -> Arm {
+    Arm {
+        links: vec![Link::uniform(1.0, 6, E, RHO, D), Link::uniform(1.0, 6, E, RHO, D)],
+        hub: Hub::Free { inertia_kg_m2: 0.003 },
+        joints: vec![LumpedBody {
+            mass_kg: 0.004,
+            inertia_kg_m2: 0.0,
+        }],
+        payload: LumpedBody {
+            mass_kg: 0.009,
+            inertia_kg_m2: 0.0,
+        },
+        drives,
+    }
+}
+
+/// Rayleigh damping alone is proportional: ζ_i = α/(2ω_i) + βω_i/2 of the
+/// undamped modes, to roundoff of the dense solves (1e-8).
+#[test]
+fn rayleigh_damping_ratios_are_the_closed_form() {
+    let model = Model::new(small_arm(vec![servo(20.0, 0.0), servo(5.0, 0.0)]));
+    let rayleigh = Rayleigh {
+        alpha: 0.8,
+        beta: 2e-5,
+    };
+    let omega = ModalBasis::solve(&model, 8).unwrap().omega_rad_s();
+    let damped = damped_modes(&model, &rayleigh).unwrap().unwrap();
+    for i in 0..8 {
+        let zeta = rayleigh.damping_ratio(omega[i]);
+        assert!(
+            (damped[i].damping_ratio - zeta).abs() < 1e-8 * zeta.max(1e-3),
+            "mode {}",
+            i + 1
+        );
+        assert!((damped[i].natural_hz * TAU - omega[i]).abs() < 1e-8 * omega[i]);
+    }
+}
+
+/// Servo dampers are not proportional. Every reported damped mode s is a
+/// root of det(s²M + sC + K): the smallest singular value of that complex
+/// matrix vanishes (relative to its largest) — an independent check of the
+/// state-space solve; and a nearly rigid link on a PD hub is the damped
+/// pendulum ω² = k_p/J, ζ = k_d / (2√(k_p J)).
+#[test]
+fn servo_damped_modes_solve_the_quadratic_eigenproblem() {
+    let model = Model::new(small_arm(vec![servo(20.0, 0.4), servo(5.0, 0.05)]));
+    let rayleigh = Rayleigh {
+        alpha: 0.0,
+        beta: 1e-6,
+    };
+    let (m, k, c) = (
+        model.mass.to_dense(),
+        model.stiffness.to_dense(),
+        damping_matrix(&model, &rayleigh),
+    );
+    let damped = damped_modes(&model, &rayleigh).unwrap().unwrap();
+    assert!(damped.len() >= 10);
+    for (i, d) in damped.iter().take(10).enumerate() {
+        let w = d.natural_hz * TAU;
+        let s = Complex::new(-d.damping_ratio * w, d.damped_hz * TAU);
+        let q = DMatrix::from_fn(m.nrows(), m.ncols(), |r, col| {
+            s * s * m[(r, col)] + s * c[(r, col)] + Complex::new(k[(r, col)], 0.0)
+        });
+        let sv = q.singular_values();
+        let ratio = sv.min() / sv.max();
+        assert!(ratio < 1e-10, "mode {}: σ_min/σ_max = {ratio:e}", i + 1);
+    }
+    // The damped pendulum: E × 1e6 makes the link rigid to (ω/ω_elastic)² ~ 1e-9.
+    let (kp, kd) = (50.0, 0.6);
+    let mut arm = one_link(8, 0.003, servo(kp, kd));
+    arm.links[0].youngs_modulus_pa *= 1e6;
+    let model = Model::new(arm.clone());
+    let j = 0.003 + arm.links[0].mass_kg() / 3.0;
+    let first = damped_modes(&model, &Rayleigh::default()).unwrap().unwrap()[0];
+    let (w, zeta) = ((kp / j).sqrt(), kd / (2.0 * (kp * j).sqrt()));
+    assert!(
+        (first.natural_hz * TAU - w).abs() < 1e-6 * w,
+        "{} vs {w}",
+        first.natural_hz * TAU
+    );
+    assert!(
+        (first.damping_ratio - zeta).abs() < 1e-6 * zeta,
+        "{} vs {zeta}",
+        first.damping_ratio
+    );
+}
+
+/// q̇ = v, M v̇ = F − C v − K q by classical RK4 at a step far below the
+/// highest mode's period: the independent reference for Newmark.
+fn rk4(model: &Model, c: &DMatrix<f64>, torques: &[TorqueProfile], end: f64, dt: f64) -> DVector<f64> {
+    let n = model.len();
+    let m = model.mass.to_dense().cholesky().unwrap();
+    let k = model.stiffness.to_dense();
+    let force = |t: f64| {
+        let mut f = DVector::zeros(n);
+        for (th, p) in model.dofs.theta.iter().zip(torques) {
+            if let Some(i) = th {
+                f[*i] = p.torque_nm(t);
+            }
+        }
+        f
+    };
+    let rhs = |t: f64, q: &DVector<f64>, v: &DVector<f64>| (v.clone(), m.solve(&(force(t) - c * v - &k * q)));
+    let (mut q, mut v) = (DVector::zeros(n), DVector::zeros(n));
+    let steps = (end / dt).round() as usize;
+    for s in 0..steps {
+        let t = s as f64 * dt;
+        let (k1q, k1v) = rhs(t, &q, &v);
+        let (k2q, k2v) = rhs(t + dt / 2.0, &(&q + &k1q * (dt / 2.0)), &(&v + &k1v * (dt / 2.0)));
+        let (k3q, k3v) = rhs(t + dt / 2.0, &(&q + &k2q * (dt / 2.0)), &(&v + &k2v * (dt / 2.0)));
+        let (k4q, k4v) = rhs(t + dt, &(&q + &k3q * dt), &(&v + &k3v * dt));
+        q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (dt / 6.0);
+        v += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
+    }
+    q
+}
+
+/// A servo-held arm (PD at both joints, non-proportional damping) under a
+/// sine torque on top of the servos: Newmark on the physical coordinates
+/// converges to the RK4 reference at second order, and the energy balance
+/// (work of the torques = kinetic + elastic + dissipated) holds to the
+/// scheme's O(Δt²).
+#[test]
+fn servo_dynamics_converge_to_an_independent_integrator() {
+    let model = Model::new(small_arm(vec![servo(20.0, 0.3), servo(5.0, 0.05)]));
+    let torques = [
+        TorqueProfile::Sine {
+            amplitude_nm: 0.5,
+            duration_s: 0.4,
+        },
+        TorqueProfile::Sine {
+            amplitude_nm: 0.1,
+            duration_s: 0.4,
+        },
+    ];
+    let rayleigh = Rayleigh {
+        alpha: 0.0,
+        beta: 1e-5,
+    };
+    let c = damping_matrix(&model, &rayleigh);
+    let end = 0.5;
+    let reference = rk4(&model, &c, &torques, end, 2e-6);
+    let zero = vec![0.0; model.len()];
+    let mut errors = Vec::new();
+    for dt in [4e-4, 2e-4, 1e-4] {
+        let sim = Simulation {
+            end_time_s: end,
+            time_step_s: dt,
+            rayleigh,
+            ..Simulation::default()
+        };
+        let mut nm = DirectNewmark::new(&model, &torques, &sim, &zero, &zero).unwrap();
+        let (mut work, mut dissipated) = (0.0, 0.0);
+        let power = |nm: &DirectNewmark, t: f64| -> (f64, f64) {
+            let v = DVector::from_column_slice(&nm.v);
+            let p: f64 = model
+                .dofs
+                .theta
+                .iter()
+                .zip(&torques)
+                .filter_map(|(th, tq)| th.map(|i| tq.torque_nm(t) * nm.v[i]))
+                .sum();
+            (p, v.dot(&(&c * &v)))
+        };
+        let steps = (end / dt).round() as usize;
+        let (mut p0, mut d0) = power(&nm, 0.0);
+        for _ in 0..steps {
+            nm.advance();
+            let (p1, d1) = power(&nm, nm.time_s());
+            work += 0.5 * dt * (p0 + p1);
+            dissipated += 0.5 * dt * (d0 + d1);
+            (p0, d0) = (p1, d1);
+        }
+        let q = DVector::from_column_slice(nm.state());
+        errors.push((&q - &reference).amax() / reference.amax());
+        let v = DVector::from_column_slice(&nm.v);
+        let energy =
+            0.5 * v.dot(&(model.mass.to_dense() * &v)) + 0.5 * q.dot(&(model.stiffness.to_dense() * &q));
+        let balance = (work - energy - dissipated).abs() / work.abs();
+        assert!(balance < 1e-3, "Δt = {dt}: energy balance off by {balance:e}");
+    }
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!((order - 2.0).abs() < 0.3, "errors {errors:?}: order {order}");
+    }
+    assert!(errors[2] < 1e-3, "{errors:?}");
+}
