@@ -16,6 +16,11 @@ pub struct Residual {
     pub rms_m: f64,
     /// Largest spectral peak, Hz (`null` when the signal is constant or too short).
     pub dominant_hz: Option<f64>,
+    /// Time after the end of the excitation at which |w| enters the
+    /// settle band for the last time (0 if it never leaves it); `null`
+    /// when it is outside at the end of the run.
+    pub settling_time_s: Option<f64>,
+    pub settled: bool,
 }
 
 impl Residual {
@@ -31,6 +36,8 @@ impl Residual {
             peak_m,
             rms_m,
             dominant_hz: dominant_frequency_hz(w, dt),
+            settling_time_s: Some(0.0),
+            settled: true,
         }
     }
 }
@@ -45,6 +52,26 @@ pub struct ResponseMetrics {
     /// One per tip, over t > `excitation_end_s`.
     pub residual: Vec<Residual>,
     pub excitation_end_s: f64,
+    /// Per actuator with a move: the largest |θ_ref − θ| and its final value.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub tracking_error_rad: Vec<Option<TrackingError>>,
+}
+
+/// How well a servo followed its move.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrackingError {
+    pub max_rad: f64,
+    pub final_rad: f64,
+}
+
+/// The band |w| ≤ settle_band_m that counts as settled (`[metrics]`).
+pub const DEFAULT_SETTLE_BAND_M: f64 = 1e-4;
+
+/// Settling of one tip, step by step.
+#[derive(Debug, Clone, Copy, Default)]
+struct Settling {
+    outside: bool,
+    entered_s: Option<f64>,
 }
 
 impl ResponseMetrics {
@@ -55,7 +82,13 @@ impl ResponseMetrics {
         } else {
             1.0
         };
-        let mut m = MetricsRecorder::new(r.theta_rad.len(), r.excitation_end_s, dt);
+        let mut m = MetricsRecorder::new(
+            r.theta_rad.len(),
+            r.excitation_end_s,
+            dt,
+            DEFAULT_SETTLE_BAND_M,
+            &[],
+        );
         for s in r.samples() {
             m.push(s.view());
         }
@@ -73,18 +106,33 @@ pub struct MetricsRecorder {
     residual: Vec<Vec<f64>>,
     excitation_end_s: f64,
     dt: f64,
+    band_m: f64,
+    settling: Vec<Settling>,
+    /// Per actuator: whether it has a move, and its tracking error so far.
+    tracking: Vec<Option<TrackingError>>,
 }
 
 impl MetricsRecorder {
     /// For `links` actuators and tips, excitation ending at
-    /// `excitation_end_s`, samples every `dt`.
-    pub fn new(links: usize, excitation_end_s: f64, dt: f64) -> Self {
+    /// `excitation_end_s`, samples every `dt`, settling within ±`band_m`;
+    /// `tracked[k]` when actuator k follows a move.
+    pub fn new(links: usize, excitation_end_s: f64, dt: f64, band_m: f64, tracked: &[bool]) -> Self {
         Self {
             final_theta_rad: vec![0.0; links],
             peak_theta_rad: vec![0.0; links],
             residual: vec![Vec::new(); links],
             excitation_end_s,
             dt,
+            band_m,
+            settling: vec![Settling::default(); links],
+            tracking: (0..links)
+                .map(|k| {
+                    tracked.get(k).copied().unwrap_or(false).then_some(TrackingError {
+                        max_rad: 0.0,
+                        final_rad: 0.0,
+                    })
+                })
+                .collect(),
         }
     }
 
@@ -95,10 +143,26 @@ impl MetricsRecorder {
                 self.peak_theta_rad[k] = theta;
             }
         }
+        for (k, tr) in self.tracking.iter_mut().enumerate() {
+            if let Some(tr) = tr {
+                let e = s.theta_ref_rad[k] - s.theta_rad[k];
+                tr.final_rad = e;
+                if e.abs() > tr.max_rad.abs() {
+                    tr.max_rad = e;
+                }
+            }
+        }
         // Samples after the window, with a margin for the roundoff of t = kΔt.
         if s.time_s > self.excitation_end_s + 1e-12 {
             for (k, &w) in s.tip_m.iter().enumerate() {
                 self.residual[k].push(w);
+                let st = &mut self.settling[k];
+                if w.abs() > self.band_m {
+                    st.outside = true;
+                } else if st.outside {
+                    st.outside = false;
+                    st.entered_s = Some(s.time_s);
+                }
             }
         }
     }
@@ -107,8 +171,26 @@ impl MetricsRecorder {
         ResponseMetrics {
             final_theta_rad: self.final_theta_rad,
             peak_theta_rad: self.peak_theta_rad,
-            residual: self.residual.iter().map(|w| Residual::of(w, self.dt)).collect(),
+            residual: self
+                .residual
+                .iter()
+                .zip(&self.settling)
+                .map(|(w, st)| Residual {
+                    settling_time_s: if st.outside {
+                        None
+                    } else {
+                        Some(st.entered_s.map_or(0.0, |t| t - self.excitation_end_s))
+                    },
+                    settled: !st.outside,
+                    ..Residual::of(w, self.dt)
+                })
+                .collect(),
             excitation_end_s: self.excitation_end_s,
+            tracking_error_rad: if self.tracking.iter().any(Option::is_some) {
+                self.tracking
+            } else {
+                vec![]
+            },
         }
     }
 }
@@ -135,5 +217,74 @@ mod tests {
             "f {:?}",
             r.dominant_hz
         );
+    }
+}
+
+#[cfg(test)]
+mod settling_tests {
+    use super::*;
+
+    /// A decaying oscillation w = A e^{−σt} cos(ωt) after t_e = 1 s: the
+    /// envelope crosses the band at t = ln(A/band)/σ; the last sample with
+    /// |w| > band lies within one period of it, and the settling time is
+    /// the next sample's time less t_e.
+    #[test]
+    fn settling_time_of_a_decaying_oscillation() {
+        let (a, sigma, omega, band, dt) = (1e-2, 2.0, 60.0, 1e-4, 1e-4);
+        let mut m = MetricsRecorder::new(1, 1.0, dt, band, &[]);
+        let mut last_out = 0.0;
+        for i in 0..=40_000 {
+            let t = i as f64 * dt;
+            let w = if t <= 1.0 {
+                a
+            } else {
+                a * (-sigma * (t - 1.0)).exp() * (omega * (t - 1.0)).cos()
+            };
+            if t > 1.0 + 1e-12 && w.abs() > band {
+                last_out = t;
+            }
+            m.push(Sample {
+                step: i,
+                time_s: t,
+                theta_rad: &[0.0],
+                tip_m: &[w],
+                y_tip_m: 0.0,
+                tau_nm: &[0.0],
+                theta_ref_rad: &[0.0],
+            });
+        }
+        let r = &m.finish().residual[0];
+        let settling = r.settling_time_s.unwrap();
+        assert!(r.settled);
+        assert!(
+            (settling - (last_out + dt - 1.0)).abs() < 1e-9,
+            "{settling} vs {}",
+            last_out + dt - 1.0
+        );
+        let envelope = (a / band).ln() / sigma;
+        assert!(settling <= envelope + 1e-9 && settling > envelope - std::f64::consts::TAU / omega);
+    }
+
+    /// Outside the band at the end: not settled; never outside: 0.
+    #[test]
+    fn unsettled_and_always_settled() {
+        for (w_end, settled) in [(1e-3, false), (1e-6, true)] {
+            let mut m = MetricsRecorder::new(1, 0.5, 0.1, 1e-4, &[]);
+            for i in 0..=10 {
+                let t = i as f64 * 0.1;
+                m.push(Sample {
+                    step: i,
+                    time_s: t,
+                    theta_rad: &[0.0],
+                    tip_m: &[if t > 0.5 { w_end } else { 1.0 }],
+                    y_tip_m: 0.0,
+                    tau_nm: &[0.0],
+                    theta_ref_rad: &[0.0],
+                });
+            }
+            let r = &m.finish().residual[0];
+            assert_eq!(r.settled, settled);
+            assert_eq!(r.settling_time_s, settled.then_some(0.0));
+        }
     }
 }

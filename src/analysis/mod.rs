@@ -1,9 +1,11 @@
 //! Analyses of an assembled [`crate::model::Model`]: modes, and the
 //! response to joint torques.
 
+mod actuation;
 mod damped;
 mod metrics;
 mod modal;
+mod moves;
 mod newmark;
 mod newmark_direct;
 mod response;
@@ -11,13 +13,16 @@ mod settings;
 mod spectrum;
 mod torque;
 
+pub use actuation::{Actuation, Loads};
 pub use damped::{DampedMode, damped_modes, damping_matrix, is_damped};
-pub use metrics::{MetricsRecorder, Residual, ResponseMetrics};
+pub use metrics::{DEFAULT_SETTLE_BAND_M, MetricsRecorder, Residual, ResponseMetrics, TrackingError};
 pub use modal::{DENSE_MAX_DOFS, MAX_RESOLVED_ELEMENTS, MODAL_NEWMARK_MAX_DOFS, ModalBasis, ModalError};
+pub use moves::{Move, MoveShape};
 pub use newmark::ModalNewmark;
 pub use newmark_direct::DirectNewmark;
 pub use response::{
     OwnedSample, Response, Sample, SimulationError, Stepper, excitation_end_s, integrate, simulate,
+    simulate_driven,
 };
 pub use settings::{Newmark, Rayleigh, Simulation};
 pub use spectrum::dominant_frequency_hz;

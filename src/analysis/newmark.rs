@@ -18,17 +18,17 @@
 //!
 //! The initial acceleration is consistent: η̈₀ = f(0) − c η̇₀ − λ η₀.
 
+use super::actuation::Loads;
 use super::modal::ModalBasis;
 use super::settings::Simulation;
-use super::torque::TorqueProfile;
 use crate::model::Model;
 
 /// A Newmark integrator in modal coordinates, stepping one Δt at a time.
 #[derive(Debug, Clone)]
 pub struct ModalNewmark<'a> {
     basis: &'a ModalBasis,
-    torques: &'a [TorqueProfile],
-    /// Φ rows of each θ_k (None for a clamped hub): f = Σ_k τ_k Φ[θ_k, :].
+    loads: &'a Loads<'a>,
+    /// Φ rows of each θ_k (None for a removed θ_k): f = Σ_k f_k Φ[θ_k, :].
     actuator_rows: Vec<Option<Vec<f64>>>,
     damping: Vec<f64>,
     inverse_effective: Vec<f64>,
@@ -40,6 +40,8 @@ pub struct ModalNewmark<'a> {
     pub eta_dot: Vec<f64>,
     pub eta_ddot: Vec<f64>,
     force: Vec<f64>,
+    /// f_k per actuator, and scratch for the feed-forward.
+    actuator: (Vec<f64>, Vec<f64>),
 }
 
 impl<'a> ModalNewmark<'a> {
@@ -47,14 +49,14 @@ impl<'a> ModalNewmark<'a> {
     pub fn new(
         model: &Model,
         basis: &'a ModalBasis,
-        torques: &'a [TorqueProfile],
+        loads: &'a Loads<'a>,
         sim: &Simulation,
         q0: &[f64],
         v0: &[f64],
     ) -> Self {
         let n = basis.eigenvalues.len();
         let phi = &basis.vectors;
-        let actuator_rows = model
+        let actuator_rows: Vec<Option<Vec<f64>>> = model
             .dofs
             .theta
             .iter()
@@ -77,9 +79,10 @@ impl<'a> ModalNewmark<'a> {
             let mq = nalgebra::DVector::from_vec(model.mass.mul(q));
             (phi.transpose() * mq).iter().copied().collect()
         };
+        let actuators = actuator_rows.len();
         let mut s = Self {
             basis,
-            torques,
+            loads,
             actuator_rows,
             damping,
             inverse_effective,
@@ -91,6 +94,7 @@ impl<'a> ModalNewmark<'a> {
             eta_dot: to_modal(v0),
             eta_ddot: vec![0.0; n],
             force: vec![0.0; n],
+            actuator: (vec![0.0; actuators], vec![0.0; actuators]),
         };
         s.modal_force(0.0);
         for i in 0..n {
@@ -104,11 +108,13 @@ impl<'a> ModalNewmark<'a> {
         self.step as f64 * self.dt
     }
 
-    /// f = Φᵀ F(t), F = τ_k on θ_k.
+    /// f = Φᵀ F(t), F = f_k on θ_k.
     fn modal_force(&mut self, t: f64) {
         self.force.iter_mut().for_each(|f| *f = 0.0);
-        for (row, profile) in self.actuator_rows.iter().zip(self.torques) {
-            let (Some(row), tau) = (row, profile.torque_nm(t)) else {
+        let (forces, scratch) = &mut self.actuator;
+        self.loads.forces(t, forces, scratch);
+        for (row, &tau) in self.actuator_rows.iter().zip(forces.iter()) {
+            let Some(row) = row else {
                 continue;
             };
             if tau != 0.0 {
@@ -153,5 +159,13 @@ impl super::response::Stepper for ModalNewmark<'_> {
 
     fn state(&self) -> &[f64] {
         &self.eta
+    }
+
+    fn velocity(&self) -> &[f64] {
+        &self.eta_dot
+    }
+
+    fn acceleration(&self) -> &[f64] {
+        &self.eta_ddot
     }
 }

@@ -16,16 +16,16 @@
 //! step, see `solve_refined`), O(DOFs · border). This integrator is exact
 //! to the scheme for any damping, so it runs whenever D ≠ 0.
 
+use super::actuation::Loads;
 use super::response::Stepper;
 use super::settings::Simulation;
-use super::torque::TorqueProfile;
 use crate::model::{Model, ProfileCholesky};
 
 /// A Newmark integrator on M, K and C (Rayleigh plus servo dampers) directly.
 #[derive(Debug, Clone)]
 pub struct DirectNewmark<'a> {
     model: &'a Model,
-    torques: &'a [TorqueProfile],
+    loads: &'a Loads<'a>,
     factor: ProfileCholesky,
     /// S = c_M M + c_K K: (1 + γΔtα, γΔtβ_R + βΔt²).
     effective: (f64, f64),
@@ -47,7 +47,7 @@ impl<'a> DirectNewmark<'a> {
     /// matrix is not positive definite.
     pub fn new(
         model: &'a Model,
-        torques: &'a [TorqueProfile],
+        loads: &'a Loads<'a>,
         sim: &Simulation,
         q0: &[f64],
         v0: &[f64],
@@ -66,7 +66,7 @@ impl<'a> DirectNewmark<'a> {
         let factor = s_matrix.cholesky()?;
         let mut s = Self {
             model,
-            torques,
+            loads,
             factor,
             effective,
             alpha,
@@ -95,9 +95,12 @@ impl<'a> DirectNewmark<'a> {
         for &(i, kd) in &self.dampers {
             f[i] -= kd * v[i];
         }
-        for (theta, profile) in self.model.dofs.theta.iter().zip(self.torques) {
+        let n = self.model.dofs.theta.len();
+        let (mut forces, mut scratch) = (vec![0.0; n], vec![0.0; n]);
+        self.loads.forces(t, &mut forces, &mut scratch);
+        for (theta, tau) in self.model.dofs.theta.iter().zip(forces) {
             if let Some(i) = theta {
-                f[*i] += profile.torque_nm(t);
+                f[*i] += tau;
             }
         }
         f
@@ -152,5 +155,13 @@ impl Stepper for DirectNewmark<'_> {
 
     fn state(&self) -> &[f64] {
         &self.q
+    }
+
+    fn velocity(&self) -> &[f64] {
+        &self.v
+    }
+
+    fn acceleration(&self) -> &[f64] {
+        &self.a
     }
 }

@@ -9,12 +9,13 @@
 
 use nalgebra::DMatrix;
 
+use super::actuation::Loads;
 use super::modal::ModalBasis;
 use super::newmark::ModalNewmark;
 use super::newmark_direct::DirectNewmark;
 use super::settings::Simulation;
 use super::torque::TorqueProfile;
-use crate::model::{Model, SparseRow};
+use crate::model::{Drive, Model, SparseRow};
 
 /// Why a simulation stopped.
 #[derive(Debug, thiserror::Error)]
@@ -40,6 +41,11 @@ pub struct Sample<'a> {
     pub tip_m: &'a [f64],
     /// Absolute lateral position of the arm's tip, Y_N.
     pub y_tip_m: f64,
+    /// The torque each actuator applies: the PD law with feed-forward for
+    /// servos, `[[torques]]` for free actuators, the holding torque of a brake.
+    pub tau_nm: &'a [f64],
+    /// θ_ref of each actuator (0: a hold, or no servo).
+    pub theta_ref_rad: &'a [f64],
 }
 
 /// Time histories of the outputs of interest.
@@ -52,7 +58,11 @@ pub struct Response {
     pub tip_m: Vec<Vec<f64>>,
     /// Absolute lateral position of the arm's tip, Y_N(t).
     pub y_tip_m: Vec<f64>,
-    /// End of the excitation window: the latest T_e of all actuators.
+    /// τ_k(t), one history per actuator (see [`Sample::tau_nm`]).
+    pub tau_nm: Vec<Vec<f64>>,
+    /// θ_ref,k(t), one history per actuator.
+    pub theta_ref_rad: Vec<Vec<f64>>,
+    /// End of the excitation: the latest torque window or move.
     pub excitation_end_s: f64,
 }
 
@@ -65,6 +75,8 @@ impl Response {
             theta_rad: self.theta_rad.iter().map(|x| x[i]).collect(),
             tip_m: self.tip_m.iter().map(|x| x[i]).collect(),
             y_tip_m: self.y_tip_m[i],
+            tau_nm: self.tau_nm.iter().map(|x| x[i]).collect(),
+            theta_ref_rad: self.theta_ref_rad.iter().map(|x| x[i]).collect(),
         })
     }
 }
@@ -77,6 +89,8 @@ pub struct OwnedSample {
     pub theta_rad: Vec<f64>,
     pub tip_m: Vec<f64>,
     pub y_tip_m: f64,
+    pub tau_nm: Vec<f64>,
+    pub theta_ref_rad: Vec<f64>,
 }
 
 impl OwnedSample {
@@ -87,6 +101,8 @@ impl OwnedSample {
             theta_rad: &self.theta_rad,
             tip_m: &self.tip_m,
             y_tip_m: self.y_tip_m,
+            tau_nm: &self.tau_nm,
+            theta_ref_rad: &self.theta_ref_rad,
         }
     }
 }
@@ -102,19 +118,110 @@ pub trait Stepper {
     fn time_s(&self) -> f64;
     /// The coordinates the output rows apply to (η or q).
     fn state(&self) -> &[f64];
+    /// Their rates (η̇ or q̇).
+    fn velocity(&self) -> &[f64];
+    /// Their accelerations (η̈ or q̈).
+    fn acceleration(&self) -> &[f64];
 }
 
 /// θ₁…θ_N, w_1(L_1)…w_N(L_N), Y_N as sparse rows over q.
 fn output_rows(model: &Model) -> Vec<SparseRow> {
-    let mut rows: Vec<SparseRow> = model
+    let mut rows: Vec<SparseRow> = theta_rows(model);
+    rows.extend((0..model.arm.links.len()).map(|k| vec![(model.dofs.tip_deflection(k), 1.0)]));
+    rows.push(model.kinematics.tip_position.last().cloned().unwrap_or_default());
+    rows
+}
+
+/// θ_k as rows over q (empty for a removed θ_k).
+fn theta_rows(model: &Model) -> Vec<SparseRow> {
+    model
         .dofs
         .theta
         .iter()
         .map(|t| t.map(|i| vec![(i, 1.0)]).unwrap_or_default())
+        .collect()
+}
+
+/// The brake torque of each locked actuator as a row over q̈ (and, with
+/// mass-proportional damping, over α q̇): row θ_k of the mass matrix of the
+/// arm with the joint released, where θ_k ≡ 0. Empty rows elsewhere.
+fn brake_rows(model: &Model) -> Vec<SparseRow> {
+    let n = model.arm.links.len();
+    let mut rows = vec![SparseRow::new(); n];
+    if (0..n).all(|k| model.arm.drive(k) != Drive::Locked) {
+        return rows;
+    }
+    let mut released = model.arm.clone();
+    released.drives = (0..n)
+        .map(|k| match model.arm.drive(k) {
+            Drive::Locked => Drive::Free,
+            d => d,
+        })
         .collect();
-    rows.extend((0..model.arm.links.len()).map(|k| vec![(model.dofs.tip_deflection(k), 1.0)]));
-    rows.push(model.kinematics.tip_position.last().cloned().unwrap_or_default());
+    let full = Model::new(released);
+    // Reduced index → released index: the nodal blocks shift, θ maps by actuator.
+    let mut map = vec![0; model.len()];
+    for k in 0..n {
+        if let (Some(i), Some(j)) = (model.dofs.theta[k], full.dofs.theta[k]) {
+            map[i] = j;
+        }
+        for d in 0..2 * model.dofs.elements[k] {
+            map[model.dofs.first_nodal[k] + d] = full.dofs.first_nodal[k] + d;
+        }
+    }
+    for (k, row) in rows.iter_mut().enumerate() {
+        if model.arm.drive(k) != Drive::Locked {
+            continue;
+        }
+        let Some(t) = full.dofs.theta[k] else {
+            continue;
+        };
+        *row = (0..model.len())
+            .map(|i| (i, full.mass.get(t, map[i])))
+            .filter(|&(_, v)| v != 0.0)
+            .collect();
+    }
     rows
+}
+
+/// Rows over q in the stepper's coordinates: as they are for physical
+/// Newmark, times Φ (dense, row-major) for modal Newmark.
+struct Rows {
+    dense: Option<(Vec<f64>, usize)>,
+    sparse: Vec<SparseRow>,
+}
+
+impl Rows {
+    fn new(rows: Vec<SparseRow>, basis: Option<&ModalBasis>) -> Self {
+        let dense = basis.map(|b| {
+            let n = b.eigenvalues.len();
+            let mut o = DMatrix::zeros(rows.len(), n);
+            for (r, row) in rows.iter().enumerate() {
+                for &(i, c) in row {
+                    for j in 0..n {
+                        o[(r, j)] += c * b.vectors[(i, j)];
+                    }
+                }
+            }
+            (o.transpose().iter().copied().collect(), n)
+        });
+        Self { dense, sparse: rows }
+    }
+
+    fn apply(&self, x: &[f64], out: &mut [f64]) {
+        match &self.dense {
+            Some((dense, n)) => {
+                for (v, row) in out.iter_mut().zip(dense.chunks_exact(*n)) {
+                    *v = row.iter().zip(x).map(|(a, b)| a * b).sum();
+                }
+            }
+            None => {
+                for (v, row) in out.iter_mut().zip(&self.sparse) {
+                    *v = row.iter().map(|&(i, c)| c * x[i]).sum();
+                }
+            }
+        }
+    }
 }
 
 /// Integrates from rest over the simulation window and gives the outputs
@@ -126,47 +233,44 @@ fn output_rows(model: &Model) -> Vec<SparseRow> {
 pub fn integrate(
     model: &Model,
     basis: &ModalBasis,
-    torques: &[TorqueProfile],
+    loads: &Loads<'_>,
     sim: &Simulation,
     sink: &mut dyn FnMut(Sample<'_>) -> Result<(), SimulationError>,
 ) -> Result<(), SimulationError> {
     let zero = vec![0.0; model.len()];
-    let rows = output_rows(model);
-    let links = model.arm.links.len();
     if basis.is_complete() && model.servo_damping().is_empty() {
-        // Outputs over modal coordinates, row-major: O = R Φ.
-        let n = basis.eigenvalues.len();
-        let mut o = DMatrix::zeros(rows.len(), n);
-        for (r, row) in rows.iter().enumerate() {
-            for &(i, c) in row {
-                for j in 0..n {
-                    o[(r, j)] += c * basis.vectors[(i, j)];
-                }
-            }
-        }
-        let dense: Vec<f64> = o.transpose().iter().copied().collect();
-        let mut stepper = ModalNewmark::new(model, basis, torques, sim, &zero, &zero);
-        record(&mut stepper, sim, links, sink, |state, out| {
-            for (v, row) in out.iter_mut().zip(dense.chunks_exact(n)) {
-                *v = row.iter().zip(state).map(|(a, b)| a * b).sum();
-            }
-        })
+        let mut stepper = ModalNewmark::new(model, basis, loads, sim, &zero, &zero);
+        record(&mut stepper, model, Some(basis), loads, sim, sink)
     } else {
         let mut stepper =
-            DirectNewmark::new(model, torques, sim, &zero, &zero).ok_or(SimulationError::EffectiveMatrix)?;
-        record(&mut stepper, sim, links, sink, |state, out| {
-            for (v, row) in out.iter_mut().zip(&rows) {
-                *v = row.iter().map(|&(i, c)| c * state[i]).sum();
-            }
-        })
+            DirectNewmark::new(model, loads, sim, &zero, &zero).ok_or(SimulationError::EffectiveMatrix)?;
+        record(&mut stepper, model, None, loads, sim, sink)
     }
 }
 
-/// The whole response in memory (one value per output and step).
+/// The whole response to open-loop torques in memory (servos hold at 0).
 pub fn simulate(
     model: &Model,
     basis: &ModalBasis,
     torques: &[TorqueProfile],
+    sim: &Simulation,
+) -> Result<Response, SimulationError> {
+    simulate_driven(
+        model,
+        basis,
+        &Loads::open_loop(model, torques),
+        excitation_end_s(torques),
+        sim,
+    )
+}
+
+/// The whole response in memory (one value per output and step);
+/// `excitation_end_s` marks where the residual window starts.
+pub fn simulate_driven(
+    model: &Model,
+    basis: &ModalBasis,
+    loads: &Loads<'_>,
+    excitation_end_s: f64,
     sim: &Simulation,
 ) -> Result<Response, SimulationError> {
     let links = model.arm.links.len();
@@ -176,13 +280,17 @@ pub fn simulate(
         theta_rad: vec![Vec::with_capacity(steps); links],
         tip_m: vec![Vec::with_capacity(steps); links],
         y_tip_m: Vec::with_capacity(steps),
-        excitation_end_s: excitation_end_s(torques),
+        tau_nm: vec![Vec::with_capacity(steps); links],
+        theta_ref_rad: vec![Vec::with_capacity(steps); links],
+        excitation_end_s,
     };
-    integrate(model, basis, torques, sim, &mut |s| {
+    integrate(model, basis, loads, sim, &mut |s| {
         response.time_s.push(s.time_s);
         for k in 0..links {
             response.theta_rad[k].push(s.theta_rad[k]);
             response.tip_m[k].push(s.tip_m[k]);
+            response.tau_nm[k].push(s.tau_nm[k]);
+            response.theta_ref_rad[k].push(s.theta_ref_rad[k]);
         }
         response.y_tip_m.push(s.y_tip_m);
         Ok(())
@@ -192,19 +300,43 @@ pub fn simulate(
 
 fn record(
     stepper: &mut dyn Stepper,
+    model: &Model,
+    basis: Option<&ModalBasis>,
+    loads: &Loads<'_>,
     sim: &Simulation,
-    links: usize,
     sink: &mut dyn FnMut(Sample<'_>) -> Result<(), SimulationError>,
-    outputs: impl Fn(&[f64], &mut [f64]),
 ) -> Result<(), SimulationError> {
+    let links = model.arm.links.len();
+    let outputs = Rows::new(output_rows(model), basis);
+    let thetas = Rows::new(theta_rows(model), basis);
+    let brakes = Rows::new(brake_rows(model), basis);
+    let alpha = sim.rayleigh.alpha;
     let mut values = vec![0.0; 2 * links + 1];
+    let mut theta_dot = vec![0.0; links];
+    let (mut brake_a, mut brake_v) = (vec![0.0; links], vec![0.0; links]);
+    let (mut tau, mut reference, mut scratch) = (vec![0.0; links], vec![0.0; links], vec![0.0; links]);
     for step in 0..=sim.steps() {
         if step > 0 {
             stepper.advance();
         }
-        outputs(stepper.state(), &mut values);
         let time_s = stepper.time_s();
-        if !values.iter().all(|v| v.is_finite()) {
+        outputs.apply(stepper.state(), &mut values);
+        thetas.apply(stepper.velocity(), &mut theta_dot);
+        brakes.apply(stepper.acceleration(), &mut brake_a);
+        brakes.apply(stepper.velocity(), &mut brake_v);
+        for k in 0..links {
+            tau[k] = brake_a[k] + alpha * brake_v[k];
+            reference[k] = loads.reference(k, time_s).0;
+        }
+        loads.actuator_torques(
+            model,
+            time_s,
+            &values[..links],
+            &theta_dot,
+            &mut tau,
+            &mut scratch,
+        );
+        if !(values.iter().all(|v| v.is_finite()) && tau.iter().all(|v| v.is_finite())) {
             return Err(SimulationError::NonFinite { time_s });
         }
         sink(Sample {
@@ -213,6 +345,8 @@ fn record(
             theta_rad: &values[..links],
             tip_m: &values[links..2 * links],
             y_tip_m: values[2 * links],
+            tau_nm: &tau,
+            theta_ref_rad: &reference,
         })?;
     }
     Ok(())

@@ -219,7 +219,7 @@ pub(crate) fn metrics_table(m: &ResponseMetrics) -> String {
     }
     let mut s = t.render();
     s.push_str(&format!("  residual after t = {} s:\n", m.excitation_end_s));
-    let mut t = TextTable::new(&["tip", "peak", "rms", "dominant"]);
+    let mut t = TextTable::new(&["tip", "peak", "rms", "dominant", "settling"]);
     for (k, r) in m.residual.iter().enumerate() {
         t.row(vec![
             (k + 1).to_string(),
@@ -227,8 +227,23 @@ pub(crate) fn metrics_table(m: &ResponseMetrics) -> String {
             text::si(r.rms_m, "m", 4),
             r.dominant_hz
                 .map_or("-".to_string(), |f| format!("{} Hz", text::plain(f, 6))),
+            r.settling_time_s
+                .map_or("not settled".to_string(), |t| format!("{} s", text::plain(t, 4))),
         ]);
     }
     s.push_str(&t.render());
+    if m.tracking_error_rad.iter().any(Option::is_some) {
+        let mut t = TextTable::new(&["servo", "max_tracking_error_rad", "final_tracking_error_rad"]);
+        for (k, e) in m.tracking_error_rad.iter().enumerate() {
+            if let Some(e) = e {
+                t.row(vec![
+                    (k + 1).to_string(),
+                    text::plain(e.max_rad, 4),
+                    text::plain(e.final_rad, 4),
+                ]);
+            }
+        }
+        s.push_str(&t.render());
+    }
     s
 }

@@ -199,6 +199,9 @@ fn table(summary: &Summary, dir: &Path) -> String {
             b.residual[k].rms_m,
             "m",
         );
+        if let (Some(x), Some(y)) = (a.residual[k].settling_time_s, b.residual[k].settling_time_s) {
+            line(format!("settling time tip {}", k + 1), x, y, "s");
+        }
     }
     s.push_str(&t.render());
     s.push_str(&format!(

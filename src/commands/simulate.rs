@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use super::progress::bar;
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
-use crate::analysis::{MetricsRecorder, SimulationError, excitation_end_s, integrate};
+use crate::analysis::{Loads, MetricsRecorder, SimulationError, integrate};
 use crate::problem::Problem;
 use crate::report::{OutputDir, ResponseCsv, ResponseTraces, modes_table, response_figure};
 
@@ -31,13 +31,17 @@ pub(crate) fn run(
     let mut a = analyze(command, problem, true)?;
     let sim = a.problem.simulation;
     let links = a.problem.arm.links.len();
-    let end_s = excitation_end_s(&a.problem.torques);
-    let mut metrics = MetricsRecorder::new(links, end_s, sim.time_step_s);
-    let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s);
+    let end_s = a.problem.excitation_end_s();
+    let tracked: Vec<bool> = (0..links)
+        .map(|k| a.problem.actuation.move_of(k).is_some())
+        .collect();
+    let mut metrics = MetricsRecorder::new(links, end_s, sim.time_step_s, a.problem.settle_band_m, &tracked);
+    let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s, &tracked);
+    let moves: Vec<usize> = (0..links).filter(|&k| tracked[k]).collect();
     let mut csv = match dir {
         Some(d) => Some(
             d.create("response.csv")
-                .and_then(|f| ResponseCsv::new(f, links))
+                .and_then(|f| ResponseCsv::new(f, links, &moves))
                 .map_err(|source| CommandError::Output {
                     path: d.path().join("response.csv"),
                     source,
@@ -46,7 +50,8 @@ pub(crate) fn run(
         None => None,
     };
     let t0 = Instant::now();
-    integrate(&a.model, &a.basis, &a.problem.torques, &sim, &mut |s| {
+    let loads = Loads::new(&a.model, &a.problem.torques, &a.problem.actuation);
+    integrate(&a.model, &a.basis, &loads, &sim, &mut |s| {
         if let Some(csv) = csv.as_mut() {
             csv.push(s).map_err(SimulationError::Sink)?;
         }

@@ -5,14 +5,100 @@ use toml::Spanned;
 
 use super::check::{Allowed, Checker};
 use super::error::InputError;
-use super::raw::RawDrive;
+use super::raw::{RawDrive, RawMove};
+use crate::analysis::{Actuation, Move, MoveShape};
 use crate::model::{Drive, Hub};
 
 /// Largest servo gain accepted: far above any motor (a 1e9 N·m/rad servo
 /// is already a rigid clamp for these arms), far below overflow.
 const MAX_GAIN: f64 = 1e12;
 
+/// The drives and the servos' references.
 pub fn drives(
+    c: &Checker,
+    raw: &Spanned<Vec<Spanned<RawDrive>>>,
+    links: usize,
+    hub: Hub,
+) -> Result<(Vec<Drive>, Actuation), InputError> {
+    let drives = kinds(c, raw, links, hub)?;
+    let mut actuation = Actuation::default();
+    for (i, d) in raw.get_ref().iter().enumerate() {
+        let key = format!("drives[{}]", i + 1);
+        let raw = d.get_ref();
+        let servo = matches!(drives[i], Drive::Servo { .. });
+        let only_servo = |s: std::ops::Range<usize>, name: &str| {
+            c.error(
+                s,
+                &format!("{key}.{name}"),
+                format!("applies to servo drives only, not \"{}\"", drives[i].name()),
+            )
+        };
+        let motion = match &raw.motion {
+            Some(m) if !servo => return Err(only_servo(m.span(), "move")),
+            Some(m) => Some(motion(c, m, &format!("{key}.move"))?),
+            None => None,
+        };
+        let feedforward = match &raw.feedforward {
+            Some(f) if !servo => return Err(only_servo(f.span(), "feedforward")),
+            Some(f) => match f.get_ref().as_str() {
+                "none" => false,
+                "rigid" => true,
+                other => {
+                    return Err(c.error(
+                        f.span(),
+                        &format!("{key}.feedforward"),
+                        format!("must be one of none, rigid; got {other:?}"),
+                    ));
+                }
+            },
+            None => false,
+        };
+        actuation.moves.push(motion);
+        actuation.feedforward.push(feedforward);
+    }
+    Ok((drives, actuation))
+}
+
+fn motion(c: &Checker, m: &Spanned<RawMove>, key: &str) -> Result<Move, InputError> {
+    let k = |name: &str| format!("{key}.{name}");
+    let r = m.get_ref();
+    let shape_name = r.shape.as_ref().map_or("cycloidal", |s| s.get_ref().as_str());
+    if let (Some(f), false) = (&r.ramp_fraction, shape_name == "trapezoidal") {
+        return Err(c.error(
+            f.span(),
+            &k("ramp_fraction"),
+            format!("applies to shape \"trapezoidal\" only, not \"{shape_name}\""),
+        ));
+    }
+    let shape = match shape_name {
+        "cycloidal" => MoveShape::Cycloidal,
+        "quintic" => MoveShape::Quintic,
+        "trapezoidal" => MoveShape::Trapezoidal {
+            ramp_fraction: c.real_or(
+                &r.ramp_fraction,
+                &k("ramp_fraction"),
+                Allowed::Above(0.0, 0.5),
+                0.25,
+            )?,
+        },
+        other => {
+            let s = r.shape.as_ref().map(Spanned::span).unwrap_or(m.span());
+            return Err(c.error(
+                s,
+                &k("shape"),
+                format!("must be one of cycloidal, quintic, trapezoidal; got {other:?}"),
+            ));
+        }
+    };
+    Ok(Move {
+        angle_rad: c.real(&r.angle_rad, &k("angle_rad"), Allowed::Within(-100.0, 100.0))?,
+        duration_s: c.real(&r.duration_s, &k("duration_s"), Allowed::Positive)?,
+        start_s: c.real_or(&r.start_s, &k("start_s"), Allowed::NonNegative, 0.0)?,
+        shape,
+    })
+}
+
+fn kinds(
     c: &Checker,
     raw: &Spanned<Vec<Spanned<RawDrive>>>,
     links: usize,

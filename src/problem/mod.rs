@@ -19,7 +19,7 @@ pub use sweep::{Sweep, SweepValue, sweep_folder};
 pub use validate::{MAX_ELEMENTS, MAX_MODE_COUNT, MAX_STEPS};
 pub use write::to_toml;
 
-use crate::analysis::{Simulation, TorqueProfile};
+use crate::analysis::{Actuation, Simulation, TorqueProfile};
 use crate::model::Arm;
 use crate::optimize::OptimizationSettings;
 
@@ -35,6 +35,10 @@ pub struct Problem {
     pub mode_count: usize,
     /// One profile per actuator: hub, then each joint.
     pub torques: Vec<TorqueProfile>,
+    /// The servos' reference moves and feed-forward (drives are in `arm`).
+    pub actuation: Actuation,
+    /// `[metrics] settle_band_m`: the settle band of the tips, m.
+    pub settle_band_m: f64,
     pub simulation: Simulation,
     /// The `[optimization]` study, when the file has one.
     pub optimization: Option<OptimizationSettings>,
@@ -90,6 +94,11 @@ impl Problem {
         let raw: raw::RawProblem = deserialize(&map, text)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
         validate::problem(&check::Checker { map }, raw, stem, path, text)
+    }
+
+    /// When the excitation ends: the latest torque window or move.
+    pub fn excitation_end_s(&self) -> f64 {
+        crate::analysis::excitation_end_s(&self.torques).max(self.actuation.end_s())
     }
 
     /// Validates problem text that has no file: errors name it `<text>`

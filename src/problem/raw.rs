@@ -27,6 +27,7 @@ pub struct RawProblem {
     pub torques: Option<Spanned<Vec<Spanned<RawTorque>>>>,
     #[schemars(with = "Option<Vec<RawDrive>>")]
     pub drives: Option<Spanned<Vec<Spanned<RawDrive>>>>,
+    pub metrics: Option<RawMetrics>,
     pub simulation: Option<RawSimulation>,
     #[schemars(with = "Option<RawSweep>")]
     pub sweep: Option<Spanned<RawSweep>>,
@@ -128,6 +129,38 @@ pub struct RawDrive {
     /// Servo: derivative gain k_d ≥ 0, N·m·s/rad (default 0).
     #[schemars(with = "Option<f64>")]
     pub damping_nms_rad: Option<Spanned<f64>>,
+    /// Servo: a rest-to-rest reference move (default: hold).
+    #[serde(rename = "move")]
+    #[schemars(rename = "move", with = "Option<RawMove>")]
+    pub motion: Option<Spanned<RawMove>>,
+    /// Servo: "none" (default) or "rigid".
+    #[schemars(with = "Option<FeedforwardKind>")]
+    pub feedforward: Option<Spanned<String>>,
+}
+
+/// `move = { angle_rad, duration_s, shape, start_s, ramp_fraction }`.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawMove {
+    #[schemars(with = "f64")]
+    pub angle_rad: Spanned<f64>,
+    #[schemars(with = "f64")]
+    pub duration_s: Spanned<f64>,
+    #[schemars(with = "Option<MoveShapeName>")]
+    pub shape: Option<Spanned<String>>,
+    #[schemars(with = "Option<f64>")]
+    pub start_s: Option<Spanned<f64>>,
+    #[schemars(with = "Option<f64>")]
+    pub ramp_fraction: Option<Spanned<f64>>,
+}
+
+/// `[metrics]`.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawMetrics {
+    /// Settled when |w_tip| stays within ± this, m (default 1e-4).
+    #[schemars(with = "Option<f64>")]
+    pub settle_band_m: Option<Spanned<f64>>,
 }
 
 /// `[simulation]`.
@@ -221,6 +254,25 @@ enum DriveKind {
     Free,
     Servo,
     Locked,
+}
+
+/// Move shapes, for the JSON Schema only.
+#[derive(JsonSchema)]
+#[schemars(rename_all = "kebab-case")]
+#[allow(dead_code)]
+enum MoveShapeName {
+    Cycloidal,
+    Quintic,
+    Trapezoidal,
+}
+
+/// Feed-forward kinds, for the JSON Schema only.
+#[derive(JsonSchema)]
+#[schemars(rename_all = "kebab-case")]
+#[allow(dead_code)]
+enum FeedforwardKind {
+    None,
+    Rigid,
 }
 
 /// `mass = "initial"`: each designed link keeps its initial mass.

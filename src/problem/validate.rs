@@ -110,8 +110,8 @@ pub fn problem(
         Some(p) => lumped(c, p.get_ref(), p.span(), "payload", total_mass_kg)?,
         None => LumpedBody::default(),
     };
-    let drives = match &raw.drives {
-        None => vec![],
+    let (drives, actuation) = match &raw.drives {
+        None => (vec![], crate::analysis::Actuation::default()),
         Some(d) => super::drives::drives(c, d, links.len(), hub)?,
     };
     let arm = Arm {
@@ -144,9 +144,17 @@ pub fn problem(
         None => None,
         Some(sw) => Some(super::sweep::sweep(c, path, text, sw)?),
     };
+    let settle_band_m = c.real_or(
+        &raw.metrics.as_ref().and_then(|m| m.settle_band_m.clone()),
+        "metrics.settle_band_m",
+        Allowed::Positive,
+        crate::analysis::DEFAULT_SETTLE_BAND_M,
+    )?;
     Ok(Problem {
         sweep,
         optimization,
+        actuation,
+        settle_band_m,
         name,
         description: raw.description.unwrap_or_default(),
         arm,

@@ -14,27 +14,33 @@ use super::table::CsvStream;
 /// Time buckets of an envelope: about two per pixel column of a panel.
 const BUCKETS: usize = 800;
 
-/// The header of `response.csv` for `n` links.
-fn header(n: usize) -> Vec<String> {
+/// The header of `response.csv` for `n` links, with θ_ref of the
+/// actuators in `moves` (0-based).
+fn header(n: usize, moves: &[usize]) -> Vec<String> {
     let mut header: Vec<String> = vec!["t_s".into()];
     header.extend((1..=n).map(|k| format!("theta{k}_rad")));
     header.extend((1..=n).map(|k| format!("tip{k}_m")));
     header.push("y_tip_m".into());
+    header.extend((1..=n).map(|k| format!("tau{k}_nm")));
+    header.extend(moves.iter().map(|k| format!("theta_ref{}_rad", k + 1)));
     header
 }
 
 /// `response.csv` (`t_s, theta1_rad, …, thetaN_rad, tip1_m, …, tipN_m,
-/// y_tip_m`), one row per sample as it is computed.
+/// y_tip_m, tau1_nm, …, tauN_nm`, then `theta_refK_rad` of each actuator
+/// with a move), one row per sample as it is computed.
 pub struct ResponseCsv<W: Write> {
     table: CsvStream<W>,
+    moves: Vec<usize>,
     row: Vec<f64>,
 }
 
 impl<W: Write> ResponseCsv<W> {
-    pub fn new(w: W, links: usize) -> io::Result<Self> {
+    pub fn new(w: W, links: usize, moves: &[usize]) -> io::Result<Self> {
         Ok(Self {
-            table: CsvStream::new(w, &header(links))?,
-            row: Vec::with_capacity(2 * links + 2),
+            table: CsvStream::new(w, &header(links, moves))?,
+            moves: moves.to_vec(),
+            row: Vec::with_capacity(3 * links + 2 + moves.len()),
         })
     }
 
@@ -44,6 +50,8 @@ impl<W: Write> ResponseCsv<W> {
         self.row.extend_from_slice(s.theta_rad);
         self.row.extend_from_slice(s.tip_m);
         self.row.push(s.y_tip_m);
+        self.row.extend_from_slice(s.tau_nm);
+        self.row.extend(self.moves.iter().map(|&k| s.theta_ref_rad[k]));
         self.table.numbers(&self.row)
     }
 
@@ -54,7 +62,10 @@ impl<W: Write> ResponseCsv<W> {
 
 /// `response.csv` of a response in memory.
 pub fn response_table(r: &Response) -> String {
-    let mut csv = match ResponseCsv::new(Vec::new(), r.theta_rad.len()) {
+    let moves: Vec<usize> = (0..r.theta_ref_rad.len())
+        .filter(|&k| r.theta_ref_rad[k].iter().any(|v| v.abs() > 0.0))
+        .collect();
+    let mut csv = match ResponseCsv::new(Vec::new(), r.theta_rad.len(), &moves) {
         Ok(csv) => csv,
         Err(_) => return String::new(),
     };
@@ -137,17 +148,29 @@ impl Trace {
 #[derive(Debug, Clone)]
 pub struct ResponseTraces {
     pub theta: Vec<Trace>,
+    /// θ_ref of each actuator with a move.
+    pub reference: Vec<Option<Trace>>,
     pub tip: Vec<Trace>,
     /// Where the tip traces start: the end of the excitation, or 0.
     pub residual_from_s: Option<f64>,
 }
 
 impl ResponseTraces {
-    pub fn new(links: usize, end_time_s: f64, excitation_end_s: f64) -> Self {
+    /// `moves[k]` when actuator k follows a move.
+    pub fn new(links: usize, end_time_s: f64, excitation_end_s: f64, moves: &[bool]) -> Self {
         let residual = excitation_end_s > 0.0 && excitation_end_s < end_time_s;
         let from = if residual { excitation_end_s } else { 0.0 };
         Self {
             theta: vec![Trace::new(0.0, end_time_s); links],
+            reference: (0..links)
+                .map(|k| {
+                    moves
+                        .get(k)
+                        .copied()
+                        .unwrap_or(false)
+                        .then(|| Trace::new(0.0, end_time_s))
+                })
+                .collect(),
             tip: vec![Trace::new(from, end_time_s); links],
             residual_from_s: residual.then_some(excitation_end_s),
         }
@@ -156,7 +179,12 @@ impl ResponseTraces {
     /// The traces of a response in memory.
     pub fn of(r: &Response) -> Self {
         let end = r.time_s.last().copied().unwrap_or(0.0);
-        let mut traces = Self::new(r.theta_rad.len(), end, r.excitation_end_s);
+        let moves: Vec<bool> = r
+            .theta_ref_rad
+            .iter()
+            .map(|x| x.iter().any(|v| v.abs() > 0.0))
+            .collect();
+        let mut traces = Self::new(r.theta_rad.len(), end, r.excitation_end_s, &moves);
         for s in r.samples() {
             traces.push(s.view());
         }
@@ -169,6 +197,11 @@ impl ResponseTraces {
         }
         for (trace, &v) in self.tip.iter_mut().zip(s.tip_m) {
             trace.push(s.time_s, v);
+        }
+        for (trace, &v) in self.reference.iter_mut().zip(s.theta_ref_rad) {
+            if let Some(trace) = trace {
+                trace.push(s.time_s, v);
+            }
         }
     }
 }
@@ -197,7 +230,25 @@ pub fn response_figure(title: &str, runs: &[(String, &ResponseTraces)]) -> Figur
             },
             x: time(),
             y: Axis::new(format!("θ{}", k + 1), "rad"),
-            series: series(&|r| &r.theta[k]),
+            series: {
+                let mut s = series(&|r| &r.theta[k]);
+                // The reference of the first run next to the angles.
+                if let Some((label, Some(reference))) = runs.first().map(|(l, r)| (l, &r.reference[k])) {
+                    let name = if label.is_empty() {
+                        "θ_ref".to_string()
+                    } else {
+                        format!("θ_ref ({label})")
+                    };
+                    if s.len() == 1 && s[0].label.is_empty() {
+                        s[0].label = format!("θ{}", k + 1);
+                    }
+                    s.push(Series {
+                        label: name,
+                        curve: reference.curve(),
+                    });
+                }
+                s
+            },
             guides: vec![],
         });
     }
@@ -231,7 +282,7 @@ mod tests {
     #[test]
     fn traces_stay_bounded_and_keep_the_extremes() {
         let steps = 1_000_000;
-        let mut traces = ResponseTraces::new(1, 1.0, 0.5);
+        let mut traces = ResponseTraces::new(1, 1.0, 0.5, &[]);
         let mut max_after = f64::MIN;
         for i in 0..=steps {
             let t = i as f64 / steps as f64;
@@ -245,6 +296,8 @@ mod tests {
                 theta_rad: &[t],
                 tip_m: &[w],
                 y_tip_m: w,
+                tau_nm: &[0.0],
+                theta_ref_rad: &[0.0],
             });
         }
         for trace in traces.theta.iter().chain(&traces.tip) {

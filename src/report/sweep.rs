@@ -18,7 +18,8 @@ pub struct SweepRow {
 }
 
 /// `value, fundamental_hz, final_theta1_rad, …, peak_theta1_rad, …,
-/// residual_peak_tip1_m, …, residual_rms_tip1_m, …`.
+/// residual_peak_tip1_m, …, residual_rms_tip1_m, …, settling_time_tip1_s,
+/// …`, then `tracking_error_maxK_rad` of each actuator with a move.
 pub fn sweep_table(rows: &[SweepRow]) -> String {
     let n = rows.first().map_or(0, |r| r.metrics.final_theta_rad.len());
     let mut header = vec!["value".to_string(), "fundamental_hz".to_string()];
@@ -26,6 +27,16 @@ pub fn sweep_table(rows: &[SweepRow]) -> String {
     header.extend((1..=n).map(|k| format!("peak_theta{k}_rad")));
     header.extend((1..=n).map(|k| format!("residual_peak_tip{k}_m")));
     header.extend((1..=n).map(|k| format!("residual_rms_tip{k}_m")));
+    header.extend((1..=n).map(|k| format!("settling_time_tip{k}_s")));
+    let tracked: Vec<usize> = rows
+        .first()
+        .map(|r| {
+            (0..r.metrics.tracking_error_rad.len())
+                .filter(|&k| r.metrics.tracking_error_rad[k].is_some())
+                .collect()
+        })
+        .unwrap_or_default();
+    header.extend(tracked.iter().map(|k| format!("tracking_error_max{}_rad", k + 1)));
     let mut t = Table::new(&header);
     for r in rows {
         let m = &r.metrics;
@@ -34,6 +45,19 @@ pub fn sweep_table(rows: &[SweepRow]) -> String {
         row.extend(m.peak_theta_rad.iter().map(f64::to_string));
         row.extend(m.residual.iter().map(|x| x.peak_m.to_string()));
         row.extend(m.residual.iter().map(|x| x.rms_m.to_string()));
+        // Empty when the tip has not settled by the end of the run.
+        row.extend(
+            m.residual
+                .iter()
+                .map(|x| x.settling_time_s.map_or(String::new(), |v| v.to_string())),
+        );
+        row.extend(tracked.iter().map(|&k| {
+            m.tracking_error_rad
+                .get(k)
+                .copied()
+                .flatten()
+                .map_or(String::new(), |e| e.max_rad.to_string())
+        }));
         t.row(&row);
     }
     t.into_string()

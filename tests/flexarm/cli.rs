@@ -136,7 +136,7 @@ fn simulate_writes_response_files() {
     let csv = std::fs::read_to_string(tmp.path().join("response.csv")).unwrap();
     assert_eq!(
         csv.lines().next(),
-        Some("t_s,theta1_rad,theta2_rad,tip1_m,tip2_m,y_tip_m")
+        Some("t_s,theta1_rad,theta2_rad,tip1_m,tip2_m,y_tip_m,tau1_nm,tau2_nm")
     );
     assert_eq!(csv.lines().count(), 40_002, "header + t = 0, 1e-4, …, 4");
     let r = &summary(tmp.path())["response"];

@@ -6,7 +6,8 @@
 use std::f64::consts::{PI, TAU};
 
 use flexarm::analysis::{
-    DirectNewmark, ModalBasis, Rayleigh, Simulation, Stepper, TorqueProfile, damped_modes, damping_matrix,
+    Actuation, DirectNewmark, Loads, ModalBasis, Move, MoveShape, Rayleigh, Simulation, Stepper,
+    TorqueProfile, damped_modes, damping_matrix, simulate, simulate_driven,
 };
 use flexarm::model::{Arm, Drive, Hub, Link, LumpedBody, Model};
 use nalgebra::{Complex, DMatrix, DVector};
@@ -292,6 +293,7 @@ fn servo_dynamics_converge_to_an_independent_integrator() {
     let end = 0.5;
     let reference = rk4(&model, &c, &torques, end, 2e-6);
     let zero = vec![0.0; model.len()];
+    let loads = Loads::open_loop(&model, &torques);
     let mut errors = Vec::new();
     for dt in [4e-4, 2e-4, 1e-4] {
         let sim = Simulation {
@@ -300,7 +302,7 @@ fn servo_dynamics_converge_to_an_independent_integrator() {
             rayleigh,
             ..Simulation::default()
         };
-        let mut nm = DirectNewmark::new(&model, &torques, &sim, &zero, &zero).unwrap();
+        let mut nm = DirectNewmark::new(&model, &loads, &sim, &zero, &zero).unwrap();
         let (mut work, mut dissipated) = (0.0, 0.0);
         let power = |nm: &DirectNewmark, t: f64| -> (f64, f64) {
             let v = DVector::from_column_slice(&nm.v);
@@ -335,4 +337,203 @@ fn servo_dynamics_converge_to_an_independent_integrator() {
         assert!((order - 2.0).abs() < 0.3, "errors {errors:?}: order {order}");
     }
     assert!(errors[2] < 1e-3, "{errors:?}");
+}
+
+fn cycloid(angle_rad: f64, duration_s: f64) -> Move {
+    Move {
+        angle_rad,
+        duration_s,
+        start_s: 0.1,
+        shape: MoveShape::Cycloidal,
+    }
+}
+
+/// Rigid feed-forward makes the rigid arm follow the reference exactly, so
+/// a very stiff arm (E × 10⁴: its lowest mode ~100 × the move's content)
+/// tracks it to < 1e-4 of the move with every shape, servos at both joints.
+#[test]
+fn a_stiff_arm_with_rigid_feedforward_tracks_its_moves() {
+    for shape in [
+        MoveShape::Cycloidal,
+        MoveShape::Quintic,
+        MoveShape::Trapezoidal { ramp_fraction: 0.3 },
+    ] {
+        let mut arm = small_arm(vec![servo(20.0, 0.5), servo(5.0, 0.1)]);
+        arm.links.iter_mut().for_each(|l| l.youngs_modulus_pa *= 1e4);
+        let model = Model::new(arm);
+        let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
+        let moves = [(0.8, 1.0), (-0.5, 0.8)].map(|(a, d)| {
+            Some(Move {
+                shape,
+                ..cycloid(a, d)
+            })
+        });
+        let actuation = Actuation {
+            moves: moves.to_vec(),
+            feedforward: vec![true, true],
+        };
+        let torques = [TorqueProfile::None, TorqueProfile::None];
+        let loads = Loads::new(&model, &torques, &actuation);
+        let sim = Simulation {
+            end_time_s: 1.5,
+            time_step_s: 1e-4,
+            ..Simulation::default()
+        };
+        let r = simulate_driven(&model, &basis, &loads, 1.1, &sim).unwrap();
+        for (k, &(angle, _)) in [(0.8f64, 1.0), (-0.5, 0.8)].iter().enumerate() {
+            let worst = r.theta_rad[k]
+                .iter()
+                .zip(&r.theta_ref_rad[k])
+                .fold(0.0f64, |m, (th, rf)| m.max((th - rf).abs()));
+            assert!(
+                worst < 1e-4 * angle.abs(),
+                "{shape:?} actuator {}: {worst:e}",
+                k + 1
+            );
+            assert!((r.theta_ref_rad[k].last().unwrap() - angle).abs() < 1e-15);
+        }
+    }
+}
+
+/// A servo move with feed-forward on the flexible arm: Newmark converges
+/// to an independent RK4 integration of the same forced system at second
+/// order, in the joint angles and tip deflections.
+#[test]
+fn a_servo_move_converges_to_an_independent_integrator() {
+    let model = Model::new(small_arm(vec![servo(20.0, 0.3), servo(5.0, 0.05)]));
+    let actuation = Actuation {
+        moves: vec![Some(cycloid(0.4, 0.3)), Some(cycloid(-0.2, 0.3))],
+        feedforward: vec![true, true],
+    };
+    let torques = [TorqueProfile::None, TorqueProfile::None];
+    let loads = Loads::new(&model, &torques, &actuation);
+    let n = model.arm.links.len();
+    let force = |t: f64| {
+        let (mut f, mut scratch) = (vec![0.0; n], vec![0.0; n]);
+        loads.forces(t, &mut f, &mut scratch);
+        let mut q = DVector::zeros(model.len());
+        for (th, v) in model.dofs.theta.iter().zip(f) {
+            if let Some(i) = th {
+                q[*i] = v;
+            }
+        }
+        q
+    };
+    let c = damping_matrix(&model, &Rayleigh::default());
+    let end = 0.5;
+    let reference = rk4_forced(&model, &c, &force, end, 2e-6);
+    let zero = vec![0.0; model.len()];
+    let mut errors = Vec::new();
+    for dt in [1e-4, 5e-5, 2.5e-5] {
+        let sim = Simulation {
+            end_time_s: end,
+            time_step_s: dt,
+            ..Simulation::default()
+        };
+        let mut nm = DirectNewmark::new(&model, &loads, &sim, &zero, &zero).unwrap();
+        for _ in 0..(end / dt).round() as usize {
+            nm.advance();
+        }
+        let q = nm.state();
+        // Angles relative to the larger move (0.4 rad), tip deflections
+        // relative to the larger of the two at the end.
+        let thetas: Vec<usize> = model.dofs.theta.iter().flatten().copied().collect();
+        let tips: Vec<usize> = (0..2).map(|k| model.dofs.tip_deflection(k)).collect();
+        let tip_scale = tips.iter().fold(0.0f64, |m, &i| m.max(reference[i].abs()));
+        let err_theta = thetas
+            .iter()
+            .fold(0.0f64, |m, &i| m.max((q[i] - reference[i]).abs() / 0.4));
+        let err_tip = tips
+            .iter()
+            .fold(0.0f64, |m, &i| m.max((q[i] - reference[i]).abs() / tip_scale));
+        errors.push((err_theta, err_tip));
+    }
+    // Measured: angles 7.2e-6, 1.5e-6, 4.1e-7 (orders 2.3, 1.9); tips
+    // 1.5e-3, 3.0e-4, 4.7e-5 (2.4, 2.7: the modes the move's jerk excites
+    // are still entering the asymptotic range, so the ratio overshoots).
+    for w in errors.windows(2) {
+        let (order_theta, order_tip) = ((w[0].0 / w[1].0).log2(), (w[0].1 / w[1].1).log2());
+        assert!(
+            (order_theta - 2.0).abs() < 0.4,
+            "errors {errors:?}: angle order {order_theta}"
+        );
+        assert!(order_tip > 1.7, "errors {errors:?}: tip order {order_tip}");
+    }
+}
+
+/// A locked joint's column is the brake's holding torque: on a nearly
+/// rigid arm turned by a hub torque, M₂₁ θ̈₁ of the rigid arm with
+/// θ̈₁ = τ / J (by hand: the outer link and payload about the hub and the
+/// joint), within 1e-3 (the arm's flexibility).
+#[test]
+fn the_brake_torque_of_a_locked_joint_is_the_rigid_coupling() {
+    let mut arm = small_arm(vec![Drive::Free, Drive::Locked]);
+    arm.links.iter_mut().for_each(|l| l.youngs_modulus_pa *= 1e4);
+    let (l1, l2) = (1.0, 1.0);
+    let (m1, m2) = (arm.links[0].mass_kg(), arm.links[1].mass_kg());
+    let (mj, mp, jh) = (arm.joints[0].mass_kg, arm.payload.mass_kg, 0.003);
+    let j_total = jh
+        + m1 * l1 * l1 / 3.0
+        + mj * l1 * l1
+        + m2 * (l1 * l1 + l1 * l2 + l2 * l2 / 3.0)
+        + mp * (l1 + l2).powi(2);
+    let m21 = m2 * (l1 * l2 / 2.0 + l2 * l2 / 3.0) + mp * l2 * (l1 + l2);
+    let model = Model::new(arm);
+    let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
+    let tau = 0.3;
+    // A ramp to τ, and stiffness-proportional damping that removes the
+    // stiff arm's vibration (its modes are overdamped), leave the rigid motion.
+    let torques = [
+        TorqueProfile::Table {
+            times_s: vec![0.0, 0.1, 0.5],
+            values_nm: vec![0.0, tau, tau],
+        },
+        TorqueProfile::None,
+    ];
+    let sim = Simulation {
+        end_time_s: 0.4,
+        time_step_s: 1e-4,
+        rayleigh: Rayleigh {
+            alpha: 0.0,
+            beta: 1e-5,
+        },
+        ..Simulation::default()
+    };
+    let r = simulate(&model, &basis, &torques, &sim).unwrap();
+    let expected = m21 * tau / j_total;
+    let at = r.time_s.iter().position(|&t| t >= 0.3).unwrap();
+    let brake = r.tau_nm[1][at];
+    assert!(
+        (brake - expected).abs() < 1e-3 * expected,
+        "{brake} vs {expected}"
+    );
+    assert!(
+        (r.tau_nm[0][at] - tau).abs() < 1e-15,
+        "a free actuator's torque is its profile"
+    );
+}
+
+/// RK4 on q̇ = v, M v̇ = f(t) − C v − K q.
+fn rk4_forced(
+    model: &Model,
+    c: &DMatrix<f64>,
+    force: &dyn Fn(f64) -> DVector<f64>,
+    end: f64,
+    dt: f64,
+) -> DVector<f64> {
+    let n = model.len();
+    let m = model.mass.to_dense().cholesky().unwrap();
+    let k = model.stiffness.to_dense();
+    let rhs = |t: f64, q: &DVector<f64>, v: &DVector<f64>| (v.clone(), m.solve(&(force(t) - c * v - &k * q)));
+    let (mut q, mut v) = (DVector::zeros(n), DVector::zeros(n));
+    for s in 0..(end / dt).round() as usize {
+        let t = s as f64 * dt;
+        let (k1q, k1v) = rhs(t, &q, &v);
+        let (k2q, k2v) = rhs(t + dt / 2.0, &(&q + &k1q * (dt / 2.0)), &(&v + &k1v * (dt / 2.0)));
+        let (k3q, k3v) = rhs(t + dt / 2.0, &(&q + &k2q * (dt / 2.0)), &(&v + &k2v * (dt / 2.0)));
+        let (k4q, k4v) = rhs(t + dt, &(&q + &k3q * dt), &(&v + &k3v * dt));
+        q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (dt / 6.0);
+        v += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
+    }
+    q
 }

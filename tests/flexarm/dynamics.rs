@@ -4,7 +4,9 @@
 use std::f64::consts::TAU;
 use std::path::Path;
 
-use flexarm::analysis::{ModalBasis, ModalNewmark, Rayleigh, Response, Simulation, TorqueProfile, simulate};
+use flexarm::analysis::{
+    Loads, ModalBasis, ModalNewmark, Rayleigh, Response, Simulation, TorqueProfile, simulate,
+};
 use flexarm::model::{Model, kinetic_energy, strain_energy};
 use flexarm::problem::Problem;
 use nalgebra::{DMatrix, DVector};
@@ -150,7 +152,8 @@ fn newmark_error_falls_as_dt_squared() {
             time_step_s: dt,
             ..p.simulation
         };
-        let mut nm = ModalNewmark::new(&model, &basis, &p.torques, &sim, &zero, &zero);
+        let loads = Loads::open_loop(&model, &p.torques);
+        let mut nm = ModalNewmark::new(&model, &basis, &loads, &sim, &zero, &zero);
         let mut err = vec![0.0f64; modes];
         let mut peak = vec![0.0f64; modes];
         for _ in 0..sim.steps() {
@@ -258,7 +261,8 @@ fn average_acceleration_conserves_energy_of_free_vibration() {
         end_time_s: 1.0,
         ..Simulation::default()
     };
-    let mut nm = ModalNewmark::new(&model, &basis, &torques, &sim, &q0, &v0);
+    let loads = Loads::open_loop(&model, &torques);
+    let mut nm = ModalNewmark::new(&model, &basis, &loads, &sim, &q0, &v0);
     let energy = |nm: &ModalNewmark| {
         let (q, v) = nm.physical_state();
         strain_energy(&model, &q) + kinetic_energy(&model, &v)
@@ -353,7 +357,8 @@ fn zero_impulse_profiles_leave_no_rigid_momentum() {
             ..p.simulation
         };
         let zero = vec![0.0; model.len()];
-        let mut nm = ModalNewmark::new(&model, &basis, &p.torques, &sim, &zero, &zero);
+        let loads = Loads::open_loop(&model, &p.torques);
+        let mut nm = ModalNewmark::new(&model, &basis, &loads, &sim, &zero, &zero);
         let mut peak = [0.0f64; 2];
         let mut after = [0.0f64; 2];
         for _ in 0..sim.steps() {
@@ -405,7 +410,8 @@ fn rayleigh_damping_decays_at_the_modal_rate() {
             rayleigh,
             ..Simulation::default()
         };
-        let mut nm = ModalNewmark::new(&model, &basis, &torques, &sim, &q0, &zero);
+        let loads = Loads::open_loop(&model, &torques);
+        let mut nm = ModalNewmark::new(&model, &basis, &loads, &sim, &q0, &zero);
         let tip = model.dofs.tip_deflection(1);
         let sign = q0[tip].signum();
         let mut signal = vec![sign * q0[tip]];

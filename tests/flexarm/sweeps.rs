@@ -25,7 +25,8 @@ fn sweep_csv(file: &str) -> (Vec<String>, HashMap<String, Vec<f64>>) {
     for line in lines {
         let cells: Vec<&str> = line.split(',').collect();
         values.push(cells[0].to_string());
-        for (h, c) in header.iter().zip(&cells).skip(1) {
+        // Empty cells (a tip that never settles) are left out.
+        for (h, c) in header.iter().zip(&cells).skip(1).filter(|(_, c)| !c.is_empty()) {
             cols.entry(h.clone()).or_default().push(c.parse().unwrap());
         }
     }

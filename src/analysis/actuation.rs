@@ -1,0 +1,203 @@
+//! What drives the arm at time t: the applied torques of `[[torques]]`, the
+//! servo references and the rigid-arm feed-forward (docs/model.md, "Drives").
+//!
+//! A servo on θ_k applies τ_k = k_p (θ_ref − θ_k) + k_d (θ̇_ref − θ̇_k) +
+//! τ_ff,k + τ_k(t). Its −k_p θ_k and −k_d θ̇_k parts are in K and C; the
+//! rest is the generalized force f_k = k_p θ_ref + k_d θ̇_ref + τ_ff,k +
+//! τ_k(t) on θ_k. A free actuator's force is τ_k(t).
+//!
+//! Rigid feed-forward: the torque that makes the rigid arm (w ≡ 0, the same
+//! masses: M restricted to the joint angles, M_θθ) follow the servos'
+//! references exactly, the free actuators moving under their own torques:
+//! with P the servos and F the free actuators,
+//!
+//! ```text
+//! θ̈_F = M_FF⁻¹ (τ_F(t) − M_FP θ̈_P,ref),   τ_ff,P = M_PP θ̈_P,ref + M_PF θ̈_F − τ_P(t)
+//! ```
+
+use nalgebra::{DMatrix, DVector};
+
+use super::moves::Move;
+use super::torque::TorqueProfile;
+use crate::model::{Drive, Model};
+
+/// The servo references of a problem: per actuator an optional move and
+/// whether rigid feed-forward is added. Empty lists mean holds without
+/// feed-forward.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Actuation {
+    pub moves: Vec<Option<Move>>,
+    pub feedforward: Vec<bool>,
+}
+
+impl Actuation {
+    /// The move of actuator k, if any.
+    pub fn move_of(&self, k: usize) -> Option<&Move> {
+        self.moves.get(k).and_then(Option::as_ref)
+    }
+
+    /// When the last move has arrived (0 without moves).
+    pub fn end_s(&self) -> f64 {
+        self.moves.iter().flatten().map(Move::end_s).fold(0.0, f64::max)
+    }
+
+    pub fn has_moves(&self) -> bool {
+        self.moves.iter().any(Option::is_some)
+    }
+}
+
+/// The rigid arm's inertia over the moving joint angles, partitioned.
+#[derive(Debug, Clone)]
+struct RigidInverse {
+    /// Actuator numbers of the servos (P) and the free actuators (F).
+    servos: Vec<usize>,
+    free: Vec<usize>,
+    m_pp: DMatrix<f64>,
+    m_pf: DMatrix<f64>,
+    m_fp: DMatrix<f64>,
+    m_ff_inv: DMatrix<f64>,
+}
+
+/// The generalized actuator forces f_k(t) of a run.
+#[derive(Debug, Clone)]
+pub struct Loads<'a> {
+    torques: &'a [TorqueProfile],
+    actuation: &'a Actuation,
+    /// (k_p, k_d) per actuator.
+    gains: Vec<(f64, f64)>,
+    rigid: Option<RigidInverse>,
+}
+
+impl<'a> Loads<'a> {
+    /// Open-loop torques only (no servo references).
+    pub fn open_loop(model: &Model, torques: &'a [TorqueProfile]) -> Self {
+        static NONE: Actuation = Actuation {
+            moves: Vec::new(),
+            feedforward: Vec::new(),
+        };
+        Self::new(model, torques, &NONE)
+    }
+
+    pub fn new(model: &Model, torques: &'a [TorqueProfile], actuation: &'a Actuation) -> Self {
+        let n = model.arm.links.len();
+        let gains = (0..n)
+            .map(|k| {
+                let d = model.arm.drive(k);
+                (d.stiffness_nm_rad(), d.damping_nms_rad())
+            })
+            .collect();
+        let wants_ff = actuation.feedforward.iter().any(|&f| f);
+        let rigid = wants_ff.then(|| rigid_inverse(model)).flatten();
+        Self {
+            torques,
+            actuation,
+            gains,
+            rigid,
+        }
+    }
+
+    /// τ_k(t) of `[[torques]]`.
+    pub fn applied_nm(&self, k: usize, t: f64) -> f64 {
+        self.torques.get(k).map_or(0.0, |p| p.torque_nm(t))
+    }
+
+    /// (θ_ref, θ̇_ref, θ̈_ref) of actuator k (a hold at 0 without a move).
+    pub fn reference(&self, k: usize, t: f64) -> (f64, f64, f64) {
+        self.actuation.move_of(k).map_or((0.0, 0.0, 0.0), |m| m.at(t))
+    }
+
+    /// The feed-forward torque of every actuator at t (0 where none).
+    pub fn feedforward_nm(&self, t: f64, out: &mut [f64]) {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        let Some(r) = &self.rigid else {
+            return;
+        };
+        let acc_p = DVector::from_iterator(r.servos.len(), r.servos.iter().map(|&k| self.reference(k, t).2));
+        let tau_f = DVector::from_iterator(r.free.len(), r.free.iter().map(|&k| self.applied_nm(k, t)));
+        let acc_f = &r.m_ff_inv * (tau_f - &r.m_fp * &acc_p);
+        let tau_p = &r.m_pp * &acc_p + &r.m_pf * acc_f;
+        for (i, &k) in r.servos.iter().enumerate() {
+            if self.actuation.feedforward.get(k).copied().unwrap_or(false) {
+                out[k] = tau_p[i] - self.applied_nm(k, t);
+            }
+        }
+    }
+
+    /// f_k(t) on θ_k for every actuator; `scratch` holds the feed-forward.
+    pub fn forces(&self, t: f64, out: &mut [f64], scratch: &mut [f64]) {
+        self.feedforward_nm(t, scratch);
+        for (k, f) in out.iter_mut().enumerate() {
+            let (kp, kd) = self.gains[k];
+            let (r, dr, _) = self.reference(k, t);
+            *f = self.applied_nm(k, t) + kp * r + kd * dr + scratch[k];
+        }
+    }
+
+    /// The actuator torques τ_k given θ_k and θ̇_k (servos: the PD law with
+    /// its feed-forward; free: τ_k(t)); locked actuators are left as they are.
+    pub fn actuator_torques(
+        &self,
+        model: &Model,
+        t: f64,
+        theta: &[f64],
+        theta_dot: &[f64],
+        out: &mut [f64],
+        scratch: &mut [f64],
+    ) {
+        self.feedforward_nm(t, scratch);
+        for k in 0..out.len() {
+            match model.arm.drive(k) {
+                Drive::Locked => {}
+                Drive::Free => out[k] = self.applied_nm(k, t),
+                Drive::Servo {
+                    stiffness_nm_rad,
+                    damping_nms_rad,
+                } => {
+                    let (r, dr, _) = self.reference(k, t);
+                    out[k] = stiffness_nm_rad * (r - theta[k])
+                        + damping_nms_rad * (dr - theta_dot[k])
+                        + scratch[k]
+                        + self.applied_nm(k, t);
+                }
+            }
+        }
+    }
+}
+
+/// M_θθ partitioned into servos and free actuators; `None` without servos.
+fn rigid_inverse(model: &Model) -> Option<RigidInverse> {
+    let n = model.arm.links.len();
+    let present: Vec<(usize, usize)> = (0..n)
+        .filter_map(|k| model.dofs.theta[k].map(|i| (k, i)))
+        .collect();
+    let servos: Vec<(usize, usize)> = present
+        .iter()
+        .copied()
+        .filter(|&(k, _)| matches!(model.arm.drive(k), Drive::Servo { .. }))
+        .collect();
+    let free: Vec<(usize, usize)> = present
+        .iter()
+        .copied()
+        .filter(|&(k, _)| model.arm.drive(k) == Drive::Free)
+        .collect();
+    if servos.is_empty() {
+        return None;
+    }
+    let block = |a: &[(usize, usize)], b: &[(usize, usize)]| {
+        DMatrix::from_fn(a.len(), b.len(), |r, c| model.mass.get(a[r].1, b[c].1))
+    };
+    let m_ff = block(&free, &free);
+    let m_ff_inv = if free.is_empty() {
+        m_ff
+    } else {
+        m_ff.cholesky()?.inverse()
+    };
+    Some(RigidInverse {
+        m_pp: block(&servos, &servos),
+        m_pf: block(&servos, &free),
+        m_fp: block(&free, &servos),
+        m_ff_inv,
+        servos: servos.iter().map(|s| s.0).collect(),
+        free: free.iter().map(|s| s.0).collect(),
+    })
+}

@@ -1,0 +1,126 @@
+//! Reference moves of a servo (docs/problem-file.md, `[[drives]] move`):
+//! rest to rest by `angle_rad` over `duration_s` from `start_s`, holding
+//! before and after. With s = (t − t₀)/T ∈ [0, 1] and A the angle:
+//! - cycloidal: θ = A (s − sin 2πs / 2π) — zero velocity and acceleration
+//!   at both ends;
+//! - quintic: θ = A (10s³ − 15s⁴ + 6s⁵) — zero velocity and acceleration
+//!   at both ends, continuous jerk inside;
+//! - trapezoidal (velocity): constant acceleration for a fraction r of T,
+//!   cruise, constant deceleration for r T; v_max = A / (T (1 − r)).
+
+use std::f64::consts::TAU;
+
+/// The velocity profile of a move.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "shape", rename_all = "kebab-case")]
+pub enum MoveShape {
+    Cycloidal,
+    Quintic,
+    Trapezoidal {
+        /// Share of the duration spent accelerating (and again decelerating), (0, 0.5].
+        ramp_fraction: f64,
+    },
+}
+
+/// A rest-to-rest reference motion of one actuator, relative to its pose.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Move {
+    pub angle_rad: f64,
+    pub duration_s: f64,
+    pub start_s: f64,
+    #[serde(flatten)]
+    pub shape: MoveShape,
+}
+
+impl Move {
+    /// When the move has arrived.
+    pub fn end_s(&self) -> f64 {
+        self.start_s + self.duration_s
+    }
+
+    /// (θ_ref, θ̇_ref, θ̈_ref) at time t.
+    pub fn at(&self, t: f64) -> (f64, f64, f64) {
+        let (a, big_t) = (self.angle_rad, self.duration_s);
+        let s = (t - self.start_s) / big_t;
+        if s <= 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        if s >= 1.0 {
+            return (a, 0.0, 0.0);
+        }
+        match self.shape {
+            MoveShape::Cycloidal => (
+                a * (s - (TAU * s).sin() / TAU),
+                a / big_t * (1.0 - (TAU * s).cos()),
+                a / (big_t * big_t) * TAU * (TAU * s).sin(),
+            ),
+            MoveShape::Quintic => (
+                a * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s),
+                a / big_t * 30.0 * s * s * (1.0 - s) * (1.0 - s),
+                a / (big_t * big_t) * 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s),
+            ),
+            MoveShape::Trapezoidal { ramp_fraction: r } => {
+                // In units of s: peak velocity 1/(1 − r), acceleration 1/(r(1 − r)).
+                let v = 1.0 / (1.0 - r);
+                let acc = v / r;
+                let (p, dp, ddp) = if s < r {
+                    (0.5 * acc * s * s, acc * s, acc)
+                } else if s <= 1.0 - r {
+                    (0.5 * v * r + v * (s - r), v, 0.0)
+                } else {
+                    let u = 1.0 - s;
+                    (1.0 - 0.5 * acc * u * u, acc * u, -acc)
+                };
+                (a * p, a * dp / big_t, a * ddp / (big_t * big_t))
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each shape: θ(end) = A, zero velocity at both ends, and θ̇, θ̈ the
+    /// derivatives of θ (central differences, truncation ~1e-10).
+    #[test]
+    fn moves_are_rest_to_rest_and_consistent() {
+        for shape in [
+            MoveShape::Cycloidal,
+            MoveShape::Quintic,
+            MoveShape::Trapezoidal { ramp_fraction: 0.25 },
+        ] {
+            let m = Move {
+                angle_rad: 0.7,
+                duration_s: 1.3,
+                start_s: 0.2,
+                shape,
+            };
+            let before = m.at(0.1);
+            assert!(
+                (m.at(1.5).0 - 0.7).abs() < 1e-15
+                    && before.0.abs() + before.1.abs() + before.2.abs() < 1e-300
+            );
+            assert!(
+                m.at(0.2).1.abs() < 1e-15 && m.at(1.5).1.abs() < 1e-15,
+                "{shape:?}"
+            );
+            let h = 1e-6;
+            for i in 1..60 {
+                let t = 0.2 + 1.3 * (i as f64 + 0.37) / 60.0;
+                let (p0, v0, a0) = m.at(t);
+                let (pm, vm, _) = m.at(t - h);
+                let (pp, vp, _) = m.at(t + h);
+                assert!(
+                    (v0 - (pp - pm) / (2.0 * h)).abs() < 1e-7,
+                    "{shape:?} velocity at {t}"
+                );
+                assert!(
+                    (a0 - (vp - vm) / (2.0 * h)).abs() < 1e-5,
+                    "{shape:?} acceleration at {t}"
+                );
+                assert!(p0 > -1e-15 && p0 < 0.7 + 1e-15);
+            }
+        }
+    }
+}
