@@ -5,7 +5,7 @@
 use std::fmt::Write;
 
 use super::Problem;
-use crate::analysis::TorqueProfile;
+use crate::analysis::{MoveShape, TorqueProfile};
 use crate::model::{Drive, Hub};
 
 /// TOML text of `p`.
@@ -50,7 +50,7 @@ pub fn to_toml(p: &Problem) -> String {
         "\n[payload]\nmass_kg = {:?}\ninertia_kg_m2 = {:?}",
         pl.mass_kg, pl.inertia_kg_m2
     );
-    for d in &p.arm.drives {
+    for (k, d) in p.arm.drives.iter().enumerate() {
         let _ = writeln!(s, "\n[[drives]]\nkind = {}", quoted(d.name()));
         if let Drive::Servo {
             stiffness_nm_rad,
@@ -62,7 +62,25 @@ pub fn to_toml(p: &Problem) -> String {
                 "stiffness_nm_rad = {stiffness_nm_rad:?}\ndamping_nms_rad = {damping_nms_rad:?}"
             );
         }
+        if let Some(m) = p.actuation.move_of(k) {
+            let shape = match m.shape {
+                MoveShape::Cycloidal => "shape = \"cycloidal\"".to_string(),
+                MoveShape::Quintic => "shape = \"quintic\"".to_string(),
+                MoveShape::Trapezoidal { ramp_fraction } => {
+                    format!("shape = \"trapezoidal\", ramp_fraction = {ramp_fraction:?}")
+                }
+            };
+            let _ = writeln!(
+                s,
+                "move = {{ angle_rad = {:?}, duration_s = {:?}, start_s = {:?}, {shape} }}",
+                m.angle_rad, m.duration_s, m.start_s
+            );
+        }
+        if p.actuation.feedforward.get(k).copied().unwrap_or(false) {
+            let _ = writeln!(s, "feedforward = \"rigid\"");
+        }
     }
+    let _ = writeln!(s, "\n[metrics]\nsettle_band_m = {:?}", p.settle_band_m);
     for t in &p.torques {
         let _ = writeln!(s, "\n[[torques]]\nprofile = {}", quoted(t.name()));
         match t {
