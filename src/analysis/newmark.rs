@@ -17,6 +17,14 @@
 //! ```
 //!
 //! The initial acceleration is consistent: η̈₀ = f(0) − c η̇₀ − λ η₀.
+//!
+//! Servo dampers k_d on θ_k make the modal damping C̃ = ΦᵀCΦ = diag(c) +
+//! U Uᵀ, U_ij = √k_dj Φ[θ_j, i]: diagonal plus a rank-r coupling (r ≤ the
+//! number of servos). The modal equations then stay coupled — exactly, as
+//! the physical ones are — and each step's effective system
+//! (diag(e) + γΔt U Uᵀ) η̈' = r is solved by the Sherman–Morrison–Woodbury
+//! formula with the r × r capacitance (I/γΔt + Uᵀ diag(e)⁻¹ U)⁻¹ formed
+//! once: O(n r) per step.
 
 use super::actuation::Loads;
 use super::modal::ModalBasis;
@@ -42,6 +50,19 @@ pub struct ModalNewmark<'a> {
     force: Vec<f64>,
     /// f_k per actuator, and scratch for the feed-forward.
     actuator: (Vec<f64>, Vec<f64>),
+    /// The servo dampers' coupling, when there are any.
+    coupling: Option<Coupling>,
+}
+
+/// C̃ = diag(c) + U Uᵀ and the Woodbury pieces of the step's solve.
+#[derive(Debug, Clone)]
+struct Coupling {
+    /// U, one column per damper (n values each).
+    u: Vec<Vec<f64>>,
+    /// W = diag(e)⁻¹ U, column by column.
+    w: Vec<Vec<f64>>,
+    /// (I/γΔt + Uᵀ W)⁻¹, r × r.
+    capacitance: nalgebra::DMatrix<f64>,
 }
 
 impl<'a> ModalNewmark<'a> {
@@ -80,6 +101,30 @@ impl<'a> ModalNewmark<'a> {
             (phi.transpose() * mq).iter().copied().collect()
         };
         let actuators = actuator_rows.len();
+        let dampers = model.servo_damping();
+        let coupling = (!dampers.is_empty()).then(|| {
+            let u: Vec<Vec<f64>> = dampers
+                .iter()
+                .map(|&(i, kd)| phi.row(i).iter().map(|v| kd.sqrt() * v).collect())
+                .collect();
+            let w: Vec<Vec<f64>> = u
+                .iter()
+                .map(|col| col.iter().zip(&inverse_effective).map(|(a, b)| a * b).collect())
+                .collect();
+            let r = u.len();
+            let small = nalgebra::DMatrix::from_fn(r, r, |a, b| {
+                let dot: f64 = u[a].iter().zip(&w[b]).map(|(x, y)| x * y).sum();
+                dot + if a == b { 1.0 / (gamma * dt) } else { 0.0 }
+            });
+            // Symmetric positive definite (diag(e) > 0): Cholesky cannot fail
+            // on finite numbers; on non-finite ones the NaNs reach the
+            // outputs, which the driver refuses.
+            let capacitance = small
+                .cholesky()
+                .map(|c| c.inverse())
+                .unwrap_or_else(|| nalgebra::DMatrix::from_element(r, r, f64::NAN));
+            Coupling { u, w, capacitance }
+        });
         let mut s = Self {
             basis,
             loads,
@@ -95,13 +140,27 @@ impl<'a> ModalNewmark<'a> {
             eta_ddot: vec![0.0; n],
             force: vec![0.0; n],
             actuator: (vec![0.0; actuators], vec![0.0; actuators]),
+            coupling,
         };
         s.modal_force(0.0);
-        for i in 0..n {
+        let coupled = s.coupled_damping(&s.eta_dot);
+        for (i, ci) in coupled.iter().enumerate() {
             let l = basis.eigenvalues[i];
-            s.eta_ddot[i] = s.force[i] - s.damping[i] * s.eta_dot[i] - l * s.eta[i];
+            s.eta_ddot[i] = s.force[i] - s.damping[i] * s.eta_dot[i] - ci - l * s.eta[i];
         }
         s
+    }
+
+    /// U Uᵀ v: the servo dampers' part of C̃ v (zeros without dampers).
+    fn coupled_damping(&self, v: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; v.len()];
+        if let Some(c) = &self.coupling {
+            for col in &c.u {
+                let dot: f64 = col.iter().zip(v).map(|(a, b)| a * b).sum();
+                out.iter_mut().zip(col).for_each(|(o, x)| *o += dot * x);
+            }
+        }
+        out
     }
 
     pub fn time_s(&self) -> f64 {
@@ -127,6 +186,10 @@ impl<'a> ModalNewmark<'a> {
     pub fn advance(&mut self) {
         self.step += 1;
         self.modal_force(self.time_s());
+        if self.coupling.is_some() {
+            self.advance_coupled();
+            return;
+        }
         let (dt, b, g) = (self.dt, self.beta, self.gamma);
         for i in 0..self.eta.len() {
             let eta_p = self.eta[i] + dt * self.eta_dot[i] + dt * dt * (0.5 - b) * self.eta_ddot[i];
@@ -136,6 +199,42 @@ impl<'a> ModalNewmark<'a> {
             self.eta[i] = eta_p + b * dt * dt * a;
             self.eta_dot[i] = v_p + g * dt * a;
             self.eta_ddot[i] = a;
+        }
+    }
+
+    /// A step with the servo dampers' coupling: the same predictor and
+    /// corrector, the effective system solved by Woodbury's formula.
+    fn advance_coupled(&mut self) {
+        let (dt, b, g) = (self.dt, self.beta, self.gamma);
+        let n = self.eta.len();
+        let eta_p: Vec<f64> = (0..n)
+            .map(|i| self.eta[i] + dt * self.eta_dot[i] + dt * dt * (0.5 - b) * self.eta_ddot[i])
+            .collect();
+        let v_p: Vec<f64> = (0..n)
+            .map(|i| self.eta_dot[i] + dt * (1.0 - g) * self.eta_ddot[i])
+            .collect();
+        let coupled = self.coupled_damping(&v_p);
+        // y = diag(e)⁻¹ r, r = f − c ṽ − U Uᵀ ṽ − λ η̃.
+        let mut a: Vec<f64> = (0..n)
+            .map(|i| {
+                (self.force[i] - self.damping[i] * v_p[i] - coupled[i] - self.basis.eigenvalues[i] * eta_p[i])
+                    * self.inverse_effective[i]
+            })
+            .collect();
+        if let Some(c) = &self.coupling {
+            let z: Vec<f64> =
+                c.u.iter()
+                    .map(|col| col.iter().zip(&a).map(|(x, y)| x * y).sum())
+                    .collect();
+            let z = &c.capacitance * nalgebra::DVector::from_vec(z);
+            for (col, zj) in c.w.iter().zip(z.iter()) {
+                a.iter_mut().zip(col).for_each(|(ai, wi)| *ai -= wi * zj);
+            }
+        }
+        for i in 0..n {
+            self.eta[i] = eta_p[i] + b * dt * dt * a[i];
+            self.eta_dot[i] = v_p[i] + g * dt * a[i];
+            self.eta_ddot[i] = a[i];
         }
     }
 

@@ -226,9 +226,9 @@ impl Rows {
 
 /// Integrates from rest over the simulation window and gives the outputs
 /// of every step, t = 0 included, to `sink`: modal Newmark with a complete
-/// basis and proportional damping, profile-factored physical Newmark
-/// otherwise (the same scheme; servo dampers make C non-proportional, and
-/// dropping the modal coupling they cause would not be exact).
+/// basis (the servo dampers' modal coupling kept exactly, see
+/// [`ModalNewmark`]), profile-factored physical Newmark otherwise (the
+/// same scheme).
 /// Stops at the first non-finite output or the first error of the sink.
 pub fn integrate(
     model: &Model,
@@ -238,7 +238,7 @@ pub fn integrate(
     sink: &mut dyn FnMut(Sample<'_>) -> Result<(), SimulationError>,
 ) -> Result<(), SimulationError> {
     let zero = vec![0.0; model.len()];
-    if basis.is_complete() && model.servo_damping().is_empty() {
+    if basis.is_complete() {
         let mut stepper = ModalNewmark::new(model, basis, loads, sim, &zero, &zero);
         record(&mut stepper, model, Some(basis), loads, sim, sink)
     } else {

@@ -537,3 +537,49 @@ fn rk4_forced(
     }
     q
 }
+
+/// Modal Newmark with the servo dampers' coupling (Woodbury) is the same
+/// scheme as physical Newmark with C = βK + D: their responses agree to
+/// roundoff (1e-9 of the peak over 4000 steps).
+#[test]
+fn coupled_modal_newmark_equals_physical_newmark() {
+    let model = Model::new(small_arm(vec![servo(20.0, 0.3), servo(5.0, 0.05)]));
+    let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
+    assert!(basis.is_complete());
+    let actuation = Actuation {
+        moves: vec![Some(cycloid(0.4, 0.3)), Some(cycloid(-0.2, 0.3))],
+        feedforward: vec![true, false],
+    };
+    let torques = [
+        TorqueProfile::Sine {
+            amplitude_nm: 0.1,
+            duration_s: 0.2,
+        },
+        TorqueProfile::None,
+    ];
+    let loads = Loads::new(&model, &torques, &actuation);
+    let sim = Simulation {
+        end_time_s: 0.4,
+        time_step_s: 1e-4,
+        rayleigh: Rayleigh {
+            alpha: 0.3,
+            beta: 1e-5,
+        },
+        ..Simulation::default()
+    };
+    let zero = vec![0.0; model.len()];
+    let mut modal = flexarm::analysis::ModalNewmark::new(&model, &basis, &loads, &sim, &zero, &zero);
+    let mut direct = DirectNewmark::new(&model, &loads, &sim, &zero, &zero).unwrap();
+    let mut worst = 0.0f64;
+    let mut peak = 0.0f64;
+    for _ in 0..4000 {
+        modal.advance();
+        Stepper::advance(&mut direct);
+        let (q, _) = modal.physical_state();
+        for (a, b) in q.iter().zip(direct.state()) {
+            worst = worst.max((a - b).abs());
+            peak = peak.max(b.abs());
+        }
+    }
+    assert!(worst < 1e-9 * peak, "{worst:e} of {peak:e}");
+}
