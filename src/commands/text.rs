@@ -65,16 +65,6 @@ pub fn plain(x: f64, significant: usize) -> String {
     format!("{x:.decimals$}")
 }
 
-const PREFIXES: [(i32, &str); 7] = [
-    (-12, "p"),
-    (-9, "n"),
-    (-6, "µ"),
-    (-3, "m"),
-    (0, ""),
-    (3, "k"),
-    (6, "M"),
-];
-
 /// `x` in `unit` scaled by an SI prefix so that 1 ≤ |mantissa| < 1000,
 /// with `significant` digits: `si(2.1e-6, "m", 3)` is `2.10 µm`.
 pub fn si(x: f64, unit: &str, significant: usize) -> String {
@@ -82,7 +72,10 @@ pub fn si(x: f64, unit: &str, significant: usize) -> String {
         return format!("{} {unit}", plain(x, significant));
     }
     let exponent = ((x.abs().log10().floor() as i32).div_euclid(3) * 3).clamp(-12, 6);
-    let prefix = PREFIXES.iter().find(|p| p.0 == exponent).map_or("", |p| p.1);
+    let prefix = crate::report::SI_PREFIXES
+        .iter()
+        .find(|p| p.0 == exponent)
+        .map_or("", |p| p.1);
     let mantissa = x / 10f64.powi(exponent);
     let magnitude = mantissa.abs().log10().floor() as i64;
     let decimals = (significant as i64 - 1 - magnitude).clamp(0, 12) as usize;

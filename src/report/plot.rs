@@ -391,7 +391,8 @@ struct Scale {
     decimals: usize,
 }
 
-const PREFIXES: [(i32, &str); 9] = [
+/// SI prefixes by power of ten.
+pub const SI_PREFIXES: [(i32, &str); 9] = [
     (-15, "f"),
     (-12, "p"),
     (-9, "n"),
@@ -413,7 +414,7 @@ impl Scale {
         } else {
             0
         };
-        let (exponent, unit) = match (unit, PREFIXES.iter().find(|p| p.0 == exponent)) {
+        let (exponent, unit) = match (unit, SI_PREFIXES.iter().find(|p| p.0 == exponent)) {
             // Units whose prefixed forms read badly stay as they are within 1e±3.
             ("-", _) | ("", _) | (_, None) if exponent == 0 => (0, unit.to_string()),
             ("-", _) | ("", _) => (exponent, format!("×1e{exponent}")),

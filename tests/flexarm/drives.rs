@@ -237,14 +237,10 @@ fn servo_damped_modes_solve_the_quadratic_eigenproblem() {
     );
 }
 
-/// q̇ = v, M v̇ = F − C v − K q by classical RK4 at a step far below the
-/// highest mode's period: the independent reference for Newmark.
+/// The RK4 reference for open-loop torques (see [`rk4_forced`]).
 fn rk4(model: &Model, c: &DMatrix<f64>, torques: &[TorqueProfile], end: f64, dt: f64) -> DVector<f64> {
-    let n = model.len();
-    let m = model.mass.to_dense().cholesky().unwrap();
-    let k = model.stiffness.to_dense();
     let force = |t: f64| {
-        let mut f = DVector::zeros(n);
+        let mut f = DVector::zeros(model.len());
         for (th, p) in model.dofs.theta.iter().zip(torques) {
             if let Some(i) = th {
                 f[*i] = p.torque_nm(t);
@@ -252,19 +248,7 @@ fn rk4(model: &Model, c: &DMatrix<f64>, torques: &[TorqueProfile], end: f64, dt:
         }
         f
     };
-    let rhs = |t: f64, q: &DVector<f64>, v: &DVector<f64>| (v.clone(), m.solve(&(force(t) - c * v - &k * q)));
-    let (mut q, mut v) = (DVector::zeros(n), DVector::zeros(n));
-    let steps = (end / dt).round() as usize;
-    for s in 0..steps {
-        let t = s as f64 * dt;
-        let (k1q, k1v) = rhs(t, &q, &v);
-        let (k2q, k2v) = rhs(t + dt / 2.0, &(&q + &k1q * (dt / 2.0)), &(&v + &k1v * (dt / 2.0)));
-        let (k3q, k3v) = rhs(t + dt / 2.0, &(&q + &k2q * (dt / 2.0)), &(&v + &k2v * (dt / 2.0)));
-        let (k4q, k4v) = rhs(t + dt, &(&q + &k3q * dt), &(&v + &k3v * dt));
-        q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (dt / 6.0);
-        v += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
-    }
-    q
+    rk4_forced(model, c, &force, end, dt)
 }
 
 /// A servo-held arm (PD at both joints, non-proportional damping) under a
@@ -513,7 +497,8 @@ fn the_brake_torque_of_a_locked_joint_is_the_rigid_coupling() {
     );
 }
 
-/// RK4 on q̇ = v, M v̇ = f(t) − C v − K q.
+/// q̇ = v, M v̇ = f(t) − C v − K q by classical RK4 at a step far below
+/// the highest mode's period: the independent reference for Newmark.
 fn rk4_forced(
     model: &Model,
     c: &DMatrix<f64>,
