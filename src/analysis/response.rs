@@ -148,9 +148,6 @@ fn theta_rows(model: &Model) -> Vec<SparseRow> {
 fn brake_rows(model: &Model) -> Vec<SparseRow> {
     let n = model.arm.links.len();
     let mut rows = vec![SparseRow::new(); n];
-    if (0..n).all(|k| model.arm.drive(k) != Drive::Locked) {
-        return rows;
-    }
     let mut released = model.arm.clone();
     released.drives = (0..n)
         .map(|k| match model.arm.drive(k) {
@@ -309,7 +306,8 @@ fn record(
     let links = model.arm.links.len();
     let outputs = Rows::new(output_rows(model), basis);
     let thetas = Rows::new(theta_rows(model), basis);
-    let brakes = Rows::new(brake_rows(model), basis);
+    let locked = (0..links).any(|k| model.arm.drive(k) == Drive::Locked);
+    let brakes = locked.then(|| Rows::new(brake_rows(model), basis));
     let alpha = sim.rayleigh.alpha;
     let mut values = vec![0.0; 2 * links + 1];
     let mut theta_dot = vec![0.0; links];
@@ -322,8 +320,10 @@ fn record(
         let time_s = stepper.time_s();
         outputs.apply(stepper.state(), &mut values);
         thetas.apply(stepper.velocity(), &mut theta_dot);
-        brakes.apply(stepper.acceleration(), &mut brake_a);
-        brakes.apply(stepper.velocity(), &mut brake_v);
+        if let Some(brakes) = &brakes {
+            brakes.apply(stepper.acceleration(), &mut brake_a);
+            brakes.apply(stepper.velocity(), &mut brake_v);
+        }
         for k in 0..links {
             tau[k] = brake_a[k] + alpha * brake_v[k];
             reference[k] = loads.reference(k, time_s).0;

@@ -106,16 +106,18 @@ pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result
     } else {
         ModalBasis::solve(&model, problem.mode_count)?
     };
-    let damped = if is_damped(&model, &problem.simulation.rayleigh) {
-        damped_modes(&model, &problem.simulation.rayleigh)?
+    // Some(None): damped, but too large for the dense state-space solve.
+    let rayleigh = &problem.simulation.rayleigh;
+    let damped = if is_damped(&model, rayleigh) {
+        Some(damped_modes(&model, rayleigh)?)
     } else {
         None
     };
     let t2 = Instant::now();
     let mut summary = Summary::new(command, &problem.name, &problem.arm, &basis, problem.mode_count);
     match &damped {
-        Some(modes) => summary.set_damped(modes),
-        None if is_damped(&model, &problem.simulation.rayleigh) => summary.warnings.push(format!(
+        Some(Some(modes)) => summary.set_damped(modes),
+        Some(None) => summary.warnings.push(format!(
             "damping ratios are computed for models of at most {DENSE_MAX_DOFS} unknowns (this one has {})",
             model.len()
         )),

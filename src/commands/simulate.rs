@@ -37,11 +37,10 @@ pub(crate) fn run(
         .collect();
     let mut metrics = MetricsRecorder::new(links, end_s, sim.time_step_s, a.problem.settle_band_m, &tracked);
     let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s, &tracked);
-    let moves: Vec<usize> = (0..links).filter(|&k| tracked[k]).collect();
     let mut csv = match dir {
         Some(d) => Some(
             d.create("response.csv")
-                .and_then(|f| ResponseCsv::new(f, links, &moves))
+                .and_then(|f| ResponseCsv::new(f, links, &tracked))
                 .map_err(|source| CommandError::Output {
                     path: d.path().join("response.csv"),
                     source,

@@ -99,6 +99,22 @@ impl Checker<'_> {
             .collect()
     }
 
+    /// A list with one entry per actuator (hub, then each joint).
+    pub fn per_actuator<T>(
+        &self,
+        v: &Spanned<Vec<T>>,
+        key: &str,
+        actuators: usize,
+    ) -> Result<(), InputError> {
+        let found = v.get_ref().len();
+        if found == actuators {
+            Ok(())
+        } else {
+            let msg = format!("needs {actuators} entries (hub, then each joint), got {found}");
+            Err(self.map.error(v.span(), key, msg))
+        }
+    }
+
     /// An error at `span` about `key`.
     pub fn error(&self, span: std::ops::Range<usize>, key: &str, message: impl Into<String>) -> InputError {
         self.map.error(span, key, message)

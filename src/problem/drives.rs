@@ -13,24 +13,30 @@ use crate::model::{Drive, Hub};
 /// is already a rigid clamp for these arms), far below overflow.
 const MAX_GAIN: f64 = 1e12;
 
-/// The drives and the servos' references.
+/// The drives and the servos' references, one entry per actuator.
 pub fn drives(
     c: &Checker,
     raw: &Spanned<Vec<Spanned<RawDrive>>>,
     links: usize,
     hub: Hub,
 ) -> Result<(Vec<Drive>, Actuation), InputError> {
-    let drives = kinds(c, raw, links, hub)?;
+    c.per_actuator(raw, "drives", links)?;
+    let mut drives = Vec::with_capacity(links);
     let mut actuation = Actuation::default();
     for (i, d) in raw.get_ref().iter().enumerate() {
         let key = format!("drives[{}]", i + 1);
         let raw = d.get_ref();
-        let servo = matches!(drives[i], Drive::Servo { .. });
+        let drive = drive(c, raw, d.span(), &key)?;
+        if i == 0 && hub == Hub::Clamped && drive != Drive::Free && drive != Drive::Locked {
+            let msg = "a clamped hub is already locked: its drive must be \"free\" or \"locked\"";
+            return Err(c.error(d.span(), "drives[1].kind", msg));
+        }
+        let servo = matches!(drive, Drive::Servo { .. });
         let only_servo = |s: std::ops::Range<usize>, name: &str| {
             c.error(
                 s,
                 &format!("{key}.{name}"),
-                format!("applies to servo drives only, not \"{}\"", drives[i].name()),
+                format!("applies to servo drives only, not \"{}\"", drive.name()),
             )
         };
         let motion = match &raw.motion {
@@ -53,6 +59,7 @@ pub fn drives(
             },
             None => false,
         };
+        drives.push(drive);
         actuation.moves.push(motion);
         actuation.feedforward.push(feedforward);
     }
@@ -96,33 +103,6 @@ fn motion(c: &Checker, m: &Spanned<RawMove>, key: &str) -> Result<Move, InputErr
         start_s: c.real_or(&r.start_s, &k("start_s"), Allowed::NonNegative, 0.0)?,
         shape,
     })
-}
-
-fn kinds(
-    c: &Checker,
-    raw: &Spanned<Vec<Spanned<RawDrive>>>,
-    links: usize,
-    hub: Hub,
-) -> Result<Vec<Drive>, InputError> {
-    if raw.get_ref().len() != links {
-        let msg = format!(
-            "needs {links} entries (hub, then each joint), got {}",
-            raw.get_ref().len()
-        );
-        return Err(c.error(raw.span(), "drives", msg));
-    }
-    raw.get_ref()
-        .iter()
-        .enumerate()
-        .map(|(i, d)| {
-            let drive = drive(c, d.get_ref(), d.span(), &format!("drives[{}]", i + 1))?;
-            if i == 0 && hub == Hub::Clamped && drive != Drive::Free && drive != Drive::Locked {
-                let msg = "a clamped hub is already locked: its drive must be \"free\" or \"locked\"";
-                return Err(c.error(d.span(), "drives[1].kind", msg));
-            }
-            Ok(drive)
-        })
-        .collect()
 }
 
 fn drive(c: &Checker, d: &RawDrive, span: std::ops::Range<usize>, key: &str) -> Result<Drive, InputError> {

@@ -333,13 +333,7 @@ fn torques(
     arm: &Arm,
 ) -> Result<Vec<TorqueProfile>, InputError> {
     let n = arm.links.len();
-    if ts.get_ref().len() != n {
-        let msg = format!(
-            "needs {n} entries (hub, then each joint), got {}",
-            ts.get_ref().len()
-        );
-        return Err(c.error(ts.span(), "torques", msg));
-    }
+    c.per_actuator(ts, "torques", n)?;
     let profiles = ts
         .get_ref()
         .iter()

@@ -36,11 +36,15 @@ pub struct ResponseCsv<W: Write> {
 }
 
 impl<W: Write> ResponseCsv<W> {
-    pub fn new(w: W, links: usize, moves: &[usize]) -> io::Result<Self> {
+    /// `moving[k]` when actuator k follows a move (its θ_ref is written).
+    pub fn new(w: W, links: usize, moving: &[bool]) -> io::Result<Self> {
+        let moves: Vec<usize> = (0..links)
+            .filter(|&k| moving.get(k).copied().unwrap_or(false))
+            .collect();
         Ok(Self {
-            table: CsvStream::new(w, &header(links, moves))?,
-            moves: moves.to_vec(),
+            table: CsvStream::new(w, &header(links, &moves))?,
             row: Vec::with_capacity(3 * links + 2 + moves.len()),
+            moves,
         })
     }
 
@@ -60,12 +64,18 @@ impl<W: Write> ResponseCsv<W> {
     }
 }
 
+/// Which actuators of a response in memory follow a move: those whose
+/// θ_ref ever leaves 0.
+fn moving(r: &Response) -> Vec<bool> {
+    r.theta_ref_rad
+        .iter()
+        .map(|x| x.iter().any(|v| v.abs() > 0.0))
+        .collect()
+}
+
 /// `response.csv` of a response in memory.
 pub fn response_table(r: &Response) -> String {
-    let moves: Vec<usize> = (0..r.theta_ref_rad.len())
-        .filter(|&k| r.theta_ref_rad[k].iter().any(|v| v.abs() > 0.0))
-        .collect();
-    let mut csv = match ResponseCsv::new(Vec::new(), r.theta_rad.len(), &moves) {
+    let mut csv = match ResponseCsv::new(Vec::new(), r.theta_rad.len(), &moving(r)) {
         Ok(csv) => csv,
         Err(_) => return String::new(),
     };
@@ -179,12 +189,7 @@ impl ResponseTraces {
     /// The traces of a response in memory.
     pub fn of(r: &Response) -> Self {
         let end = r.time_s.last().copied().unwrap_or(0.0);
-        let moves: Vec<bool> = r
-            .theta_ref_rad
-            .iter()
-            .map(|x| x.iter().any(|v| v.abs() > 0.0))
-            .collect();
-        let mut traces = Self::new(r.theta_rad.len(), end, r.excitation_end_s, &moves);
+        let mut traces = Self::new(r.theta_rad.len(), end, r.excitation_end_s, &moving(r));
         for s in r.samples() {
             traces.push(s.view());
         }

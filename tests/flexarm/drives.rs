@@ -438,7 +438,7 @@ fn a_servo_move_converges_to_an_independent_integrator() {
     for w in errors.windows(2) {
         let (order_theta, order_tip) = ((w[0].0 / w[1].0).log2(), (w[0].1 / w[1].1).log2());
         assert!(
-            (order_theta - 2.0).abs() < 0.4,
+            (order_theta - 2.0).abs() < 0.3,
             "errors {errors:?}: angle order {order_theta}"
         );
         assert!(order_tip > 1.7, "errors {errors:?}: tip order {order_tip}");

@@ -9,8 +9,10 @@ use std::process::{Command, Output, Stdio};
 
 use flexarm::analysis::{ModalBasis, ModalError};
 use flexarm::model::{Arm, ArmError, Hub, Link, LumpedBody, Model};
-use flexarm::optimize::{MassTarget, OptimizationSettings, OptimizeError, Parametrization, optimize};
+use flexarm::optimize::{OptimizeError, Parametrization, optimize};
 use flexarm::problem::Problem;
+
+use crate::optimize::settings;
 
 const LINK: &str = "[[links]]\nlength_m = 1.0\nelements = 10\nyoungs_modulus_pa = 69.0e9\ndensity_kg_m3 = 2766.7\ndiameter_m = 0.01\n";
 
@@ -411,19 +413,9 @@ fn library_construction_refuses_invalid_arms_and_settings() {
         Model::try_new(arm(vec![link.clone()], 1)),
         Err(ArmError::Joints { .. })
     ));
-    let settings = |p| OptimizationSettings {
-        links: vec![0],
-        parametrization: p,
-        diameter_min_m: 0.005,
-        diameter_max_m: 0.02,
-        mass: MassTarget::Initial,
-        modes_in_bound: 2,
-        max_iterations: 10,
-        move_limit: 0.1,
-        tolerance: 1e-6,
-    };
     let good = arm(vec![link.clone()], 0);
-    let e = optimize(&good, &settings(Parametrization::Bspline(6)), None).unwrap_err();
+    let bspline = settings(vec![0], Parametrization::Bspline(6), 0.005, 0.02);
+    let e = optimize(&good, &bspline, None).unwrap_err();
     assert!(
         matches!(e, OptimizeError::Settings(ref m) if m.contains("needs 2 to 5")),
         "{e}"
@@ -457,17 +449,7 @@ fn issue_an_infeasible_start_names_its_link() {
         payload: LumpedBody::default(),
         drives: vec![],
     };
-    let s = OptimizationSettings {
-        links: vec![0, 1],
-        parametrization: Parametrization::Nodal,
-        diameter_min_m: 0.005,
-        diameter_max_m: 0.02,
-        mass: MassTarget::Initial,
-        modes_in_bound: 2,
-        max_iterations: 10,
-        move_limit: 0.1,
-        tolerance: 1e-6,
-    };
+    let s = settings(vec![0, 1], Parametrization::Nodal, 0.005, 0.02);
     match optimize(&arm, &s, None) {
         Err(OptimizeError::StartInfeasible { link }) => assert_eq!(link, 2),
         other => panic!("{:?}", other.map(|o| o.termination)),
