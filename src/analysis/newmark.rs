@@ -190,15 +190,22 @@ impl<'a> ModalNewmark<'a> {
             self.advance_coupled();
             return;
         }
+        // The same products as in the formulas above, grouped once per run.
         let (dt, b, g) = (self.dt, self.beta, self.gamma);
-        for i in 0..self.eta.len() {
-            let eta_p = self.eta[i] + dt * self.eta_dot[i] + dt * dt * (0.5 - b) * self.eta_ddot[i];
-            let v_p = self.eta_dot[i] + dt * (1.0 - g) * self.eta_ddot[i];
-            let a = (self.force[i] - self.damping[i] * v_p - self.basis.eigenvalues[i] * eta_p)
-                * self.inverse_effective[i];
-            self.eta[i] = eta_p + b * dt * dt * a;
-            self.eta_dot[i] = v_p + g * dt * a;
-            self.eta_ddot[i] = a;
+        let (c_eta, c_v, c_a, c_va) = (dt * dt * (0.5 - b), dt * (1.0 - g), b * dt * dt, g * dt);
+        let state = self.eta.iter_mut().zip(&mut self.eta_dot).zip(&mut self.eta_ddot);
+        let modes = self
+            .force
+            .iter()
+            .zip(&self.damping)
+            .zip(self.basis.eigenvalues.iter().zip(&self.inverse_effective));
+        for (((eta, eta_dot), eta_ddot), ((&f, &c), (&l, &inv))) in state.zip(modes) {
+            let eta_p = *eta + dt * *eta_dot + c_eta * *eta_ddot;
+            let v_p = *eta_dot + c_v * *eta_ddot;
+            let a = (f - c * v_p - l * eta_p) * inv;
+            *eta = eta_p + c_a * a;
+            *eta_dot = v_p + c_va * a;
+            *eta_ddot = a;
         }
     }
 

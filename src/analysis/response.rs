@@ -209,7 +209,7 @@ impl Rows {
         match &self.dense {
             Some((dense, n)) => {
                 for (v, row) in out.iter_mut().zip(dense.chunks_exact(*n)) {
-                    *v = row.iter().zip(x).map(|(a, b)| a * b).sum();
+                    *v = dot(row, x);
                 }
             }
             None => {
@@ -219,6 +219,24 @@ impl Rows {
             }
         }
     }
+}
+
+/// a · b with four partial sums (the compiler may then use SIMD lanes).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut partial = [0.0; 4];
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a4
+        .remainder()
+        .iter()
+        .zip(b4.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in a4.zip(b4) {
+        for i in 0..4 {
+            partial[i] += x[i] * y[i];
+        }
+    }
+    (partial[0] + partial[1]) + (partial[2] + partial[3]) + tail
 }
 
 /// Integrates from rest over the simulation window and gives the outputs
@@ -308,6 +326,8 @@ fn record(
     let thetas = Rows::new(theta_rows(model), basis);
     let locked = (0..links).any(|k| model.arm.drive(k) == Drive::Locked);
     let brakes = locked.then(|| Rows::new(brake_rows(model), basis));
+    // θ̇ enters only the servos' PD law.
+    let servo = (0..links).any(|k| matches!(model.arm.drive(k), Drive::Servo { .. }));
     let alpha = sim.rayleigh.alpha;
     let mut values = vec![0.0; 2 * links + 1];
     let mut theta_dot = vec![0.0; links];
@@ -319,7 +339,9 @@ fn record(
         }
         let time_s = stepper.time_s();
         outputs.apply(stepper.state(), &mut values);
-        thetas.apply(stepper.velocity(), &mut theta_dot);
+        if servo {
+            thetas.apply(stepper.velocity(), &mut theta_dot);
+        }
         if let Some(brakes) = &brakes {
             brakes.apply(stepper.acceleration(), &mut brake_a);
             brakes.apply(stepper.velocity(), &mut brake_v);

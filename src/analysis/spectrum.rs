@@ -16,6 +16,12 @@ const REFINE_TOLERANCE: f64 = 1e-10;
 /// Evaluations Brent's method may take; it needs 10–20.
 const REFINE_MAX_EVALUATIONS: usize = 100;
 
+thread_local! {
+    /// Plans by size, kept: planning a long transform costs about as much
+    /// as running it, and the tips of one run share their length.
+    static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> = std::cell::RefCell::new(RealFftPlanner::new());
+}
+
 /// Frequency (Hz) of the largest spectral peak of `x` sampled every `dt`
 /// (mean removed). `None` for fewer than 8 samples or a constant signal.
 pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
@@ -33,7 +39,7 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
         return None;
     }
     let size = (PADDING * n).next_power_of_two();
-    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(size);
+    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(size));
     let mut input = fft.make_input_vec();
     input[..n].copy_from_slice(&windowed);
     let mut spectrum = fft.make_output_vec();
@@ -41,21 +47,36 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
     let bin =
         (1..spectrum.len() - 1).max_by(|&a, &b| spectrum[a].norm_sqr().total_cmp(&spectrum[b].norm_sqr()))?;
     let df = 1.0 / (size as f64 * dt);
-    // −|X(f)| with e^{-iωnΔt} by repeated rotation (roundoff n·eps ≈ 1e-12
-    // over 10⁴ samples) instead of a sine and cosine per sample.
-    let minus_magnitude = |f: f64| -> f64 {
-        let (wr, wi) = ((TAU * f * dt).cos(), -(TAU * f * dt).sin());
-        let (mut zr, mut zi) = (1.0, 0.0);
-        let (mut sr, mut si) = (0.0, 0.0);
-        for v in &windowed {
-            sr += v * zr;
-            si += v * zi;
-            (zr, zi) = (zr * wr - zi * wi, zr * wi + zi * wr);
-        }
-        -sr.hypot(si)
-    };
+    let minus_magnitude = |f: f64| -dtft_magnitude(&windowed, TAU * f * dt);
     let (lo, hi) = ((bin as f64 - 1.0) * df, (bin as f64 + 1.0) * df);
     Some(brent_minimum(minus_magnitude, lo, hi, REFINE_TOLERANCE * df))
+}
+
+/// |Σ x_i e^{-i·angle·i}|, with e^{-i·angle·i} by repeated rotation instead
+/// of a sine and cosine per sample: four interleaved rotations (sample i on
+/// chain i mod 4, each turned by e^{-4i·angle}) keep the processor's
+/// pipelines full, and each chain takes n/4 turns (roundoff ≈ n/4·eps, about
+/// 1e-12 over 10⁴ samples).
+fn dtft_magnitude(x: &[f64], angle: f64) -> f64 {
+    const CHAINS: usize = 4;
+    let mut zr: [f64; CHAINS] = std::array::from_fn(|j| (angle * j as f64).cos());
+    let mut zi: [f64; CHAINS] = std::array::from_fn(|j| -(angle * j as f64).sin());
+    let (wr, wi) = ((CHAINS as f64 * angle).cos(), -(CHAINS as f64 * angle).sin());
+    let (mut sr, mut si) = ([0.0; CHAINS], [0.0; CHAINS]);
+    let chunks = x.chunks_exact(CHAINS);
+    let tail = chunks.remainder();
+    for chunk in chunks {
+        for j in 0..CHAINS {
+            sr[j] += chunk[j] * zr[j];
+            si[j] += chunk[j] * zi[j];
+            (zr[j], zi[j]) = (zr[j] * wr - zi[j] * wi, zr[j] * wi + zi[j] * wr);
+        }
+    }
+    for (j, v) in tail.iter().enumerate() {
+        sr[j] += v * zr[j];
+        si[j] += v * zi[j];
+    }
+    sr.iter().sum::<f64>().hypot(si.iter().sum::<f64>())
 }
 
 /// Whether two abscissae are the same point (Brent's bookkeeping, exact).
@@ -158,6 +179,28 @@ mod tests {
     /// Brent's method finds the minimum of a smooth function to what
     /// double precision can tell apart near a minimum (√eps ≈ 1.5e-8
     /// relative to the curvature scale), and of a non-parabolic one.
+    /// The rotated sum against a sine and cosine per sample, at lengths
+    /// that leave every remainder of the four chains.
+    #[test]
+    fn dtft_magnitude_matches_the_direct_sum() {
+        for n in [8, 9, 10, 11, 1001] {
+            let x: Vec<f64> = (0..n).map(|i| ((i * i) % 17) as f64 - 8.0).collect();
+            for angle in [0.0, 0.013, 0.7, 2.9] {
+                let (re, im) = x.iter().enumerate().fold((0.0, 0.0), |(re, im), (i, v)| {
+                    let p = angle * i as f64;
+                    (re + v * p.cos(), im - v * p.sin())
+                });
+                let direct = f64::hypot(re, im);
+                let scale: f64 = x.iter().map(|v| v.abs()).sum();
+                // Roundoff of n/4 rotations, relative to Σ|x|.
+                assert!(
+                    (dtft_magnitude(&x, angle) - direct).abs() <= 1e-13 * scale,
+                    "n = {n}, angle = {angle}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn brent_finds_minima() {
         let x = brent_minimum(|x| (x - 0.3).powi(2) + 1.0, 0.0, 1.0, 1e-12);

@@ -7,7 +7,7 @@ use super::progress::bar;
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
 use crate::analysis::{Loads, MetricsRecorder, SimulationError, integrate};
 use crate::problem::Problem;
-use crate::report::{OutputDir, ResponseCsv, ResponseTraces, modes_table, response_figure};
+use crate::report::{BackgroundCsv, OutputDir, ResponseCsv, ResponseTraces, modes_table, response_figure};
 
 /// Steps between two calls of the progress callback.
 const PROGRESS_EVERY: usize = 1000;
@@ -37,43 +37,48 @@ pub(crate) fn run(
         .collect();
     let mut metrics = MetricsRecorder::new(links, end_s, sim.time_step_s, a.problem.settle_band_m, &tracked);
     let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s, &tracked);
-    let mut csv = match dir {
+    let csv_path = dir.map(|d| d.path().join("response.csv"));
+    let output = |source| CommandError::Output {
+        path: csv_path.clone().unwrap_or_default(),
+        source,
+    };
+    let csv = match dir {
         Some(d) => Some(
             d.create("response.csv")
                 .and_then(|f| ResponseCsv::new(f, links, &tracked))
-                .map_err(|source| CommandError::Output {
-                    path: d.path().join("response.csv"),
-                    source,
-                })?,
+                .map_err(output)?,
         ),
         None => None,
     };
     let t0 = Instant::now();
     let loads = Loads::new(&a.model, &a.problem.torques, &a.problem.actuation);
-    integrate(&a.model, &a.basis, &loads, &sim, &mut |s| {
-        if let Some(csv) = csv.as_mut() {
-            csv.push(s).map_err(SimulationError::Sink)?;
+    // response.csv is formatted and written on a second thread while this
+    // one integrates, then computes the spectra while that one finishes.
+    let response = std::thread::scope(|scope| {
+        let mut csv = csv.map(|c| BackgroundCsv::spawn(c, links, scope));
+        let integrated = integrate(&a.model, &a.basis, &loads, &sim, &mut |s| {
+            if let Some(csv) = csv.as_mut() {
+                csv.push(s).map_err(SimulationError::Sink)?;
+            }
+            metrics.push(s);
+            traces.push(s);
+            if s.step % PROGRESS_EVERY == 0 {
+                progress(s.step);
+            }
+            Ok(())
+        });
+        let response = integrated.is_ok().then(|| metrics.finish());
+        let written = csv.map(BackgroundCsv::finish).transpose();
+        match (integrated, written) {
+            (Err(SimulationError::Sink(source)), _) | (Ok(()), Err(source)) => Err(output(source)),
+            (Err(e), _) => Err(e.into()),
+            (Ok(()), Ok(_)) => Ok(response),
         }
-        metrics.push(s);
-        traces.push(s);
-        if s.step % PROGRESS_EVERY == 0 {
-            progress(s.step);
-        }
-        Ok(())
     })?;
-    if let (Some(csv), Some(d)) = (csv, dir) {
-        csv.finish()
-            .and_then(|f| f.into_inner().map_err(std::io::IntoInnerError::into_error))
-            .and_then(|f| f.sync_all())
-            .map_err(|source| CommandError::Output {
-                path: d.path().join("response.csv"),
-                source,
-            })?;
-    }
     a.summary
         .timings_s
         .insert("simulate".into(), t0.elapsed().as_secs_f64());
-    a.summary.response = Some(metrics.finish());
+    a.summary.response = response;
     Ok(Run { analyzed: a, traces })
 }
 

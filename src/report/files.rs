@@ -7,9 +7,14 @@
 //! existing name or link) with a unique name; it is removed when the run
 //! fails, and staging folders of runs that were killed are removed by the
 //! next run into the same target.
+//!
+//! The swap is atomic, not durable: files are not synced to disk (as a
+//! compiler's outputs are not), so a power cut right after a run may lose
+//! that run's results, never mix them. Syncing a long run's response.csv
+//! costs about as much as computing it.
 
 use std::fs::{File, OpenOptions};
-use std::io::{self, BufWriter};
+use std::io;
 use std::path::{Path, PathBuf};
 
 /// The file that marks a folder as flexarm's results.
@@ -53,18 +58,15 @@ impl OutputDir {
     /// Writes the new file `name` (the folder is private to this run).
     pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> io::Result<()> {
         use std::io::Write;
-        let mut f = self.create(name)?;
-        f.write_all(contents.as_ref())?;
-        f.into_inner().map_err(io::IntoInnerError::into_error)?.sync_all()
+        self.create(name)?.write_all(contents.as_ref())
     }
 
-    /// A buffered writer for the new file `name`, for files written row by row.
-    pub fn create(&self, name: &str) -> io::Result<BufWriter<File>> {
-        let f = OpenOptions::new()
+    /// The new file `name`, for files written piece by piece (buffer it).
+    pub fn create(&self, name: &str) -> io::Result<File> {
+        OpenOptions::new()
             .write(true)
             .create_new(true)
-            .open(self.path.join(name))?;
-        Ok(BufWriter::new(f))
+            .open(self.path.join(name))
     }
 }
 

@@ -14,7 +14,7 @@ pub use files::{NAME_MAX_BYTES, OutputDir, OutputError, Staging};
 pub use modes::{mode_shape_table, modes_figure, modes_table};
 pub use optimization::{Comparison, OptimizationSummary, history_table, shape_figure};
 pub use plot::{Axis, CHAR_W_11PX, Curve, Figure, Guide, Panel, SI_PREFIXES, Series};
-pub use response::{ResponseCsv, ResponseTraces, Trace, response_figure, response_table};
+pub use response::{BackgroundCsv, ResponseCsv, ResponseTraces, Trace, response_figure, response_table};
 pub use summary::{Inputs, LinkSummary, SCHEMA_VERSION, Summary, to_json};
 pub use sweep::{SweepRow, metrics_figure, sweep_table, unit_of};
 pub use table::{CsvStream, Table};

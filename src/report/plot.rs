@@ -316,6 +316,25 @@ impl Panel {
     }
 }
 
+/// A pixel coordinate with two decimals, as `{:.2}` writes it, from
+/// integer arithmetic (path data holds thousands of them).
+struct Px(f64);
+
+impl std::fmt::Display for Px {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        /// Beyond this, hundredths no longer fit an i64 exactly.
+        const EXACT: f64 = 1e15;
+        let hundredths = (self.0 * 100.0).round();
+        if hundredths.is_nan() || hundredths.abs() >= EXACT {
+            return write!(f, "{:.2}", self.0);
+        }
+        let h = hundredths as i64;
+        let sign = if h < 0 { "-" } else { "" };
+        let h = h.unsigned_abs();
+        write!(f, "{sign}{}.{:02}", h / 100, h % 100)
+    }
+}
+
 /// SVG path data of a polyline; non-finite points start a new piece.
 fn path(points: &[(f64, f64)], px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64) -> f64) -> String {
     let mut d = String::new();
@@ -324,10 +343,10 @@ fn path(points: &[(f64, f64)], px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64) -> f64)
         if x.is_finite() && y.is_finite() {
             let _ = write!(
                 d,
-                "{}{:.2},{:.2} ",
+                "{}{},{} ",
                 if pen_down { "L" } else { "M" },
-                px(x),
-                py(y)
+                Px(px(x)),
+                Px(py(y))
             );
             pen_down = true;
         } else {
@@ -346,10 +365,16 @@ fn band_path(band: &[(f64, f64, f64)], px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64)
         .filter(|p| !p.is_empty())
     {
         for (i, &(x, _, hi)) in piece.iter().enumerate() {
-            let _ = write!(d, "{}{:.2},{:.2} ", if i == 0 { "M" } else { "L" }, px(x), py(hi));
+            let _ = write!(
+                d,
+                "{}{},{} ",
+                if i == 0 { "M" } else { "L" },
+                Px(px(x)),
+                Px(py(hi))
+            );
         }
         for &(x, lo, _) in piece.iter().rev() {
-            let _ = write!(d, "L{:.2},{:.2} ", px(x), py(lo));
+            let _ = write!(d, "L{},{} ", Px(px(x)), Px(py(lo)));
         }
         d.push_str("Z ");
     }
@@ -499,6 +524,30 @@ fn escape(text: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `Px` writes what `{:.2}` writes, away from exact ties (where the
+    /// two roundings may pick different neighbours, 0.01 px apart).
+    #[test]
+    fn pixel_coordinates_match_the_standard_formatting() {
+        let mut x = 0.123_456_789_f64;
+        for i in 0..20_000 {
+            // A deterministic spread over magnitudes 1e-3 … 1e7, both signs.
+            x = (x * 7919.0 + 0.618_033_988_7).fract();
+            let v = (x - 0.5) * 10f64.powi(i % 11 - 3);
+            let scaled = (v * 100.0).abs();
+            if (scaled - scaled.floor() - 0.5).abs() < 1e-6 {
+                continue;
+            }
+            let ours = Px(v).to_string();
+            let std = format!("{v:.2}");
+            assert!(
+                ours == std || std == "-0.00" && ours == "0.00",
+                "{v}: {ours} vs {std}"
+            );
+        }
+        assert_eq!(Px(1e300).to_string(), format!("{:.2}", 1e300));
+        assert_eq!(Px(f64::NAN).to_string(), "NaN");
+    }
 
     #[test]
     fn ticks_are_round_and_cover_the_range() {

@@ -5,6 +5,8 @@
 //! responses (sweeps, initial vs optimized).
 
 use std::io::{self, Write};
+use std::sync::mpsc::{SyncSender, sync_channel};
+use std::thread::{Scope, ScopedJoinHandle};
 
 use crate::analysis::{Response, Sample};
 
@@ -31,8 +33,31 @@ fn header(n: usize, moves: &[usize]) -> Vec<String> {
 /// with a move), one row per sample as it is computed.
 pub struct ResponseCsv<W: Write> {
     table: CsvStream<W>,
-    moves: Vec<usize>,
+    layout: RowLayout,
     row: Vec<f64>,
+}
+
+/// Which values of a [`Sample`] make a row, in order.
+#[derive(Debug, Clone)]
+struct RowLayout {
+    /// The actuators whose θ_ref is written (0-based).
+    moves: Vec<usize>,
+}
+
+impl RowLayout {
+    fn width(&self, links: usize) -> usize {
+        3 * links + 2 + self.moves.len()
+    }
+
+    /// Appends the row of `s` to `row`.
+    fn extend(&self, s: Sample<'_>, row: &mut Vec<f64>) {
+        row.push(s.time_s);
+        row.extend_from_slice(s.theta_rad);
+        row.extend_from_slice(s.tip_m);
+        row.push(s.y_tip_m);
+        row.extend_from_slice(s.tau_nm);
+        row.extend(self.moves.iter().map(|&k| s.theta_ref_rad[k]));
+    }
 }
 
 impl<W: Write> ResponseCsv<W> {
@@ -41,26 +66,100 @@ impl<W: Write> ResponseCsv<W> {
         let moves: Vec<usize> = (0..links)
             .filter(|&k| moving.get(k).copied().unwrap_or(false))
             .collect();
+        let layout = RowLayout { moves };
         Ok(Self {
-            table: CsvStream::new(w, &header(links, &moves))?,
-            row: Vec::with_capacity(3 * links + 2 + moves.len()),
-            moves,
+            table: CsvStream::new(w, &header(links, &layout.moves))?,
+            row: Vec::with_capacity(layout.width(links)),
+            layout,
         })
     }
 
     pub fn push(&mut self, s: Sample<'_>) -> io::Result<()> {
         self.row.clear();
-        self.row.push(s.time_s);
-        self.row.extend_from_slice(s.theta_rad);
-        self.row.extend_from_slice(s.tip_m);
-        self.row.push(s.y_tip_m);
-        self.row.extend_from_slice(s.tau_nm);
-        self.row.extend(self.moves.iter().map(|&k| s.theta_ref_rad[k]));
+        self.layout.extend(s, &mut self.row);
         self.table.numbers(&self.row)
     }
 
     pub fn finish(self) -> io::Result<W> {
         self.table.finish()
+    }
+}
+
+/// Rows per batch handed to the writing thread.
+const BATCH_ROWS: usize = 2048;
+
+/// A [`ResponseCsv`] written on a thread of its own: samples are gathered
+/// into batches of rows and sent over a bounded channel, so formatting and
+/// writing overlap the integration and memory stays bounded (a few batches).
+pub struct BackgroundCsv<'scope, W: Write + Send> {
+    layout: RowLayout,
+    width: usize,
+    batch: Vec<f64>,
+    sender: Option<SyncSender<Vec<f64>>>,
+    thread: Option<ScopedJoinHandle<'scope, io::Result<W>>>,
+}
+
+impl<'scope, W: Write + Send + 'scope> BackgroundCsv<'scope, W> {
+    /// Starts the writing thread in `scope`.
+    pub fn spawn<'env>(csv: ResponseCsv<W>, links: usize, scope: &'scope Scope<'scope, 'env>) -> Self {
+        let (sender, receiver) = sync_channel::<Vec<f64>>(2);
+        let layout = csv.layout.clone();
+        let width = layout.width(links);
+        let mut table = csv.table;
+        let thread = scope.spawn(move || {
+            for batch in receiver {
+                for row in batch.chunks_exact(width) {
+                    table.numbers(row)?;
+                }
+            }
+            table.finish()
+        });
+        Self {
+            layout,
+            width,
+            batch: Vec::with_capacity(BATCH_ROWS * width),
+            sender: Some(sender),
+            thread: Some(thread),
+        }
+    }
+
+    pub fn push(&mut self, s: Sample<'_>) -> io::Result<()> {
+        self.layout.extend(s, &mut self.batch);
+        if self.batch.len() >= BATCH_ROWS * self.width {
+            self.send()?;
+        }
+        Ok(())
+    }
+
+    /// Sends the batch; when the thread has stopped, its error.
+    fn send(&mut self) -> io::Result<()> {
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_ROWS * self.width));
+        let sent = self.sender.as_ref().is_some_and(|s| s.send(batch).is_ok());
+        if sent {
+            return Ok(());
+        }
+        self.sender = None;
+        match self.join() {
+            Err(e) => Err(e),
+            Ok(_) => Err(io::Error::other("the response writer stopped")),
+        }
+    }
+
+    fn join(&mut self) -> io::Result<W> {
+        match self.thread.take().map(ScopedJoinHandle::join) {
+            Some(Ok(result)) => result,
+            Some(Err(_)) => Err(io::Error::other("the response writer panicked")),
+            None => Err(io::Error::other("the response writer stopped")),
+        }
+    }
+
+    /// Writes the last rows and waits for the thread.
+    pub fn finish(mut self) -> io::Result<W> {
+        if !self.batch.is_empty() {
+            self.send()?;
+        }
+        self.sender = None;
+        self.join()
     }
 }
 
@@ -280,6 +379,86 @@ pub fn response_figure(title: &str, runs: &[(String, &ResponseTraces)]) -> Figur
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Samples of a two-link run with a move on actuator 2.
+    fn samples(count: usize) -> Vec<crate::analysis::OwnedSample> {
+        (0..count)
+            .map(|i| {
+                let t = i as f64 * 1e-4;
+                crate::analysis::OwnedSample {
+                    step: i,
+                    time_s: t,
+                    theta_rad: vec![t.sin(), -t],
+                    tip_m: vec![1e-7 * t, (t * 40.0).cos()],
+                    y_tip_m: 0.1 * t,
+                    tau_nm: vec![1.0 / (1.0 + t), 0.0],
+                    theta_ref_rad: vec![0.0, t * t],
+                }
+            })
+            .collect()
+    }
+
+    /// The background writer writes what the direct one writes, byte for
+    /// byte, over several batches and a partial last one.
+    #[test]
+    fn background_csv_writes_the_same_bytes() {
+        let all = samples(2 * BATCH_ROWS + 17);
+        let mut direct = ResponseCsv::new(Vec::new(), 2, &[false, true]).unwrap();
+        for s in &all {
+            direct.push(s.view()).unwrap();
+        }
+        let direct = direct.finish().unwrap();
+        let background = std::thread::scope(|scope| {
+            let csv = ResponseCsv::new(Vec::new(), 2, &[false, true]).unwrap();
+            let mut csv = BackgroundCsv::spawn(csv, 2, scope);
+            for s in &all {
+                csv.push(s.view()).unwrap();
+            }
+            csv.finish().unwrap()
+        });
+        assert_eq!(background, direct);
+        assert_eq!(direct.iter().filter(|&&b| b == b'\n').count(), all.len() + 1);
+    }
+
+    /// A writer that fails once `limit` bytes are written (a full disk).
+    struct Full {
+        written: usize,
+        limit: usize,
+    }
+
+    impl Write for Full {
+        fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+            if self.written + buf.len() > self.limit {
+                return Err(io::Error::new(io::ErrorKind::StorageFull, "disk full"));
+            }
+            self.written += buf.len();
+            Ok(buf.len())
+        }
+
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// The writing thread's error reaches the caller, from `push` while
+    /// samples still come or from `finish`, never lost.
+    #[test]
+    fn background_csv_reports_the_writer_error() {
+        let all = samples(40 * BATCH_ROWS);
+        for limit in [100, 1 << 20] {
+            let error = std::thread::scope(|scope| {
+                let csv = ResponseCsv::new(Full { written: 0, limit }, 2, &[false, true]).unwrap();
+                let mut csv = BackgroundCsv::spawn(csv, 2, scope);
+                for s in &all {
+                    if let Err(e) = csv.push(s.view()) {
+                        return e;
+                    }
+                }
+                csv.finish().err().expect("the disk is full")
+            });
+            assert_eq!(error.kind(), io::ErrorKind::StorageFull, "limit {limit}: {error}");
+        }
+    }
 
     /// Memory does not grow with the number of steps: a million samples
     /// leave at most 2 × BUCKETS values per trace, and the envelope keeps

@@ -1,58 +1,75 @@
 //! CSV tables: a header row and one row per record, written by the `csv`
 //! crate (fields with commas, quotes or newlines are quoted), in memory
 //! ([`Table`]) or streamed row by row to a file ([`CsvStream`]). Numbers
-//! are written in shortest round-trip form (Ryū, Adams 2018), so a script
-//! reads back the exact f64 the tool computed.
+//! are written in shortest round-trip form (Żmij, Zverovich 2025), so a
+//! script reads back the exact f64 the tool computed; text cells are quoted
+//! by the `csv` crate where they need it.
 
-use std::io::{self, Write};
+use std::io::{self, BufWriter, Write};
+
+/// Bytes buffered before a write to the file: rows of a long run reach the
+/// kernel in few large writes.
+const BUFFER_BYTES: usize = 1 << 18;
 
 /// A CSV table streamed to `W`.
 pub struct CsvStream<W: Write> {
     columns: usize,
-    writer: csv::Writer<W>,
-    buffer: ryu::Buffer,
+    out: BufWriter<W>,
+    number: zmij::Buffer,
+    /// The row being formatted, written to `out` in one piece.
+    line: Vec<u8>,
 }
 
 impl<W: Write> CsvStream<W> {
     /// A table streamed to `w`, header first.
     pub fn new<S: AsRef<str>>(w: W, header: &[S]) -> io::Result<Self> {
-        let mut writer = csv::WriterBuilder::new()
-            .terminator(csv::Terminator::Any(b'\n'))
-            .from_writer(w);
-        writer
-            .write_record(header.iter().map(AsRef::as_ref))
-            .map_err(io::Error::other)?;
-        Ok(Self {
+        let mut s = Self {
             columns: header.len(),
-            writer,
-            buffer: ryu::Buffer::new(),
-        })
+            out: BufWriter::with_capacity(BUFFER_BYTES, w),
+            number: zmij::Buffer::new(),
+            line: Vec::new(),
+        };
+        s.text(header)?;
+        Ok(s)
     }
 
     /// Appends a row of cells, already formatted.
     pub fn row<S: std::fmt::Display>(&mut self, cells: &[S]) -> io::Result<()> {
         debug_assert_eq!(cells.len(), self.columns, "row width must match the header");
-        self.writer
-            .write_record(cells.iter().map(|c| c.to_string()))
-            .map_err(io::Error::other)
+        let cells: Vec<String> = cells.iter().map(ToString::to_string).collect();
+        self.text(&cells)
     }
 
-    /// Appends a row of numbers, each in shortest round-trip form.
+    /// A record of text cells, quoted where needed.
+    fn text<S: AsRef<str>>(&mut self, cells: &[S]) -> io::Result<()> {
+        let mut record = csv::WriterBuilder::new()
+            .terminator(csv::Terminator::Any(b'\n'))
+            .from_writer(Vec::new());
+        record
+            .write_record(cells.iter().map(AsRef::as_ref))
+            .map_err(io::Error::other)?;
+        let bytes = record.into_inner().map_err(|e| io::Error::other(e.to_string()))?;
+        self.out.write_all(&bytes)
+    }
+
+    /// Appends a row of numbers, each in shortest round-trip form (digits,
+    /// sign, point and exponent only: no cell needs quoting).
     pub fn numbers(&mut self, cells: &[f64]) -> io::Result<()> {
         debug_assert_eq!(cells.len(), self.columns, "row width must match the header");
+        self.line.clear();
         for &c in cells {
-            self.writer
-                .write_field(self.buffer.format(c))
-                .map_err(io::Error::other)?;
+            self.line.extend_from_slice(self.number.format(c).as_bytes());
+            self.line.push(b',');
         }
-        self.writer.write_record(None::<&[u8]>).map_err(io::Error::other)
+        if let Some(last) = self.line.last_mut() {
+            *last = b'\n';
+        }
+        self.out.write_all(&self.line)
     }
 
     /// Flushes and returns the writer.
     pub fn finish(self) -> io::Result<W> {
-        self.writer
-            .into_inner()
-            .map_err(|e| io::Error::other(e.to_string()))
+        self.out.into_inner().map_err(io::IntoInnerError::into_error)
     }
 }
 
@@ -61,15 +78,14 @@ pub struct Table(CsvStream<Vec<u8>>);
 
 impl Table {
     pub fn new<S: AsRef<str>>(header: &[S]) -> Self {
-        let mut writer = csv::WriterBuilder::new()
-            .terminator(csv::Terminator::Any(b'\n'))
-            .from_writer(Vec::new());
-        let _ = writer.write_record(header.iter().map(AsRef::as_ref));
-        Self(CsvStream {
+        let mut s = CsvStream {
             columns: header.len(),
-            writer,
-            buffer: ryu::Buffer::new(),
-        })
+            out: BufWriter::new(Vec::new()),
+            number: zmij::Buffer::new(),
+            line: Vec::new(),
+        };
+        let _ = s.text(header);
+        Self(s)
     }
 
     /// Appends a row of cells, already formatted.
