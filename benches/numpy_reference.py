@@ -73,7 +73,8 @@ np.savetxt(sys.argv[2], np.column_stack([t, out]), delimiter=",", fmt="%.17g")
 print(f"numpy: {time.perf_counter() - t_start:.3f} s for {steps} steps, {n} DOFs")
 
 if len(sys.argv) > 3:
-    ref = np.loadtxt(sys.argv[3], delimiter=",", skiprows=1)
-    scale = np.abs(ref[:, 1:]).max(axis=0)
-    err = (np.abs(ref[:, 1:] - out) / scale).max()
+    # θ_k, tip_k and y_tip: the columns after t_s (the torques follow).
+    ref = np.loadtxt(sys.argv[3], delimiter=",", skiprows=1)[:, 1 : 1 + out.shape[1]]
+    scale = np.abs(ref).max(axis=0)
+    err = (np.abs(ref - out) / scale).max()
     print(f"largest difference from flexarm, relative to each output's peak: {err:.2e}")
