@@ -94,6 +94,14 @@ const SUBSPACE_MAX_ITERATIONS: usize = 300;
 /// h⁻⁴, is ~1e-12 at 1000 elements per link (measured); 1e-11 in λ is
 /// 5e-12 in ω.
 const SUBSPACE_TOLERANCE: f64 = 1e-11;
+/// Or the Ritz values have stopped improving: no halving of the change in
+/// this many iterations while it is below [`STAGNATION_CEILING`]. Their
+/// roundoff floor is then reached (a servo mode's λ at 1e-9 relative,
+/// measured: its Rayleigh quotient is computed against ‖K‖ ~ 1e9 λ₁); the
+/// backward-error and Sturm checks that follow decide whether the answer
+/// stands.
+const STAGNATION_ITERATIONS: usize = 8;
+const STAGNATION_CEILING: f64 = 1e-8;
 
 impl ModalBasis {
     /// The rigid modes and the lowest `count` elastic ones: from a dense
@@ -184,6 +192,8 @@ impl ModalBasis {
         let mut factor = shifted_factor(model, shift)?;
         let mut y = start_vectors(n, p);
         let mut previous: Vec<f64> = vec![f64::INFINITY; q];
+        // The smallest change so far and when it was seen.
+        let mut best = (f64::INFINITY, 0);
         for iteration in 1..=SUBSPACE_MAX_ITERATIONS {
             let mut z = DMatrix::zeros(n, p);
             for j in 0..p {
@@ -191,7 +201,13 @@ impl ModalBasis {
                 z.set_column(j, &nalgebra::DVector::from_vec(factor.solve(&rhs)));
             }
             deflate(model, &rigid_basis, &mut z);
-            let (values, vectors) = ritz(model, &z)?;
+            let (values, vectors) = match ritz(model, &z) {
+                Err(ModalError::RitzMassNotPositiveDefinite) => {
+                    m_orthonormalize(model, &rigid_basis, &mut z, iteration);
+                    ritz(model, &z)?
+                }
+                other => other?,
+            };
             y = vectors;
             let change = values[..q]
                 .iter()
@@ -199,12 +215,16 @@ impl ModalBasis {
                 .map(|(a, b)| ((a - b) / a).abs())
                 .fold(0.0, f64::max);
             previous = values[..q].to_vec();
+            if change < 0.5 * best.0 {
+                best = (change, iteration);
+            }
+            let stagnant = change < STAGNATION_CEILING && iteration - best.1 >= STAGNATION_ITERATIONS;
             if values[0] < 0.5 * shift || iteration == 1 {
                 // Shift to the fundamental: positive definite, well conditioned,
                 // and ratios (λ_i + |σ|)/(λ_{p+1} + |σ|) small.
                 shift = values[0];
                 factor = shifted_factor(model, shift)?;
-            } else if change < SUBSPACE_TOLERANCE {
+            } else if change < SUBSPACE_TOLERANCE || stagnant {
                 let mut vectors = DMatrix::zeros(n, r + q);
                 for j in 0..r {
                     vectors.set_column(j, &rigid_basis.column(j));
@@ -425,6 +445,56 @@ fn deflate(model: &Model, rigid: &DMatrix<f64>, z: &mut DMatrix<f64>) {
     }
 }
 
+/// A column keeps less than this fraction of its M-norm after being made
+/// M-orthogonal to the columns before it: it was (numerically) dependent
+/// on them, and a fresh start vector takes its place.
+const DEPENDENT: f64 = 1e-8;
+
+/// Makes the columns of z M-orthonormal in order (modified Gram–Schmidt
+/// in the M inner product, two passes: "twice is enough", Giraud et al.
+/// 2005). One inverse iteration amplifies the lowest modes by up to
+/// λ_max/λ_1 (1e9 for a servo-held arm at the first, small shift), so the
+/// higher columns are dominated by the lowest modes and the plain
+/// Rayleigh–Ritz Gram matrix is singular to working precision; after the
+/// orthogonalization each column carries the directions that are new in
+/// it. A column with nothing new is replaced by a fresh pseudo-random one
+/// (`round` varies the seed), deflated against the rigid modes.
+fn m_orthonormalize(model: &Model, rigid: &DMatrix<f64>, z: &mut DMatrix<f64>, round: usize) {
+    let (n, p) = z.shape();
+    let mut done: Vec<(Vec<f64>, Vec<f64>)> = Vec::with_capacity(p);
+    for j in 0..p {
+        let mut col: Vec<f64> = z.column(j).iter().copied().collect();
+        for attempt in 0..3 {
+            let mut m_col = model.mass.mul(&col);
+            let original = dot(&col, &m_col).sqrt();
+            for _ in 0..2 {
+                for (zi, mzi) in &done {
+                    let c = dot(zi, &m_col);
+                    col.iter_mut().zip(zi).for_each(|(a, b)| *a -= c * b);
+                    m_col.iter_mut().zip(mzi).for_each(|(a, b)| *a -= c * b);
+                }
+            }
+            let norm = dot(&col, &m_col).sqrt();
+            if norm > DEPENDENT * original || attempt == 2 {
+                col.iter_mut().for_each(|v| *v /= norm);
+                m_col.iter_mut().for_each(|v| *v /= norm);
+                done.push((col, m_col));
+                break;
+            }
+            let mut fresh = seeded_vectors(n, 1, (round * p + j) as u64 * 3 + attempt as u64 + 1);
+            deflate(model, rigid, &mut fresh);
+            col = fresh.iter().copied().collect();
+        }
+    }
+    for (j, (col, _)) in done.iter().enumerate() {
+        z.set_column(j, &nalgebra::DVector::from_column_slice(col));
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
 /// Rayleigh–Ritz on the columns of z: ascending Ritz values and
 /// M-orthonormal Ritz vectors, from square-root-form projected matrices.
 fn ritz(model: &Model, z: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), ModalError> {
@@ -465,7 +535,12 @@ fn ritz(model: &Model, z: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), Mod
 /// Deterministic pseudo-random start vectors in [−1, 1] (a 64-bit LCG):
 /// reproducible runs, and no structure that could miss a mode.
 fn start_vectors(n: usize, p: usize) -> DMatrix<f64> {
-    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    seeded_vectors(n, p, 0)
+}
+
+/// Pseudo-random vectors in [−1, 1] from the LCG started at `seed`.
+fn seeded_vectors(n: usize, p: usize, seed: u64) -> DMatrix<f64> {
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15 ^ seed.wrapping_mul(0xD1B5_4A32_D192_ED03);
     DMatrix::from_fn(n, p, |_, _| {
         state = state
             .wrapping_mul(6_364_136_223_846_793_005)

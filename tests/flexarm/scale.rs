@@ -224,3 +224,46 @@ fn issue_meshes_beyond_double_precision_are_refused_not_answered() {
         other => panic!("expected a refusal, got {:?}", other.map(|b| b.frequencies_hz())),
     }
 }
+
+/// Many modes on the sparse path: the servo-held seed arm (no rigid mode;
+/// its servo modes sit ~1e7 below the top of the first solve's spectrum,
+/// which made the iteration's columns dependent before they were
+/// M-orthonormalized) and the free arm with the wanted modes close to the
+/// model's size, against the dense path on the same model. The sparse
+/// path's servo mode carries roundoff of a few 1e-9 in ω (measured: 4e-10
+/// at 12 modes, 3e-9 at 40, against the exact continuous solution, where
+/// the dense path is at 8e-11); every other mode agrees to ~1e-12.
+#[test]
+fn many_modes_of_servo_held_and_free_arms_agree_with_the_dense_path() {
+    const MANY_MODES_TOL: f64 = 1e-8;
+    let servo =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/servo_hold.toml")).unwrap();
+    let free = servo
+        .replace("kind = \"servo\"", "kind = \"free\"")
+        .replace("stiffness_nm_rad", "# ")
+        .replace("damping_nms_rad", "# ");
+    for (label, text, elements, counts) in [
+        ("servo", &servo, 40, &[20, 40][..]),
+        ("free", &free, 30, &[40, 100][..]),
+    ] {
+        let text = text.replace("elements = 10", &format!("elements = {elements}"));
+        let problem = flexarm::problem::Problem::parse_str(&text).unwrap();
+        let model = Model::new(problem.arm.clone());
+        assert!(model.len() > flexarm::analysis::DENSE_MAX_DOFS);
+        let dense = ModalBasis::dense(&model).unwrap().omega_rad_s();
+        for &count in counts {
+            let sparse = ModalBasis::lowest(&model, count)
+                .unwrap_or_else(|e| panic!("{label}, {count} modes: {e}"))
+                .omega_rad_s();
+            assert_eq!(sparse.len(), count);
+            for i in 0..count {
+                let rel = (sparse[i] - dense[i]).abs() / dense[i];
+                assert!(
+                    rel < MANY_MODES_TOL,
+                    "{label}, {count} modes, mode {}: {rel:e}",
+                    i + 1
+                );
+            }
+        }
+    }
+}
