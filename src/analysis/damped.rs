@@ -1,7 +1,8 @@
 //! Damped modes: the eigenvalues s of M s² + C s + K = 0 with C = αM + βK
 //! plus the servo dampers — non-proportional damping, so the undamped
 //! modes do not diagonalize C and the damped modes come from a first-order
-//! (state-space) form, solved densely (real Schur form). In the undamped
+//! (state-space) form, solved densely (real Schur form): on the complete
+//! modal basis for small models, on a converged projection for large ones. In the undamped
 //! modal coordinates q = Φη (Φᵀ M Φ = I, Φᵀ K Φ = Ω²) with x = (Ωη, η̇):
 //!
 //! ```text
@@ -48,18 +49,102 @@ pub fn damping_matrix(model: &Model, rayleigh: &Rayleigh) -> DMatrix<f64> {
     c
 }
 
-/// The oscillatory damped modes, ascending in natural frequency; `None`
-/// for models beyond [`DENSE_MAX_DOFS`] (the dense state-space solve is
-/// O(n³) in twice the unknowns).
-pub fn damped_modes(model: &Model, rayleigh: &Rayleigh) -> Result<Option<Vec<DampedMode>>, ModalError> {
+/// The oscillatory damped modes, ascending in natural frequency, at least
+/// the lowest `count` of them.
+///
+/// Up to [`DENSE_MAX_DOFS`] unknowns: all of them, from the complete modal
+/// basis. Larger models: projected on the lowest m undamped modes plus the
+/// residual static response to each servo damper
+/// ([`ModalBasis::with_static_correction`]; without it a point damper
+/// couples to every mode and the projection converges only as the basis
+/// becomes complete: ζ still 0.5 % off with 140 of 160 modes), m doubled
+/// until the lowest `count` damped eigenvalues change by less than
+/// [`PROJECTED_TOLERANCE`]; `None` if that takes more than
+/// [`PROJECTED_MODES_PER_MODE`] × `count` modes.
+pub fn damped_modes(
+    model: &Model,
+    rayleigh: &Rayleigh,
+    count: usize,
+) -> Result<Option<Vec<DampedMode>>, ModalError> {
     let n = model.len();
-    if n > DENSE_MAX_DOFS {
-        return Ok(None);
+    if n <= DENSE_MAX_DOFS {
+        return state_space_modes(model, &ModalBasis::dense(model)?, rayleigh).map(Some);
     }
-    let basis = ModalBasis::dense(model)?;
+    let dampers: Vec<usize> = model.servo_damping().iter().map(|&(dof, _)| dof).collect();
+    let elastic = n - model.rigid_coordinates().len();
+    let count = count.max(1);
+    let mut m = (2 * count).max(count + 16).min(elastic);
+    let mut previous: Option<Vec<DampedMode>> = None;
+    loop {
+        let basis = ModalBasis::lowest(model, m)?;
+        let basis = if m < elastic {
+            basis.with_static_correction(model, &dampers)?
+        } else {
+            basis
+        };
+        let modes = state_space_modes(model, &basis, rayleigh)?;
+        // As many as asked for, or all the oscillatory ones there are.
+        let wanted = count.min(modes.len());
+        let converged = previous.as_ref().is_some_and(|before| {
+            before.len() >= wanted && (0..wanted).all(|i| same_eigenvalue(&modes[i], &before[i]))
+        });
+        // The complete basis is exact.
+        if converged || m == elastic {
+            return Ok(Some(modes));
+        }
+        let most = (PROJECTED_MODES_PER_MODE * count).max(PROJECTED_MIN_MODES);
+        if m >= most {
+            return Ok(None);
+        }
+        previous = Some(modes);
+        m = (2 * m).min(elastic).min(most);
+    }
+}
+
+/// Change |Δs| / |s| of a damped eigenvalue between two projections at
+/// which it counts as converged (ζ then to ~1e-8/ζ relative). Measured on
+/// the servo-held seed arm: the lowest 20 agree to 9e-9 between 80 and 160
+/// modes at 400 elements per link, to 4e-10 for the lowest 6 at 500.
+/// Larger bases do not help: the dense state-space solve's roundoff grows
+/// with the largest ω it holds (1e-7 at 500 modes there).
+pub const PROJECTED_TOLERANCE: f64 = 1e-8;
+/// The projection basis is allowed this many undamped modes per wanted
+/// damped mode, and at least [`PROJECTED_MIN_MODES`].
+pub const PROJECTED_MODES_PER_MODE: usize = 8;
+pub const PROJECTED_MIN_MODES: usize = 64;
+
+fn same_eigenvalue(a: &DampedMode, b: &DampedMode) -> bool {
+    let s = |d: &DampedMode| {
+        let w = d.natural_hz;
+        (-d.damping_ratio * w, d.damped_hz)
+    };
+    let ((ar, ai), (br, bi)) = (s(a), s(b));
+    (ar - br).hypot(ai - bi) <= PROJECTED_TOLERANCE * a.natural_hz
+}
+
+/// The oscillatory damped modes of the state-space form on `basis` (all
+/// of it: the model's complete basis, or its lowest modes), ascending.
+/// Φᵀ C Φ = α I + β Ω² + U Uᵀ with U = √k_d Φ[θ, :] of each servo damper,
+/// from the basis' own eigenvalues rather than a product with the dense C.
+pub fn state_space_modes(
+    model: &Model,
+    basis: &ModalBasis,
+    rayleigh: &Rayleigh,
+) -> Result<Vec<DampedMode>, ModalError> {
     let phi = &basis.vectors;
-    let c = phi.transpose() * damping_matrix(model, rayleigh) * phi;
+    let n = basis.eigenvalues.len();
     let omega: Vec<f64> = basis.eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect();
+    let mut c = DMatrix::zeros(n, n);
+    for i in 0..n {
+        c[(i, i)] = rayleigh.alpha + rayleigh.beta * basis.eigenvalues[i].max(0.0);
+    }
+    for (dof, kd) in model.servo_damping() {
+        for i in 0..n {
+            for j in 0..n {
+                c[(i, j)] += kd * phi[(dof, i)] * phi[(dof, j)];
+            }
+        }
+    }
     let mut a = DMatrix::zeros(2 * n, 2 * n);
     for i in 0..n {
         a[(i, n + i)] = omega[i];
@@ -91,7 +176,7 @@ pub fn damped_modes(model: &Model, rayleigh: &Rayleigh) -> Result<Option<Vec<Dam
         })
         .collect();
     modes.sort_by(|a, b| a.natural_hz.total_cmp(&b.natural_hz));
-    Ok(Some(modes))
+    Ok(modes)
 }
 
 /// Smallest Im s / max |s| counted as an oscillation: far above the

@@ -33,9 +33,9 @@ pub enum ModalError {
     #[error("the mass matrix of the rigid modes (M over the joint angles) is not positive definite")]
     RigidMassNotPositiveDefinite,
     #[error(
-        "the Rayleigh–Ritz mass matrix of the iteration subspace is not positive definite (its vectors became dependent)"
+        "the Rayleigh–Ritz matrices of the iteration subspace are not positive definite (its vectors became dependent)"
     )]
-    RitzMassNotPositiveDefinite,
+    RitzNotPositiveDefinite,
     #[error("the {solver} did not converge in {iterations} iterations")]
     NotConverged { solver: &'static str, iterations: usize },
     #[error("the {what} are not finite (the model's numbers overflow double precision)")]
@@ -94,14 +94,6 @@ const SUBSPACE_MAX_ITERATIONS: usize = 300;
 /// h⁻⁴, is ~1e-12 at 1000 elements per link (measured); 1e-11 in λ is
 /// 5e-12 in ω.
 const SUBSPACE_TOLERANCE: f64 = 1e-11;
-/// Or the Ritz values have stopped improving: no halving of the change in
-/// this many iterations while it is below [`STAGNATION_CEILING`]. Their
-/// roundoff floor is then reached (a servo mode's λ at 1e-9 relative,
-/// measured: its Rayleigh quotient is computed against ‖K‖ ~ 1e9 λ₁); the
-/// backward-error and Sturm checks that follow decide whether the answer
-/// stands.
-const STAGNATION_ITERATIONS: usize = 8;
-const STAGNATION_CEILING: f64 = 1e-8;
 
 impl ModalBasis {
     /// The rigid modes and the lowest `count` elastic ones: from a dense
@@ -124,6 +116,60 @@ impl ModalBasis {
         } else {
             Self::lowest(model, count)
         }
+    }
+
+    /// A Ritz basis for the response to forces on the coordinates `dofs`:
+    /// this basis' modes plus the residual static response to a unit
+    /// force on each of `dofs` (K⁻¹ e minus its part in the basis: modal
+    /// truncation augmentation, Dickens, Nakagawa & Wittbrodt 1997),
+    /// Rayleigh–Ritz on the union. The high modes a point load excites are
+    /// quasi-static at low frequency, so a few extra vectors stand in for
+    /// all of them. Its eigenvalues are Ritz values (K- and M-orthogonal
+    /// vectors, like modes); the rigid modes are kept as they are.
+    pub fn with_static_correction(&self, model: &Model, dofs: &[usize]) -> Result<Self, ModalError> {
+        let n = model.len();
+        let r = self.rigid;
+        let rigid = self.vectors.columns(0, r).into_owned();
+        // K itself when there is no rigid mode; with rigid modes K + sM
+        // (positive definite), deflated: the static response of the
+        // elastic part.
+        let shift = if r == 0 {
+            0.0
+        } else {
+            SHIFT_START * self.eigenvalues.last().copied().unwrap_or(1.0).max(1.0)
+        };
+        let factor = shifted_factor(model, shift)?;
+        let elastic = self.vectors.columns(r, self.vectors.ncols() - r);
+        let mut z = DMatrix::zeros(n, elastic.ncols() + dofs.len());
+        for j in 0..elastic.ncols() {
+            z.set_column(j, &elastic.column(j));
+        }
+        for (c, &d) in dofs.iter().enumerate() {
+            let mut e = vec![0.0; n];
+            e[d] = 1.0;
+            z.set_column(
+                elastic.ncols() + c,
+                &nalgebra::DVector::from_vec(factor.solve(&e)),
+            );
+        }
+        deflate(model, &rigid, &mut z);
+        m_orthonormalize(model, &rigid, &mut z, 0);
+        let (values, vectors) = ritz(model, &z)?;
+        let values = rayleigh_quotients(model, &vectors, values, z.ncols());
+        let mut all = DMatrix::zeros(n, r + z.ncols());
+        for j in 0..r {
+            all.set_column(j, &rigid.column(j));
+        }
+        for j in 0..z.ncols() {
+            all.set_column(r + j, &vectors.column(j));
+        }
+        let mut eigenvalues = vec![0.0; r];
+        eigenvalues.extend(values);
+        Ok(Self {
+            eigenvalues,
+            vectors: all,
+            rigid: r,
+        })
     }
 
     /// Whether every eigenpair is present (modal Newmark needs all).
@@ -192,8 +238,6 @@ impl ModalBasis {
         let mut factor = shifted_factor(model, shift)?;
         let mut y = start_vectors(n, p);
         let mut previous: Vec<f64> = vec![f64::INFINITY; q];
-        // The smallest change so far and when it was seen.
-        let mut best = (f64::INFINITY, 0);
         for iteration in 1..=SUBSPACE_MAX_ITERATIONS {
             let mut z = DMatrix::zeros(n, p);
             for j in 0..p {
@@ -202,12 +246,13 @@ impl ModalBasis {
             }
             deflate(model, &rigid_basis, &mut z);
             let (values, vectors) = match ritz(model, &z) {
-                Err(ModalError::RitzMassNotPositiveDefinite) => {
+                Err(ModalError::RitzNotPositiveDefinite) => {
                     m_orthonormalize(model, &rigid_basis, &mut z, iteration);
                     ritz(model, &z)?
                 }
                 other => other?,
             };
+            let values = rayleigh_quotients(model, &vectors, values, q);
             y = vectors;
             let change = values[..q]
                 .iter()
@@ -215,16 +260,12 @@ impl ModalBasis {
                 .map(|(a, b)| ((a - b) / a).abs())
                 .fold(0.0, f64::max);
             previous = values[..q].to_vec();
-            if change < 0.5 * best.0 {
-                best = (change, iteration);
-            }
-            let stagnant = change < STAGNATION_CEILING && iteration - best.1 >= STAGNATION_ITERATIONS;
             if values[0] < 0.5 * shift || iteration == 1 {
                 // Shift to the fundamental: positive definite, well conditioned,
                 // and ratios (λ_i + |σ|)/(λ_{p+1} + |σ|) small.
                 shift = values[0];
                 factor = shifted_factor(model, shift)?;
-            } else if change < SUBSPACE_TOLERANCE || stagnant {
+            } else if change < SUBSPACE_TOLERANCE {
                 let mut vectors = DMatrix::zeros(n, r + q);
                 for j in 0..r {
                     vectors.set_column(j, &rigid_basis.column(j));
@@ -445,6 +486,20 @@ fn deflate(model: &Model, rigid: &DMatrix<f64>, z: &mut DMatrix<f64>) {
     }
 }
 
+/// The Ritz values with the lowest `q` replaced by their Ritz vectors'
+/// Rayleigh quotients, in square-root form. The p × p eigensolve leaves
+/// an absolute error of ~eps·λ_p in every Ritz value, which is relative
+/// eps·λ_p/λ_1 for the lowest (1e-7 for a servo mode among 176 columns
+/// at 500 elements per link); the Rayleigh quotient of the same vector is
+/// accurate to its squared error, far below that.
+fn rayleigh_quotients(model: &Model, vectors: &DMatrix<f64>, mut values: Vec<f64>, q: usize) -> Vec<f64> {
+    let (kr, mr) = energy_matrices(model, &vectors.columns(0, q).into_owned());
+    for (i, v) in values.iter_mut().take(q).enumerate() {
+        *v = kr[(i, i)] / mr[(i, i)];
+    }
+    values
+}
+
 /// A column keeps less than this fraction of its M-norm after being made
 /// M-orthogonal to the columns before it: it was (numerically) dependent
 /// on them, and a fresh start vector takes its place.
@@ -509,27 +564,41 @@ fn ritz(model: &Model, z: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), Mod
             what: "Rayleigh–Ritz matrices",
         });
     }
-    let l = mr.cholesky().ok_or(ModalError::RitzMassNotPositiveDefinite)?.l();
+    // The pencil solved as M_r c = μ K_r c, μ = 1/λ: the eigensolver's
+    // absolute error eps·max μ is then small relative to the lowest modes'
+    // μ, so their vectors keep full accuracy (in the λ form they carry
+    // eps·λ_p/gap, 1e-6 for a servo mode among 90 columns at 500 elements
+    // per link, and with them every damper coupling Φ[θ, i]).
+    let l = kr.cholesky().ok_or(ModalError::RitzNotPositiveDefinite)?.l();
     let x = l
-        .solve_lower_triangular(&kr)
-        .ok_or(ModalError::RitzMassNotPositiveDefinite)?;
-    let a = l
+        .solve_lower_triangular(&mr)
+        .ok_or(ModalError::RitzNotPositiveDefinite)?;
+    let b = l
         .solve_lower_triangular(&x.transpose())
-        .ok_or(ModalError::RitzMassNotPositiveDefinite)?;
-    let a = (&a + a.transpose()) * 0.5;
-    let p = a.nrows();
-    let eig = symmetric_eigen(a)?;
+        .ok_or(ModalError::RitzNotPositiveDefinite)?;
+    let b = (&b + b.transpose()) * 0.5;
+    let p = b.nrows();
+    let eig = symmetric_eigen(b)?;
     let mut order: Vec<usize> = (0..p).collect();
-    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    // Descending μ: ascending λ.
+    order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i]));
+    let mu: Vec<f64> = order.iter().map(|&i| eig.eigenvalues[i]).collect();
+    if mu.iter().any(|&m| m.is_nan() || m <= 0.0) {
+        return Err(ModalError::RitzNotPositiveDefinite);
+    }
     let v = DMatrix::from_fn(p, p, |r, c| eig.eigenvectors[(r, order[c])]);
     let mut c = l
         .transpose()
         .solve_upper_triangular(&v)
-        .ok_or(ModalError::RitzMassNotPositiveDefinite)?;
+        .ok_or(ModalError::RitzNotPositiveDefinite)?;
+    // cᵀ K_r c = I, so cᵀ M_r c = μ: M-normalize.
+    for (j, m) in mu.iter().enumerate() {
+        c.column_mut(j).scale_mut(1.0 / m.sqrt());
+    }
     for (i, di) in d.iter().enumerate() {
         c.row_mut(i).scale_mut(*di);
     }
-    Ok((order.iter().map(|&i| eig.eigenvalues[i]).collect(), z * c))
+    Ok((mu.iter().map(|m| 1.0 / m).collect(), z * c))
 }
 
 /// Deterministic pseudo-random start vectors in [−1, 1] (a 64-bit LCG):

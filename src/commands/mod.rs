@@ -25,7 +25,8 @@ pub fn schema() -> String {
 }
 
 use crate::analysis::{
-    DENSE_MAX_DOFS, ModalBasis, ModalError, ResponseMetrics, SimulationError, damped_modes, is_damped,
+    ModalBasis, ModalError, PROJECTED_MIN_MODES, PROJECTED_MODES_PER_MODE, ResponseMetrics, SimulationError,
+    damped_modes, is_damped,
 };
 use crate::model::Model;
 use crate::problem::{Problem, ProblemError};
@@ -106,10 +107,10 @@ pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result
     } else {
         ModalBasis::solve(&model, problem.mode_count)?
     };
-    // Some(None): damped, but too large for the dense state-space solve.
+    // Some(None): damped, but the projected damped modes did not converge.
     let rayleigh = &problem.simulation.rayleigh;
     let damped = if is_damped(&model, rayleigh) {
-        Some(damped_modes(&model, rayleigh)?)
+        Some(damped_modes(&model, rayleigh, problem.mode_count)?)
     } else {
         None
     };
@@ -118,8 +119,8 @@ pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result
     match &damped {
         Some(Some(modes)) => summary.set_damped(modes),
         Some(None) => summary.warnings.push(format!(
-            "damping ratios are computed for models of at most {DENSE_MAX_DOFS} unknowns (this one has {})",
-            model.len()
+            "the damping ratios did not converge on projections of up to {} undamped modes; none are reported",
+            (PROJECTED_MODES_PER_MODE * problem.mode_count).max(PROJECTED_MIN_MODES)
         )),
         None => {}
     }

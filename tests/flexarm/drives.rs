@@ -176,7 +176,7 @@ fn rayleigh_damping_ratios_are_the_closed_form() {
         beta: 2e-5,
     };
     let omega = ModalBasis::solve(&model, 8).unwrap().omega_rad_s();
-    let damped = damped_modes(&model, &rayleigh).unwrap().unwrap();
+    let damped = damped_modes(&model, &rayleigh, 10).unwrap().unwrap();
     for i in 0..8 {
         let zeta = rayleigh.damping_ratio(omega[i]);
         assert!(
@@ -205,7 +205,7 @@ fn servo_damped_modes_solve_the_quadratic_eigenproblem() {
         model.stiffness.to_dense(),
         damping_matrix(&model, &rayleigh),
     );
-    let damped = damped_modes(&model, &rayleigh).unwrap().unwrap();
+    let damped = damped_modes(&model, &rayleigh, 10).unwrap().unwrap();
     assert!(damped.len() >= 10);
     for (i, d) in damped.iter().take(10).enumerate() {
         let w = d.natural_hz * TAU;
@@ -223,7 +223,7 @@ fn servo_damped_modes_solve_the_quadratic_eigenproblem() {
     arm.links[0].youngs_modulus_pa *= 1e6;
     let model = Model::new(arm.clone());
     let j = 0.003 + arm.links[0].mass_kg() / 3.0;
-    let first = damped_modes(&model, &Rayleigh::default()).unwrap().unwrap()[0];
+    let first = damped_modes(&model, &Rayleigh::default(), 1).unwrap().unwrap()[0];
     let (w, zeta) = ((kp / j).sqrt(), kd / (2.0 * (kp * j).sqrt()));
     assert!(
         (first.natural_hz * TAU - w).abs() < 1e-6 * w,
@@ -568,3 +568,51 @@ fn coupled_modal_newmark_equals_physical_newmark() {
     }
     assert!(worst < 1e-9 * peak, "{worst:e} of {peak:e}");
 }
+
+/// Large models get their damped modes from a projection on the lowest
+/// undamped modes, enlarged until it converges: on the servo-held seed arm
+/// at 40 elements per link (162 unknowns, past the dense limit) with
+/// stiffness-proportional damping on top, the lowest eight agree with the
+/// dense state-space solve on the complete basis. And a model far past
+/// the projection's largest basis (2002 unknowns) gets its damping ratios.
+#[test]
+fn projected_damped_modes_of_a_large_model_match_the_complete_basis() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/servo_hold.toml"))
+        .unwrap()
+        .replace("elements = 10", "elements = 40");
+    let problem = flexarm::problem::Problem::parse_str(&text).unwrap();
+    let model = Model::new(problem.arm.clone());
+    assert!(model.len() > flexarm::analysis::DENSE_MAX_DOFS);
+    let rayleigh = Rayleigh {
+        alpha: 0.0,
+        beta: 2e-6,
+    };
+    let projected = damped_modes(&model, &rayleigh, 8).unwrap().unwrap();
+    let complete =
+        flexarm::analysis::state_space_modes(&model, &ModalBasis::dense(&model).unwrap(), &rayleigh).unwrap();
+    for i in 0..8 {
+        let (p, c) = (projected[i], complete[i]);
+        let df = (p.natural_hz - c.natural_hz).abs() / c.natural_hz;
+        let dz = (p.damping_ratio - c.damping_ratio).abs() / c.damping_ratio;
+        assert!(
+            df < PROJECTED_DAMPED_TOL && dz < PROJECTED_DAMPED_TOL,
+            "mode {}: {df:e}, {dz:e}",
+            i + 1
+        );
+    }
+    let fine = text.replace("elements = 40", "elements = 500");
+    let model = Model::new(flexarm::problem::Problem::parse_str(&fine).unwrap().arm);
+    let fine = damped_modes(&model, &rayleigh, 6)
+        .unwrap()
+        .expect("the projection converges");
+    for i in 0..6 {
+        // The same arm, converged in the mesh to ~1e-6 at these modes.
+        let rel = (fine[i].natural_hz - projected[i].natural_hz).abs() / projected[i].natural_hz;
+        assert!(rel < 1e-4, "mode {}: {rel:e}", i + 1);
+    }
+}
+/// Measured: 2.8e-10 in f and 6.2e-10 in ζ at worst; the dense
+/// state-space solve on the complete basis (324 × 324, entries up to
+/// ω_max) is the noisier of the two (successive projections agree to
+/// 4e-11).
+const PROJECTED_DAMPED_TOL: f64 = 1e-8;

@@ -229,13 +229,13 @@ fn issue_meshes_beyond_double_precision_are_refused_not_answered() {
 /// its servo modes sit ~1e7 below the top of the first solve's spectrum,
 /// which made the iteration's columns dependent before they were
 /// M-orthonormalized) and the free arm with the wanted modes close to the
-/// model's size, against the dense path on the same model. The sparse
-/// path's servo mode carries roundoff of a few 1e-9 in ω (measured: 4e-10
-/// at 12 modes, 3e-9 at 40, against the exact continuous solution, where
-/// the dense path is at 8e-11); every other mode agrees to ~1e-12.
+/// model's size, against the dense path on the same model: the same
+/// pencil, so the two agree to roundoff (measured: below 1e-13 for every
+/// mode; before the Ritz values were replaced by Rayleigh quotients the
+/// servo modes were off by up to 2e-8, the p × p eigensolve's eps·λ_p).
 #[test]
 fn many_modes_of_servo_held_and_free_arms_agree_with_the_dense_path() {
-    const MANY_MODES_TOL: f64 = 1e-8;
+    const MANY_MODES_TOL: f64 = 1e-12;
     let servo =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/servo_hold.toml")).unwrap();
     let free = servo
@@ -243,7 +243,7 @@ fn many_modes_of_servo_held_and_free_arms_agree_with_the_dense_path() {
         .replace("stiffness_nm_rad", "# ")
         .replace("damping_nms_rad", "# ");
     for (label, text, elements, counts) in [
-        ("servo", &servo, 40, &[20, 40][..]),
+        ("servo", &servo, 40, &[12, 20, 40, 80][..]),
         ("free", &free, 30, &[40, 100][..]),
     ] {
         let text = text.replace("elements = 10", &format!("elements = {elements}"));
