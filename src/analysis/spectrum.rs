@@ -23,7 +23,8 @@ thread_local! {
 }
 
 /// Frequency (Hz) of the largest spectral peak of `x` sampled every `dt`
-/// (mean removed). `None` for fewer than 8 samples or a constant signal.
+/// (mean removed). `None` for fewer than 8 samples, a constant signal, or
+/// a peak below one period per window (a trend, not an oscillation).
 pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
     let n = x.len();
     if n < 8 {
@@ -49,7 +50,10 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
     let df = 1.0 / (size as f64 * dt);
     let minus_magnitude = |f: f64| -dtft_magnitude(&windowed, TAU * f * dt);
     let (lo, hi) = ((bin as f64 - 1.0) * df, (bin as f64 + 1.0) * df);
-    Some(brent_minimum(minus_magnitude, lo, hi, REFINE_TOLERANCE * df))
+    let f = brent_minimum(minus_magnitude, lo, hi, REFINE_TOLERANCE * df);
+    // A peak below one period per window is a trend (a slow creep after a
+    // move), not a vibration the window can measure.
+    (f * n as f64 * dt >= 1.0).then_some(f)
 }
 
 /// |Σ x_i e^{-i·angle·i}|, with e^{-i·angle·i} by repeated rotation instead
@@ -207,6 +211,21 @@ mod tests {
         assert!((x - 0.3).abs() < 3e-8, "{x}");
         let x = brent_minimum(|x: f64| (x - 2.0).abs().sqrt() - x.cos() * 1e-3, 1.0, 4.0, 1e-12);
         assert!((x - 2.0).abs() < 1e-6, "{x}");
+    }
+
+    /// A decaying creep without oscillation (the residual of a servo move
+    /// on a stiff arm) has no dominant frequency; one period in the
+    /// window is the least that counts.
+    #[test]
+    fn a_trend_has_no_dominant_frequency() {
+        let dt = 1e-3;
+        let creep: Vec<f64> = (0..3000).map(|i| (-(i as f64) * dt / 0.7).exp()).collect();
+        assert_eq!(dominant_frequency_hz(&creep, dt), None);
+        let slow: Vec<f64> = (0..3000).map(|i| (TAU * 0.5 * i as f64 * dt).sin()).collect();
+        // 1.5 periods: reported, with the Hann window's leakage bias at so
+        // few periods (11 %, measured).
+        let f = dominant_frequency_hz(&slow, dt).unwrap();
+        assert!((f - 0.5).abs() < 0.15 * 0.5, "{f}");
     }
 
     #[test]

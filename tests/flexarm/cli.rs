@@ -347,3 +347,50 @@ fn optimize_without_an_optimization_section_is_a_usage_error() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no [optimization] section"));
 }
+
+/// With servo moves, `optimize` compares the same task: the initial and
+/// the optimized arm make the same move (both end at the commanded angles,
+/// to the servos' final tracking error), and the comparison carries each
+/// one's tracking error and settling time.
+#[test]
+fn optimize_with_servo_moves_compares_the_same_move() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let servo = std::fs::read_to_string(format!("{root}/problems/servo_move.toml")).unwrap();
+    let optimization = std::fs::read_to_string(format!("{root}/problems/paper_optimize.toml")).unwrap();
+    let section = &optimization[optimization.find("[optimization]").unwrap()..];
+    let input = tempfile::tempdir().unwrap();
+    let file = input.path().join("servo_optimize.toml");
+    std::fs::write(&file, format!("{servo}\n{section}")).unwrap();
+    let out = run_in(&["optimize", file.to_str().unwrap(), "--json"], tmp.path());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let printed: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let comparison = &printed["optimization"]["comparison"];
+    let targets = [0.5, -0.3];
+    for design in ["initial", "optimized"] {
+        let r = &comparison[design];
+        for (k, target) in targets.iter().enumerate() {
+            let final_theta = r["final_theta_rad"][k].as_f64().unwrap();
+            let tracking = &r["tracking_error_rad"][k];
+            let final_error = tracking["final_rad"].as_f64().unwrap();
+            // θ_ref − θ at the end is the reported final tracking error.
+            assert!(
+                (target - final_theta - final_error).abs() < 1e-12,
+                "{design} actuator {}",
+                k + 1
+            );
+            // The servo holds the move's end: within a milliradian.
+            assert!(
+                final_error.abs() < 1e-3,
+                "{design} actuator {}: {final_error}",
+                k + 1
+            );
+        }
+        for tip in r["residual"].as_array().unwrap() {
+            assert!(tip["settled"].as_bool().unwrap(), "{design}");
+            assert!(tip["settling_time_s"].as_f64().unwrap() >= 0.0);
+        }
+    }
+    let optimized = std::fs::read_to_string(tmp.path().join("optimized.toml")).unwrap();
+    assert_eq!(optimized.matches("shape = \"cycloidal\"").count(), 2);
+}
