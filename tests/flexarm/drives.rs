@@ -569,6 +569,74 @@ fn coupled_modal_newmark_equals_physical_newmark() {
     assert!(worst < 1e-9 * peak, "{worst:e} of {peak:e}");
 }
 
+/// The damped modes against the plain first-order form of the same M, K
+/// and C, [0 I; −M⁻¹K −M⁻¹C], by a dense general eigensolver (nalgebra's
+/// real Schur form; the library's own solve uses the modal form instead).
+/// The plain form is non-normal with a spread of ω_max², so its
+/// eigenvalues carry ~1e-7 of roundoff (measured); two Newton steps on
+/// det(s²M + sC + K) = 0 (s ← s − 1/tr(Q⁻¹ Q′)) take them to roundoff
+/// before the comparison. Measured agreement then: ω to 8e-13, ζ to 1.4e-12.
+#[test]
+fn damping_ratios_match_the_plain_first_order_system() {
+    const FIRST_ORDER_TOL: f64 = 1e-10;
+    let model = Model::new(small_arm(vec![servo(20.0, 0.4), servo(5.0, 0.05)]));
+    let rayleigh = Rayleigh {
+        alpha: 0.3,
+        beta: 1e-6,
+    };
+    let (m, k, c) = (
+        model.mass.to_dense(),
+        model.stiffness.to_dense(),
+        damping_matrix(&model, &rayleigh),
+    );
+    let n = m.nrows();
+    let m_inv = m.try_inverse().unwrap();
+    let (mk, mc) = (&m_inv * &k, &m_inv * &c);
+    let a = DMatrix::from_fn(2 * n, 2 * n, |r, col| match (r < n, col < n) {
+        (true, true) => 0.0,
+        (true, false) => f64::from(u8::from(col - n == r)),
+        (false, true) => -mk[(r - n, col)],
+        (false, false) => -mc[(r - n, col - n)],
+    });
+    let mut s: Vec<Complex<f64>> = a
+        .complex_eigenvalues()
+        .iter()
+        .copied()
+        .filter(|s| s.im > 1e-6)
+        .collect();
+    s.sort_by(|x, y| x.norm().total_cmp(&y.norm()));
+    let complex = |a: &DMatrix<f64>| a.map(|v| Complex::new(v, 0.0));
+    let (mc_, cc, kc) = (
+        complex(&model.mass.to_dense()),
+        complex(&c),
+        complex(&model.stiffness.to_dense()),
+    );
+    let newton = |mut s: Complex<f64>| {
+        for _ in 0..2 {
+            let q = &mc_ * (s * s) + &cc * s + &kc;
+            let dq = &mc_ * (s * 2.0) + &cc;
+            let step = q.lu().solve(&dq).unwrap().trace();
+            s -= Complex::new(1.0, 0.0) / step;
+        }
+        s
+    };
+    let damped = damped_modes(&model, &rayleigh, 8).unwrap().unwrap();
+    for (i, (d, s)) in damped.iter().zip(&s).take(8).enumerate() {
+        let plain = *s;
+        let s = newton(plain);
+        // The plain form alone is off by ~1e-7: the refinement matters.
+        assert!((plain - s).norm() < 1e-5 * s.norm());
+        let (w, zeta) = (s.norm(), -s.re / s.norm());
+        let dw = (d.natural_hz * TAU - w).abs() / w;
+        let dz = (d.damping_ratio - zeta).abs() / zeta;
+        assert!(
+            dw < FIRST_ORDER_TOL && dz < FIRST_ORDER_TOL,
+            "mode {}: {dw:e}, {dz:e}",
+            i + 1
+        );
+    }
+}
+
 /// Large models get their damped modes from a projection on the lowest
 /// undamped modes, enlarged until it converges: on the servo-held seed arm
 /// at 40 elements per link (162 unknowns, past the dense limit) with
