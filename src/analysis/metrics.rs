@@ -49,6 +49,9 @@ pub struct ResponseMetrics {
     pub final_theta_rad: Vec<f64>,
     /// max_t |θ_k(t)| (signed: the value of largest magnitude), one per actuator.
     pub peak_theta_rad: Vec<f64>,
+    /// max_t |θ̇_k(t)| (signed), from backward differences of the samples
+    /// (first-order in Δt), one per actuator.
+    pub peak_rate_rad_s: Vec<f64>,
     /// One per tip, over t > `excitation_end_s`.
     pub residual: Vec<Residual>,
     pub excitation_end_s: f64,
@@ -103,6 +106,9 @@ impl ResponseMetrics {
 pub struct MetricsRecorder {
     final_theta_rad: Vec<f64>,
     peak_theta_rad: Vec<f64>,
+    peak_rate_rad_s: Vec<f64>,
+    /// Samples pushed so far.
+    count: usize,
     residual: Vec<Vec<f64>>,
     excitation_end_s: f64,
     dt: f64,
@@ -120,6 +126,8 @@ impl MetricsRecorder {
         Self {
             final_theta_rad: vec![0.0; links],
             peak_theta_rad: vec![0.0; links],
+            peak_rate_rad_s: vec![0.0; links],
+            count: 0,
             residual: vec![Vec::new(); links],
             excitation_end_s,
             dt,
@@ -138,6 +146,12 @@ impl MetricsRecorder {
 
     pub fn push(&mut self, s: Sample<'_>) {
         for (k, &theta) in s.theta_rad.iter().enumerate() {
+            if self.count > 0 {
+                let rate = (theta - self.final_theta_rad[k]) / self.dt;
+                if rate.abs() > self.peak_rate_rad_s[k].abs() {
+                    self.peak_rate_rad_s[k] = rate;
+                }
+            }
             self.final_theta_rad[k] = theta;
             if theta.abs() > self.peak_theta_rad[k].abs() {
                 self.peak_theta_rad[k] = theta;
@@ -152,6 +166,7 @@ impl MetricsRecorder {
                 }
             }
         }
+        self.count += 1;
         // Samples after the window, with a margin for the roundoff of t = kΔt.
         if s.time_s > self.excitation_end_s + 1e-12 {
             for (k, &w) in s.tip_m.iter().enumerate() {
@@ -171,6 +186,7 @@ impl MetricsRecorder {
         ResponseMetrics {
             final_theta_rad: self.final_theta_rad,
             peak_theta_rad: self.peak_theta_rad,
+            peak_rate_rad_s: self.peak_rate_rad_s,
             residual: self
                 .residual
                 .iter()
@@ -223,6 +239,35 @@ mod tests {
 #[cfg(test)]
 mod settling_tests {
     use super::*;
+
+    /// θ = A sin(ωt): the peak rate Aω, from backward differences whose
+    /// error is at most ½Aω²Δt (the second derivative's bound) plus the
+    /// sampling of the maximum, Aω(1 − cos(ωΔt/2)).
+    #[test]
+    fn peak_rate_of_a_sine() {
+        let (a, omega, dt) = (0.3, 7.0, 1e-3);
+        let mut m = MetricsRecorder::new(2, 10.0, dt, 1e-4, &[]);
+        for i in 0..=2000 {
+            let t = i as f64 * dt;
+            m.push(Sample {
+                step: i,
+                time_s: t,
+                theta_rad: &[a * (omega * t).sin(), -2.0 * a * (omega * t).sin()],
+                tip_m: &[0.0, 0.0],
+                y_tip_m: 0.0,
+                tau_nm: &[0.0, 0.0],
+                theta_ref_rad: &[0.0, 0.0],
+            });
+        }
+        let rates = m.finish().peak_rate_rad_s;
+        let bound = 0.5 * a * omega * omega * dt + a * omega * (1.0 - (omega * dt / 2.0).cos());
+        assert!((rates[0].abs() - a * omega).abs() <= bound, "{}", rates[0]);
+        assert!(
+            (rates[1].abs() - 2.0 * a * omega).abs() <= 2.0 * bound,
+            "{}",
+            rates[1]
+        );
+    }
 
     /// A decaying oscillation w = A e^{−σt} cos(ωt) after t_e = 1 s: the
     /// envelope crosses the band at t = ln(A/band)/σ; the last sample with

@@ -180,6 +180,17 @@ pub(crate) fn stdout(opts: &Options, json: String, text: impl FnOnce() -> String
     }
 }
 
+/// Prints a run's warnings to stderr (not with `--quiet`), each after
+/// `context` (e.g. a sweep's run folder).
+pub(crate) fn warn(opts: &Options, context: &str, warnings: &[String]) {
+    if opts.quiet {
+        return;
+    }
+    for w in warnings {
+        eprintln!("warning: {context}{w}");
+    }
+}
+
 /// The frequency table printed by `modes` and `simulate`.
 pub(crate) fn frequency_table(a: &Analyzed) -> String {
     let p = &a.problem;

@@ -26,6 +26,7 @@ pub fn modes(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let json = a.summary.to_json();
     write(&dir, "summary.json", &json)?;
     let folder = commit(staging)?;
+    super::warn(opts, "", &a.summary.warnings);
     Ok(stdout(opts, json, || {
         format!("{}results in {}\n", frequency_table(&a), folder.display())
     }))

@@ -121,11 +121,7 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
     let json = summary.to_json();
     write(&dir, "summary.json", &json)?;
     let folder = commit(staging)?;
-    if !opts.quiet {
-        for w in &summary.warnings {
-            eprintln!("warning: {w}");
-        }
-    }
+    super::warn(opts, "", &summary.warnings);
     if let Some(why) = &out.solver_failure {
         return Err(CommandError::Gate(format!(
             "optimization failed: {why} (results in {})",

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use super::progress::bar;
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
-use crate::analysis::{Loads, MetricsRecorder, SimulationError, integrate};
+use crate::analysis::{Loads, MetricsRecorder, SimulationError, integrate, linear_range_warnings};
 use crate::problem::Problem;
 use crate::report::{BackgroundCsv, OutputDir, ResponseCsv, ResponseTraces, modes_table, response_figure};
 
@@ -78,6 +78,10 @@ pub(crate) fn run(
     a.summary
         .timings_s
         .insert("simulate".into(), t0.elapsed().as_secs_f64());
+    if let Some(metrics) = &response {
+        let f1 = a.basis.frequencies_hz().first().copied();
+        a.summary.warnings.extend(linear_range_warnings(metrics, f1));
+    }
     a.summary.response = response;
     Ok(Run { analyzed: a, traces })
 }
@@ -113,6 +117,7 @@ pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
     progress.finish_and_clear();
     let json = write_run(&dir, &r)?;
     let folder = commit(staging)?;
+    super::warn(opts, "", &r.analyzed.summary.warnings);
     Ok(stdout(opts, json, || text(&r, &folder)))
 }
 

@@ -146,6 +146,9 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let json = crate::report::to_json(&summary);
     write(&dir, "summary.json", &json)?;
     let folder = commit(staging)?;
+    for (r, name) in runs.iter().zip(&names) {
+        super::warn(opts, &format!("{name}: "), &r.analyzed.summary.warnings);
+    }
     Ok(stdout(opts, json, || {
         let mut s = format!(
             "{}: {} runs of {} in {:.3} s\n",

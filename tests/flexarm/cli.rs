@@ -394,3 +394,22 @@ fn optimize_with_servo_moves_compares_the_same_move() {
     let optimized = std::fs::read_to_string(tmp.path().join("optimized.toml")).unwrap();
     assert_eq!(optimized.matches("shape = \"cycloidal\"").count(), 2);
 }
+
+/// The seed's sine study turns the joint to −0.86 rad: `simulate` says
+/// that the linear model is out of its range, on stderr and in the
+/// summary, and `--quiet` keeps stderr empty.
+#[test]
+fn simulate_warns_when_the_joint_leaves_the_linear_range() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_in(&["simulate", "problems/paper_sine.toml"], tmp.path());
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("warning: θ2 reaches -0.858 rad"), "{stderr}");
+    let warnings = summary(tmp.path())["warnings"].clone();
+    assert!(
+        warnings[0].as_str().unwrap().contains("off by 35 %"),
+        "{warnings}"
+    );
+    let quiet = run_in(&["simulate", "problems/paper_sine.toml", "--quiet"], tmp.path());
+    assert!(quiet.status.success() && quiet.stderr.is_empty());
+}

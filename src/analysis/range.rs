@@ -1,0 +1,91 @@
+//! Where the linear model stops describing a run (docs/model.md, "Range of
+//! the linear model"): it is built about the straight arm with small
+//! rotations, and without the centrifugal stiffening of a spinning link.
+//! A run that leaves that range gets a warning, not an error: its numbers
+//! are the linear model's, exactly, but no longer the arm's.
+
+use super::metrics::ResponseMetrics;
+
+/// Largest joint angle (k ≥ 2) the linear model is trusted for: the mass
+/// matrix's coupling terms between links vary as cos θ_k, 3 % off at
+/// 0.25 rad.
+pub const JOINT_RANGE_RAD: f64 = 0.25;
+
+/// Southwell's coefficient of the fundamental mode of a cantilever
+/// spinning about its root: ω² ≈ ω₀² + S Ω² (S = 1.193, Southwell & Gough
+/// 1921), so f rises by about ½ S Ω²/ω₀².
+pub const SOUTHWELL_FUNDAMENTAL: f64 = 1.193;
+
+/// Relative rise of f₁ from centrifugal stiffening above which a run is
+/// out of range.
+pub const STIFFENING_RANGE: f64 = 0.01;
+
+/// The warnings for a run of the linear model with these metrics and
+/// fundamental frequency (Hz), one sentence each.
+pub fn linear_range_warnings(metrics: &ResponseMetrics, fundamental_hz: Option<f64>) -> Vec<String> {
+    let mut warnings = Vec::new();
+    for (k, &theta) in metrics.peak_theta_rad.iter().enumerate().skip(1) {
+        if theta.abs() > JOINT_RANGE_RAD {
+            warnings.push(format!(
+                "θ{} reaches {:.3} rad, beyond the linear model's range (|θ_k| ≤ {JOINT_RANGE_RAD} rad at the joints): \
+                 the coupling terms of its mass matrix (∝ cos θ_k) are off by {:.0} % there",
+                k + 1,
+                theta,
+                100.0 * (1.0 - theta.cos())
+            ));
+        }
+    }
+    if let (Some(&rate), Some(f1)) = (metrics.peak_rate_rad_s.first(), fundamental_hz) {
+        let omega1 = std::f64::consts::TAU * f1;
+        let rise = 0.5 * SOUTHWELL_FUNDAMENTAL * (rate / omega1).powi(2);
+        if rise > STIFFENING_RANGE {
+            warnings.push(format!(
+                "the hub turns at up to {:.3} rad/s: centrifugal stiffening, which the linear model leaves out, \
+                 would raise the fundamental frequency by about {:.1} %",
+                rate.abs(),
+                100.0 * rise
+            ));
+        }
+    }
+    warnings
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics(peak_theta_rad: Vec<f64>, peak_rate_rad_s: Vec<f64>) -> ResponseMetrics {
+        ResponseMetrics {
+            final_theta_rad: vec![0.0; peak_theta_rad.len()],
+            peak_theta_rad,
+            peak_rate_rad_s,
+            residual: vec![],
+            excitation_end_s: 0.0,
+            tracking_error_rad: vec![],
+        }
+    }
+
+    /// The hub angle itself is free (a rigid rotation of the whole arm);
+    /// a joint past 0.25 rad is named with the size of the error.
+    #[test]
+    fn joint_angles_past_the_range_warn() {
+        assert!(linear_range_warnings(&metrics(vec![3.0, 0.2], vec![0.0, 0.0]), Some(5.0)).is_empty());
+        let w = linear_range_warnings(&metrics(vec![0.1, -0.86], vec![0.0, 0.0]), Some(5.0));
+        assert_eq!(w.len(), 1);
+        assert!(w[0].starts_with("θ2 reaches -0.860 rad"), "{}", w[0]);
+        // 1 − cos 0.86 = 0.347.
+        assert!(w[0].contains("off by 35 %"), "{}", w[0]);
+    }
+
+    /// ½ S (Ω/ω₁)² at the threshold: Ω = ω₁ √(2 · 0.01 / S).
+    #[test]
+    fn a_fast_hub_warns_of_centrifugal_stiffening() {
+        let f1 = 4.0;
+        let threshold = std::f64::consts::TAU * f1 * (2.0 * STIFFENING_RANGE / SOUTHWELL_FUNDAMENTAL).sqrt();
+        let quiet = linear_range_warnings(&metrics(vec![0.0], vec![0.99 * threshold]), Some(f1));
+        assert!(quiet.is_empty());
+        let w = linear_range_warnings(&metrics(vec![0.0], vec![-1.01 * threshold]), Some(f1));
+        assert_eq!(w.len(), 1);
+        assert!(w[0].contains("about 1.0 %"), "{}", w[0]);
+    }
+}
