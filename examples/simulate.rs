@@ -19,6 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             inertia_kg_m2: 0.0,
         },
         drives: vec![],
+        pose_rad: Vec::new(),
     };
     let model = Model::try_new(arm)?;
     let basis = ModalBasis::for_dynamics(&model, 6)?;

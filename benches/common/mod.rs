@@ -20,5 +20,6 @@ pub fn paper_arm(n: usize) -> Arm {
             inertia_kg_m2: 0.0,
         },
         drives: vec![],
+        pose_rad: Vec::new(),
     }
 }

@@ -1,14 +1,13 @@
 //! Where the linear model stops describing a run (docs/model.md, "Range of
-//! the linear model"): it is built about the straight arm with small
-//! rotations, and without the centrifugal stiffening of a spinning link.
+//! the linear model"): it is built about its pose with small rotations, and without the centrifugal stiffening of a spinning link.
 //! A run that leaves that range gets a warning, not an error: its numbers
 //! are the linear model's, exactly, but no longer the arm's.
 
 use super::metrics::ResponseMetrics;
 
-/// Largest joint angle (k ≥ 2) the linear model is trusted for: the mass
-/// matrix's coupling terms between links vary as cos θ_k, 3 % off at
-/// 0.25 rad.
+/// Largest joint rotation (k ≥ 2) from the pose the linear model is
+/// trusted for: the mass matrix's coupling terms between links vary as
+/// cos θ_k, 3 % off at 0.25 rad.
 pub const JOINT_RANGE_RAD: f64 = 0.25;
 
 /// Southwell's coefficient of the fundamental mode of a cantilever
@@ -27,7 +26,7 @@ pub fn linear_range_warnings(metrics: &ResponseMetrics, fundamental_hz: Option<f
     for (k, &theta) in metrics.peak_theta_rad.iter().enumerate().skip(1) {
         if theta.abs() > JOINT_RANGE_RAD {
             warnings.push(format!(
-                "θ{} reaches {:.3} rad, beyond the linear model's range (|θ_k| ≤ {JOINT_RANGE_RAD} rad at the joints): \
+                "θ{} moves {:.3} rad from the pose the linear model is built about (its range: ±{JOINT_RANGE_RAD} rad at the joints): \
                  the coupling terms of its mass matrix (∝ cos θ_k) are off by {:.0} % there",
                 k + 1,
                 theta,
@@ -72,7 +71,7 @@ mod tests {
         assert!(linear_range_warnings(&metrics(vec![3.0, 0.2], vec![0.0, 0.0]), Some(5.0)).is_empty());
         let w = linear_range_warnings(&metrics(vec![0.1, -0.86], vec![0.0, 0.0]), Some(5.0));
         assert_eq!(w.len(), 1);
-        assert!(w[0].starts_with("θ2 reaches -0.860 rad"), "{}", w[0]);
+        assert!(w[0].starts_with("θ2 moves -0.860 rad from the pose"), "{}", w[0]);
         // 1 − cos 0.86 = 0.347.
         assert!(w[0].contains("off by 35 %"), "{}", w[0]);
     }

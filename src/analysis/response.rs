@@ -128,7 +128,7 @@ pub trait Stepper {
 fn output_rows(model: &Model) -> Vec<SparseRow> {
     let mut rows: Vec<SparseRow> = theta_rows(model);
     rows.extend((0..model.arm.links.len()).map(|k| vec![(model.dofs.tip_deflection(k), 1.0)]));
-    rows.push(model.kinematics.tip_position.last().cloned().unwrap_or_default());
+    rows.push(model.kinematics.tip_y.clone());
     rows
 }
 

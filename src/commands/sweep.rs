@@ -100,6 +100,7 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
                 SweepValue::Text(_) => None,
             },
             fundamental_hz: s.frequencies_hz.first().copied().unwrap_or(f64::NAN),
+            second_hz: s.frequencies_hz.get(1).copied(),
             metrics: metrics.clone(),
         });
         summaries.push(RunSummary {

@@ -107,9 +107,17 @@ pub struct Arm {
     /// One drive per actuator (hub, then each joint); empty means every
     /// actuator is free (the seed's arm).
     pub drives: Vec<Drive>,
+    /// The configuration the model is linearized about, θ_1 … θ_N (rad);
+    /// empty means the straight arm (all zero).
+    pub pose_rad: Vec<f64>,
 }
 
 impl Arm {
+    /// The pose angle of actuator k (0 for the straight arm).
+    pub fn pose(&self, k: usize) -> f64 {
+        self.pose_rad.get(k).copied().unwrap_or(0.0)
+    }
+
     pub fn total_link_mass_kg(&self) -> f64 {
         self.links.iter().map(Link::mass_kg).sum()
     }
@@ -157,6 +165,10 @@ pub enum ArmError {
     },
     #[error("needs {expected} drives (one per actuator) or none, got {found}")]
     Drives { expected: usize, found: usize },
+    #[error("needs {expected} pose angles (one per actuator) or none, got {found}")]
+    Pose { expected: usize, found: usize },
+    #[error("pose angle {actuator} must be a finite number, got {value}")]
+    PoseAngle { actuator: usize, value: f64 },
     #[error(
         "drive {actuator}: servo gains must be finite, k_p > 0 and k_d ≥ 0, got k_p = {stiffness}, k_d = {damping}"
     )]
@@ -204,6 +216,18 @@ impl Arm {
             return Err(ArmError::Joints {
                 expected: self.links.len() - 1,
                 found: self.joints.len(),
+            });
+        }
+        if !self.pose_rad.is_empty() && self.pose_rad.len() != self.links.len() {
+            return Err(ArmError::Pose {
+                expected: self.links.len(),
+                found: self.pose_rad.len(),
+            });
+        }
+        if let Some((k, &value)) = self.pose_rad.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(ArmError::PoseAngle {
+                actuator: k + 1,
+                value,
             });
         }
         if !self.drives.is_empty() && self.drives.len() != self.links.len() {

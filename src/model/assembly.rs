@@ -5,7 +5,9 @@
 //! the sparse kinematic rows of [`Kinematics`]: M += Σ_ab m_ab r_a r_bᵀ,
 //! where r_0 = P_k, r_1 = A_k and r_{2..} are unit rows of the element DOFs.
 //! Lumped bodies add J θ̇₁² (hub), m Ẏ_k² and J Ȧ_{k+1}² (joint k),
-//! m Ẏ_N² and J Ṡ_N² (payload).
+//! m Ẏ_N² and J Ṡ_N² (payload). At a bent pose each link and the point
+//! masses at its tip also translate axially with the link's base (the
+//! axial row X_k of [`Kinematics`]): M += m X_k X_kᵀ.
 
 use super::arm::{Arm, ArmError, Hub};
 use super::dofs::{DofMap, Kinematics, SparseRow};
@@ -174,6 +176,8 @@ fn scatter_element(
             add_outer(mass, el.mass[a][b], &rows[a], &rows[b]);
         }
     }
+    // The whole element translates axially with its base: ∫ m dx X Xᵀ.
+    add_outer(mass, el.mass[0][0], &kin.base_axial[k], &kin.base_axial[k]);
     for a in 0..4 {
         for b in 0..4 {
             add_outer(stiffness, el.stiffness[a][b], &rows[a + 2], &rows[b + 2]);
@@ -187,6 +191,7 @@ fn add_lumped(arm: &Arm, dofs: &DofMap, kin: &Kinematics, mass: &mut ProfileMatr
     }
     for (k, joint) in arm.joints.iter().enumerate() {
         add_outer(mass, joint.mass_kg, &kin.tip_position[k], &kin.tip_position[k]);
+        add_outer(mass, joint.mass_kg, &kin.base_axial[k], &kin.base_axial[k]);
         add_outer(
             mass,
             joint.inertia_kg_m2,
@@ -197,6 +202,8 @@ fn add_lumped(arm: &Arm, dofs: &DofMap, kin: &Kinematics, mass: &mut ProfileMatr
     let last = arm.links.len() - 1;
     let tip = &kin.tip_position[last];
     add_outer(mass, arm.payload.mass_kg, tip, tip);
+    let axial = &kin.base_axial[last];
+    add_outer(mass, arm.payload.mass_kg, axial, axial);
     let slope = &kin.tip_slope[last];
     add_outer(mass, arm.payload.inertia_kg_m2, slope, slope);
 }

@@ -76,13 +76,27 @@ impl DofMap {
     }
 }
 
-/// The linear kinematic forms of every link (see the module docs).
+/// The linear kinematic forms of every link (see the module docs), about
+/// the arm's pose: link k's frame turns by ψ_k = Σ_{j≤k} pose_j, and the
+/// displacement of its base is Σ_{j<k} n_j U_j, U_j = L_j A_j + w_j(L_j)
+/// the lateral displacement of link j's tip relative to its base (links
+/// axially rigid), n_j link j's lateral direction. In link k's frame that
+/// is a lateral part Σ cos(ψ_k − ψ_j) U_j and an axial part
+/// Σ sin(ψ_k − ψ_j) U_j; at the straight pose the axial parts vanish.
 #[derive(Debug, Clone)]
 pub struct Kinematics {
+    /// Lateral displacement of link k's base, in link k's frame.
     pub base_position: Vec<SparseRow>,
+    /// Axial displacement of link k's base (and of all of link k), in its frame.
+    pub base_axial: Vec<SparseRow>,
+    /// Rotation of link k's frame: Σ_{j≤k} θ_j + Σ_{j<k} w_j'(L_j).
     pub base_angle: Vec<SparseRow>,
+    /// Lateral displacement of link k's tip, in link k's frame.
     pub tip_position: Vec<SparseRow>,
+    /// Rotation of the tangent at link k's tip.
     pub tip_slope: Vec<SparseRow>,
+    /// Displacement of the last tip along the base frame's Y axis.
+    pub tip_y: SparseRow,
 }
 
 impl Kinematics {
@@ -90,25 +104,44 @@ impl Kinematics {
         let n = arm.links.len();
         let mut kin = Self {
             base_position: Vec::with_capacity(n),
+            base_axial: Vec::with_capacity(n),
             base_angle: Vec::with_capacity(n),
             tip_position: Vec::with_capacity(n),
             tip_slope: Vec::with_capacity(n),
+            tip_y: Vec::new(),
         };
-        let mut position: SparseRow = Vec::new();
+        let psi: Vec<f64> = (0..n)
+            .scan(0.0, |acc, k| {
+                *acc += arm.pose(k);
+                Some(*acc)
+            })
+            .collect();
+        let scaled = |row: &SparseRow, c: f64| row.iter().map(|&(i, v)| (i, c * v)).collect::<SparseRow>();
+        // U_j, the tip of link j relative to its base, laterally.
+        let mut relative_tips: Vec<SparseRow> = Vec::with_capacity(n);
         let mut angle: SparseRow = Vec::new();
         for (k, link) in arm.links.iter().enumerate() {
             angle.extend(dofs.theta[k].map(|i| (i, 1.0)));
-            let mut tip_position = position.clone();
-            tip_position.extend(angle.iter().map(|&(i, c)| (i, c * link.length_m)));
-            tip_position.push((dofs.tip_deflection(k), 1.0));
+            let (mut lateral, mut axial) = (SparseRow::new(), SparseRow::new());
+            for (j, u) in relative_tips.iter().enumerate() {
+                let turn = psi[k] - psi[j];
+                lateral.extend(scaled(u, turn.cos()));
+                axial.extend(scaled(u, turn.sin()));
+            }
+            let mut u = scaled(&angle, link.length_m);
+            u.push((dofs.tip_deflection(k), 1.0));
+            let mut tip_position = lateral.clone();
+            tip_position.extend(u.iter().copied());
             let mut tip_slope = angle.clone();
             tip_slope.push((dofs.tip_slope(k), 1.0));
-            kin.base_position.push(position);
+            kin.base_position.push(lateral);
+            kin.base_axial.push(axial);
             kin.base_angle.push(angle);
-            position = tip_position.clone();
-            angle = tip_slope.clone();
             kin.tip_position.push(tip_position);
+            angle = tip_slope.clone();
             kin.tip_slope.push(tip_slope);
+            kin.tip_y.extend(scaled(&u, psi[k].cos()));
+            relative_tips.push(u);
         }
         kin
     }

@@ -60,6 +60,7 @@ pub fn kinetic_energy(model: &Model, qd: &[f64]) -> f64 {
         let rho = link.density_kg_m3 * PI / 4.0;
         let p = evaluate(&kin.base_position[k], qd);
         let a = evaluate(&kin.base_angle[k], qd);
+        let axial = evaluate(&kin.base_axial[k], qd);
         for e in 0..link.elements() {
             let we = element_values(model, k, e, qd);
             let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
@@ -68,7 +69,7 @@ pub fn kinetic_energy(model: &Model, qd: &[f64]) -> f64 {
                 let n = hermite::values(s, h);
                 let x = (e as f64 + s) * h;
                 let y = p + x * a + (0..4).map(|j| n[j] * we[j]).sum::<f64>();
-                t += w * h * rho * d * d * y * y;
+                t += w * h * rho * d * d * (y * y + axial * axial);
             }
         }
     }
@@ -77,11 +78,13 @@ pub fn kinetic_energy(model: &Model, qd: &[f64]) -> f64 {
         t += inertia_kg_m2 * qd[t1] * qd[t1];
     }
     for (k, joint) in arm.joints.iter().enumerate() {
-        t += joint.mass_kg * evaluate(&kin.tip_position[k], qd).powi(2);
+        t += joint.mass_kg
+            * (evaluate(&kin.tip_position[k], qd).powi(2) + evaluate(&kin.base_axial[k], qd).powi(2));
         t += joint.inertia_kg_m2 * evaluate(&kin.base_angle[k + 1], qd).powi(2);
     }
     let last = arm.links.len() - 1;
-    t += arm.payload.mass_kg * evaluate(&kin.tip_position[last], qd).powi(2);
+    t += arm.payload.mass_kg
+        * (evaluate(&kin.tip_position[last], qd).powi(2) + evaluate(&kin.base_axial[last], qd).powi(2));
     t += arm.payload.inertia_kg_m2 * evaluate(&kin.tip_slope[last], qd).powi(2);
     0.5 * t
 }
@@ -124,6 +127,10 @@ pub fn energy_matrices(
         let base_a: Vec<f64> = (0..p)
             .map(|j| kin.base_angle[k].iter().map(|&(i, c)| c * col(j)[i]).sum())
             .collect();
+        let axial: Vec<f64> = (0..p)
+            .map(|j| kin.base_axial[k].iter().map(|&(i, c)| c * col(j)[i]).sum())
+            .collect();
+        let bent = axial.iter().any(|&v| v != 0.0);
         for e in 0..link.elements() {
             let dofs = model.dofs.element_dofs(k, e);
             let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
@@ -139,6 +146,9 @@ pub fn energy_matrices(
                 }
                 outer(&mut kr, w * h * ei * d.powi(4), &curv);
                 outer(&mut mr, w * h * rho * d * d, &y);
+                if bent {
+                    outer(&mut mr, w * h * rho * d * d, &axial);
+                }
             }
         }
     }
@@ -147,7 +157,7 @@ pub fn energy_matrices(
         outer(&mut kr, kp, &theta);
     }
     let mut lumped = |row: &super::dofs::SparseRow, m: f64| {
-        if m > 0.0 {
+        if m > 0.0 && !row.is_empty() {
             let vals: Vec<f64> = (0..p)
                 .map(|j| row.iter().map(|&(i, c)| c * col(j)[i]).sum())
                 .collect();
@@ -160,10 +170,12 @@ pub fn energy_matrices(
     }
     for (k, joint) in arm.joints.iter().enumerate() {
         lumped(&kin.tip_position[k], joint.mass_kg);
+        lumped(&kin.base_axial[k], joint.mass_kg);
         lumped(&kin.base_angle[k + 1], joint.inertia_kg_m2);
     }
     let last = arm.links.len() - 1;
     lumped(&kin.tip_position[last], arm.payload.mass_kg);
+    lumped(&kin.base_axial[last], arm.payload.mass_kg);
     lumped(&kin.tip_slope[last], arm.payload.inertia_kg_m2);
     for a in 0..p {
         for b in 0..a {

@@ -36,6 +36,7 @@ pub fn eigenvalue_gradient(model: &Model, phi: &[f64], lambda: f64) -> Vec<Vec<f
             let ei = link.youngs_modulus_pa * PI / 64.0;
             let p = evaluate(&kin.base_position[k], phi);
             let a = evaluate(&kin.base_angle[k], phi);
+            let axial = evaluate(&kin.base_axial[k], phi);
             let mut g = vec![0.0; link.diameters_m.len()];
             for e in 0..link.elements() {
                 let we = model.dofs.element_dofs(k, e).map(|i| i.map_or(0.0, |i| phi[i]));
@@ -48,7 +49,10 @@ pub fn eigenvalue_gradient(model: &Model, phi: &[f64], lambda: f64) -> Vec<Vec<f
                     let x = (e as f64 + s) * h;
                     let y = p + x * a + (0..4).map(|j| n[j] * we[j]).sum::<f64>();
                     // ∂(integrand)/∂d at this point, times ∂d/∂d_a = 1 − s, ∂d/∂d_b = s.
-                    let dd = w * h * (4.0 * ei * d.powi(3) * curv * curv - lambda * 2.0 * rho * d * y * y);
+                    let dd = w
+                        * h
+                        * (4.0 * ei * d.powi(3) * curv * curv
+                            - lambda * 2.0 * rho * d * (y * y + axial * axial));
                     g[e] += dd * (1.0 - s);
                     g[e + 1] += dd * s;
                 }

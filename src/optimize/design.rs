@@ -378,6 +378,7 @@ mod tests {
             joints: vec![],
             payload: LumpedBody::default(),
             drives: vec![],
+            pose_rad: Vec::new(),
         };
         let settings = OptimizationSettings {
             links: vec![0],

@@ -27,6 +27,9 @@ pub struct RawProblem {
     pub torques: Option<Spanned<Vec<Spanned<RawTorque>>>>,
     #[schemars(with = "Option<Vec<RawDrive>>")]
     pub drives: Option<Spanned<Vec<Spanned<RawDrive>>>>,
+    /// θ_1 … θ_N (rad) the linear model is built about; default straight.
+    #[schemars(with = "Option<Vec<f64>>")]
+    pub pose_rad: Option<Spanned<Vec<Spanned<f64>>>>,
     pub metrics: Option<RawMetrics>,
     pub simulation: Option<RawSimulation>,
     #[schemars(with = "Option<RawSweep>")]

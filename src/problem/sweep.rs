@@ -157,9 +157,6 @@ fn set_in(node: &mut Value, name: &str, path: &[&str], value: &Value) -> Result<
         Value::Table(t) => set(t, path, value),
         Value::Array(items) => {
             let (index, rest) = path.split_first().expect("a path has a segment");
-            if rest.is_empty() {
-                return Err(format!("{name}.{index} names a list entry, not a key in it"));
-            }
             let targets: Vec<usize> = if *index == "*" {
                 (0..items.len()).collect()
             } else {
@@ -174,7 +171,14 @@ fn set_in(node: &mut Value, name: &str, path: &[&str], value: &Value) -> Result<
                 }
             };
             for k in targets {
-                set_in(&mut items[k], name, rest, value)?;
+                match (&mut items[k], rest.is_empty()) {
+                    // A list of values (e.g. pose_rad.2): the entry itself.
+                    (Value::Table(_), true) => {
+                        return Err(format!("{name}.{index} names a list entry, not a key in it"));
+                    }
+                    (item, true) => *item = value.clone(),
+                    (item, false) => set_in(item, name, rest, value)?,
+                }
             }
             Ok(())
         }

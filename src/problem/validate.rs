@@ -17,6 +17,8 @@ use crate::model::{Arm, Hub, Link, LumpedBody};
 pub const MAX_ELEMENTS: i64 = crate::analysis::MAX_RESOLVED_ELEMENTS as i64;
 /// Most links an arm may have.
 const MAX_LINKS: usize = 100;
+/// Pose angles beyond ±6.3 rad (one turn) are almost certainly degrees.
+const POSE_LIMIT_RAD: f64 = 6.3;
 /// Most unknowns of a model: every link at its finest mesh for ten links.
 /// The profile storage holds O(DOFs × border) entries, the border growing
 /// with the number of links; this keeps a model within a few hundred MB.
@@ -114,12 +116,20 @@ pub fn problem(
         None => (vec![], crate::analysis::Actuation::default()),
         Some(d) => super::drives::drives(c, d, links.len(), hub)?,
     };
+    let pose_rad = match &raw.pose_rad {
+        None => Vec::new(),
+        Some(p) => {
+            c.per_actuator(p, "pose_rad", links.len())?;
+            c.reals(p, "pose_rad", Allowed::Within(-POSE_LIMIT_RAD, POSE_LIMIT_RAD))?
+        }
+    };
     let arm = Arm {
         links,
         hub,
         joints,
         payload,
         drives,
+        pose_rad,
     };
     // Every coordinate but the rigid rotations carries an elastic mode.
     let elastic = crate::model::DofMap::new(&arm).len - arm.rigid_modes();

@@ -14,6 +14,10 @@ pub fn to_toml(p: &Problem) -> String {
     let quoted = |text: &str| toml::Value::String(text.to_string()).to_string();
     let _ = writeln!(s, "name = {}", quoted(&p.name));
     let _ = writeln!(s, "description = {}", quoted(&p.description));
+    if !p.arm.pose_rad.is_empty() {
+        let list: Vec<String> = p.arm.pose_rad.iter().map(|v| format!("{v:?}")).collect();
+        let _ = writeln!(s, "pose_rad = [{}]", list.join(", "));
+    }
     for link in &p.arm.links {
         let _ = writeln!(s, "\n[[links]]");
         let _ = writeln!(s, "length_m = {:?}", link.length_m);

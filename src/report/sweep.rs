@@ -14,15 +14,21 @@ pub struct SweepRow {
     /// The value as a number, for numeric sweeps.
     pub number: Option<f64>,
     pub fundamental_hz: f64,
+    /// The second natural frequency, if the model has one.
+    pub second_hz: Option<f64>,
     pub metrics: ResponseMetrics,
 }
 
-/// `value, fundamental_hz, final_theta1_rad, …, peak_theta1_rad, …,
+/// `value, fundamental_hz, second_hz, final_theta1_rad, …, peak_theta1_rad, …,
 /// residual_peak_tip1_m, …, residual_rms_tip1_m, …, settling_time_tip1_s,
 /// …`, then `tracking_error_maxK_rad` of each actuator with a move.
 pub fn sweep_table(rows: &[SweepRow]) -> String {
     let n = rows.first().map_or(0, |r| r.metrics.final_theta_rad.len());
-    let mut header = vec!["value".to_string(), "fundamental_hz".to_string()];
+    let mut header = vec![
+        "value".to_string(),
+        "fundamental_hz".to_string(),
+        "second_hz".to_string(),
+    ];
     header.extend((1..=n).map(|k| format!("final_theta{k}_rad")));
     header.extend((1..=n).map(|k| format!("peak_theta{k}_rad")));
     header.extend((1..=n).map(|k| format!("residual_peak_tip{k}_m")));
@@ -40,7 +46,11 @@ pub fn sweep_table(rows: &[SweepRow]) -> String {
     let mut t = Table::new(&header);
     for r in rows {
         let m = &r.metrics;
-        let mut row = vec![r.value.clone(), r.fundamental_hz.to_string()];
+        let mut row = vec![
+            r.value.clone(),
+            r.fundamental_hz.to_string(),
+            r.second_hz.map_or(String::new(), |f| f.to_string()),
+        ];
         row.extend(m.final_theta_rad.iter().map(f64::to_string));
         row.extend(m.peak_theta_rad.iter().map(f64::to_string));
         row.extend(m.residual.iter().map(|x| x.peak_m.to_string()));

@@ -30,7 +30,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "unknown section",
             format!("{LINK}[gravity]\ng = 9.81\n"),
-            "bad.toml:7:2: gravity: unknown field `gravity`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `drives`, `metrics`, `simulation`, `sweep`, `optimization`",
+            "bad.toml:7:2: gravity: unknown field `gravity`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `drives`, `pose_rad`, `metrics`, `simulation`, `sweep`, `optimization`",
         ),
         (
             "wrong type",

@@ -404,7 +404,10 @@ fn simulate_warns_when_the_joint_leaves_the_linear_range() {
     let out = run_in(&["simulate", "problems/paper_sine.toml"], tmp.path());
     assert!(out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("warning: θ2 reaches -0.858 rad"), "{stderr}");
+    assert!(
+        stderr.contains("warning: θ2 moves -0.858 rad from the pose"),
+        "{stderr}"
+    );
     let warnings = summary(tmp.path())["warnings"].clone();
     assert!(
         warnings[0].as_str().unwrap().contains("off by 35 %"),

@@ -32,6 +32,7 @@ fn one_link(elements: usize, hub_j: f64, drive: Drive) -> Arm {
         joints: vec![],
         payload: LumpedBody::default(),
         drives: vec![drive],
+        pose_rad: Vec::new(),
     }
 }
 
@@ -138,6 +139,7 @@ fn two_link_drives_match_the_exact_chain() {
             joints: vec![body(0.1, 2e-4)],
             payload: body(0.05, 1e-5),
             drives: drives.clone(),
+            pose_rad: Vec::new(),
         };
         let model = Model::new(arm.clone());
         let fe = ModalBasis::solve(&model, 4).unwrap().omega_rad_s();
@@ -163,6 +165,7 @@ fn small_arm(drives: Vec<Drive>) -> Arm {
             inertia_kg_m2: 0.0,
         },
         drives,
+        pose_rad: Vec::new(),
     }
 }
 

@@ -100,6 +100,7 @@ fn every_figure_kind_is_well_formed_and_its_text_fits() {
             value: i.to_string(),
             number: Some(i as f64),
             fundamental_hz: 20.0 + i as f64,
+            second_hz: Some(60.0 + i as f64),
             metrics: metrics.clone(),
         })
         .collect();

@@ -394,6 +394,7 @@ fn library_construction_refuses_invalid_arms_and_settings() {
         joints: vec![LumpedBody::default(); joints],
         payload: LumpedBody::default(),
         drives: vec![],
+        pose_rad: Vec::new(),
     };
     assert_eq!(Model::try_new(arm(vec![], 0)).unwrap_err(), ArmError::NoLinks);
     let no_elements = Link {
@@ -448,6 +449,7 @@ fn issue_an_infeasible_start_names_its_link() {
         joints: vec![LumpedBody::default()],
         payload: LumpedBody::default(),
         drives: vec![],
+        pose_rad: Vec::new(),
     };
     let s = settings(vec![0, 1], Parametrization::Nodal, 0.005, 0.02);
     match optimize(&arm, &s, None) {

@@ -25,6 +25,7 @@ fn arm(hub: Hub) -> Arm {
             inertia_kg_m2: 2e-5,
         },
         drives: vec![],
+        pose_rad: Vec::new(),
     }
 }
 
@@ -129,6 +130,7 @@ fn rigid_body_kinetic_energy_equals_hand_computed_value() {
             inertia_kg_m2: 5e-5,
         },
         drives: vec![],
+        pose_rad: Vec::new(),
     };
     let model = Model::new(arm);
     let (a, b) = (0.7, -1.3);

@@ -11,6 +11,7 @@ mod hardening;
 mod invariants;
 mod modes;
 mod optimize;
+mod pose;
 mod problem_files;
 mod scale;
 mod sweeps;

@@ -17,6 +17,7 @@ fn single(elements: usize, hub: Hub) -> Arm {
         joints: vec![],
         payload: LumpedBody::default(),
         drives: vec![],
+        pose_rad: Vec::new(),
     }
 }
 
@@ -86,6 +87,7 @@ pub fn two_link_configurations(elements: usize) -> Vec<Arm> {
             joints: vec![body(0.01 * 0.43460, 0.0)],
             payload: body(0.02 * 0.43460, 0.0),
             drives: vec![],
+            pose_rad: Vec::new(),
         },
         Arm {
             links: vec![link(0.8, 0.012), link(0.5, 0.008)],
@@ -93,6 +95,7 @@ pub fn two_link_configurations(elements: usize) -> Vec<Arm> {
             joints: vec![body(0.3, 2.0e-4)],
             payload: body(0.1, 1.0e-4),
             drives: vec![],
+            pose_rad: Vec::new(),
         },
         Arm {
             links: vec![link(1.0, 0.009), link(0.7, 0.011)],
@@ -100,6 +103,7 @@ pub fn two_link_configurations(elements: usize) -> Vec<Arm> {
             joints: vec![body(0.0, 0.0)],
             payload: body(0.5, 0.0),
             drives: vec![],
+            pose_rad: Vec::new(),
         },
         Arm {
             links: vec![link(0.6, 0.015), link(1.1, 0.007)],
@@ -107,6 +111,7 @@ pub fn two_link_configurations(elements: usize) -> Vec<Arm> {
             joints: vec![body(0.2, 5.0e-4)],
             payload: body(0.05, 3.0e-5),
             drives: vec![],
+            pose_rad: Vec::new(),
         },
         Arm {
             links: vec![link(0.5, 0.01), link(0.4, 0.009), link(0.3, 0.008)],
@@ -114,6 +119,7 @@ pub fn two_link_configurations(elements: usize) -> Vec<Arm> {
             joints: vec![body(0.1, 1.0e-5), body(0.05, 2.0e-5)],
             payload: body(0.02, 1.0e-6),
             drives: vec![],
+            pose_rad: Vec::new(),
         },
     ]
 }

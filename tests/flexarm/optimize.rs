@@ -26,6 +26,7 @@ fn cantilever(elements: usize) -> Arm {
         joints: vec![],
         payload: LumpedBody::default(),
         drives: vec![],
+        pose_rad: Vec::new(),
     }
 }
 
@@ -49,6 +50,7 @@ fn two_link(tapered: bool) -> Arm {
             inertia_kg_m2: 2e-6,
         },
         drives: vec![],
+        pose_rad: Vec::new(),
     }
 }
 

@@ -154,3 +154,26 @@ fn one_value_sweep_equals_simulate() {
     let rb = std::fs::read(tmp.path().join("simulate/response.csv")).unwrap();
     assert!(ra == rb, "identical response.csv");
 }
+
+/// `problems/pose_sweep.toml`: f₁ and f₂ against the joint angle θ₂ of the
+/// linear model about each pose. Mirrored poses give the same spectrum
+/// (1e-10), the straight arm is stiffest, and both frequencies fall
+/// monotonically as the joint bends towards ±π/2 (measured: f₂ from
+/// 35.1 Hz to 28.6 Hz, the coupling of link 2's lateral motion into link
+/// 1's axial, rigid, direction; f₁ by 7 %). The straight values are the
+/// seed arm's (checked against the exact chain in `modes.rs`).
+#[test]
+fn pose_sweep_gives_symmetric_falling_frequencies() {
+    let (values, c) = sweep_csv("problems/pose_sweep.toml");
+    let (f1, f2) = (&c["fundamental_hz"], &c["second_hz"]);
+    let n = values.len();
+    assert_eq!(n, 9);
+    for i in 0..n {
+        let j = n - 1 - i;
+        assert!((f1[i] - f1[j]).abs() < 1e-10 * f1[i] && (f2[i] - f2[j]).abs() < 1e-10 * f2[i]);
+    }
+    for i in n / 2..n - 1 {
+        assert!(f1[i + 1] < f1[i] && f2[i + 1] < f2[i], "θ₂ = {}", values[i + 1]);
+    }
+    assert!((f1[n / 2] - 20.022).abs() < 1e-3 && (f2[n / 2] - 35.096).abs() < 1e-3);
+}
