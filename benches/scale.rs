@@ -72,6 +72,7 @@ fn optimization_iteration(c: &mut Criterion) {
             max_iterations: 1,
             move_limit: 0.1,
             tolerance: 1e-6,
+            poses_rad: Vec::new(),
         };
         let design = Design::new(paper_arm(n), settings);
         let x = design.initial_variables();

@@ -34,6 +34,9 @@ pub struct OptimizationSettings {
     pub move_limit: f64,
     /// Relative step and objective change at which to stop. Default 1e-6.
     pub tolerance: f64,
+    /// The poses whose lowest fundamental frequency is maximized; empty
+    /// means the arm's own pose.
+    pub poses_rad: Vec<Vec<f64>>,
 }
 
 /// One designed link: its variables are `x[offset .. offset + basis.ncols()]`.
@@ -98,6 +101,20 @@ impl Evaluation {
 }
 
 impl OptimizationSettings {
+    /// `arm` at each pose to optimize for (its own when none are given).
+    pub fn posed(&self, arm: &Arm) -> Vec<Arm> {
+        if self.poses_rad.is_empty() {
+            return vec![arm.clone()];
+        }
+        self.poses_rad
+            .iter()
+            .map(|pose| Arm {
+                pose_rad: pose.clone(),
+                ..arm.clone()
+            })
+            .collect()
+    }
+
     /// Checks settings built in code against the arm they design (the
     /// problem layer gives located errors for the same checks).
     pub fn check(&self, arm: &Arm) -> Result<(), String> {
@@ -146,6 +163,15 @@ impl OptimizationSettings {
         }
         if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
             return Err(format!("tolerance must be > 0, got {}", self.tolerance));
+        }
+        for (i, pose) in self.poses_rad.iter().enumerate() {
+            if pose.len() != arm.links.len() || !pose.iter().all(|v| v.is_finite()) {
+                return Err(format!(
+                    "pose {} must have {} finite angles, got {pose:?}",
+                    i + 1,
+                    arm.links.len()
+                ));
+            }
         }
         Ok(())
     }
@@ -219,22 +245,34 @@ impl Design {
             .fold(0.0f64, |v, d| v.max(lo - d).max(d - hi))
     }
 
-    /// Eigenvalues, masses and their gradients at `x`.
+    /// Eigenvalues, masses and their gradients at `x`: the lowest
+    /// `modes_in_bound` modes at every pose of `poses_rad`, together in
+    /// ascending order (so `eigenvalues[0]` is the lowest fundamental over
+    /// the poses).
     pub fn evaluate(&self, x: &[f64]) -> Result<Evaluation, ModalError> {
-        let model = Model::new(self.arm(x));
-        let basis = ModalBasis::solve(&model, self.settings.modes_in_bound)?;
+        let arm = self.arm(x);
         let m = self.settings.modes_in_bound;
-        let mut eigenvalues = Vec::with_capacity(m);
-        let mut eigenvalue_gradients = Vec::with_capacity(m);
-        let mut shapes = Vec::with_capacity(m);
-        for i in 0..m {
-            let lambda = basis.eigenvalues[basis.rigid + i];
-            let phi: Vec<f64> = basis.elastic_shape(i).iter().copied().collect();
-            let by_node = eigenvalue_gradient(&model, &phi, lambda);
-            eigenvalue_gradients.push(self.chain(|b| by_node[b.link].clone()));
+        let mut modes: Vec<(f64, Vec<f64>, Vec<f64>)> = Vec::new();
+        for posed in self.settings.posed(&arm) {
+            let model = Model::new(posed);
+            let basis = ModalBasis::solve(&model, m)?;
+            for i in 0..m {
+                let lambda = basis.eigenvalues[basis.rigid + i];
+                let phi: Vec<f64> = basis.elastic_shape(i).iter().copied().collect();
+                let by_node = eigenvalue_gradient(&model, &phi, lambda);
+                modes.push((lambda, self.chain(|b| by_node[b.link].clone()), phi));
+            }
+        }
+        modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut eigenvalues = Vec::with_capacity(modes.len());
+        let mut eigenvalue_gradients = Vec::with_capacity(modes.len());
+        let mut shapes = Vec::with_capacity(modes.len());
+        for (lambda, gradient, phi) in modes {
             eigenvalues.push(lambda);
+            eigenvalue_gradients.push(gradient);
             shapes.push(phi);
         }
+        let model = Model::new(arm);
         let masses = self
             .blocks
             .iter()
@@ -390,6 +428,7 @@ mod tests {
             max_iterations: 10,
             move_limit: 0.1,
             tolerance: 1e-6,
+            poses_rad: Vec::new(),
         };
         Design::new(arm, settings)
     }

@@ -13,6 +13,6 @@ mod subproblem;
 pub use design::{Block, Design, Evaluation, MassTarget, OptimizationSettings};
 pub use history::{IterationRecord, OnIteration};
 pub use parametrization::Parametrization;
-pub use run::{OptimizationOutcome, OptimizeError, fundamental_hz, optimize};
+pub use run::{OptimizationOutcome, OptimizeError, fundamental_hz, optimize, worst_fundamental_hz};
 pub use solver::{BoundScp, Stop};
 pub use subproblem::{ClarabelStatus, Step, SubproblemError, solve as solve_subproblem, status_name};

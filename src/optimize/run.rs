@@ -32,6 +32,7 @@ pub struct OptimizationOutcome {
     pub optimized_arm: Arm,
     /// Designed links (0-based).
     pub links: Vec<usize>,
+    /// The lowest fundamental frequency over the optimized poses.
     pub initial_fundamental_hz: f64,
     pub optimized_fundamental_hz: f64,
     /// Per designed link.
@@ -54,6 +55,16 @@ impl OptimizationOutcome {
     pub fn gain(&self) -> f64 {
         self.optimized_fundamental_hz / self.initial_fundamental_hz
     }
+}
+
+/// The lowest fundamental frequency (Hz) of `arm` over the poses of
+/// `settings` (its own pose when they give none).
+pub fn worst_fundamental_hz(arm: &Arm, settings: &OptimizationSettings) -> Result<f64, ModalError> {
+    settings
+        .posed(arm)
+        .iter()
+        .map(fundamental_hz)
+        .try_fold(f64::INFINITY, |m, f| Ok(m.min(f?)))
 }
 
 /// The fundamental frequency (Hz) of an arm.
@@ -85,7 +96,7 @@ pub fn optimize(
     design
         .restore_masses(&mut x0)
         .map_err(|link| OptimizeError::StartInfeasible { link: link + 1 })?;
-    let initial_fundamental_hz = fundamental_hz(arm)?;
+    let initial_fundamental_hz = worst_fundamental_hz(arm, settings)?;
     let initial_mass_kg = settings.links.iter().map(|&k| arm.links[k].mass_kg()).collect();
     let solver = BoundScp::new(settings.move_limit, settings.tolerance);
     let records = solver.records.clone();
@@ -123,7 +134,7 @@ pub fn optimize(
     let optimized_arm = design.arm(&x);
     Ok(OptimizationOutcome {
         initial_arm: arm.clone(),
-        optimized_fundamental_hz: fundamental_hz(&optimized_arm)?,
+        optimized_fundamental_hz: worst_fundamental_hz(&optimized_arm, settings)?,
         optimized_mass_kg: design.masses(&x),
         optimized_arm,
         links: settings.links.clone(),

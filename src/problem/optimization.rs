@@ -6,6 +6,7 @@ use toml::Spanned;
 use super::check::{Allowed, Checker};
 use super::error::InputError;
 use super::raw::RawOptimization;
+use super::validate::POSE_LIMIT_RAD;
 use crate::model::{Arm, Link};
 use crate::optimize::{MassTarget, OptimizationSettings, Parametrization};
 
@@ -126,6 +127,28 @@ pub fn settings(
         Allowed::Within(1e-15, 0.1),
         1e-6,
     )?;
+    let poses_rad = match &o.poses_rad {
+        None => Vec::new(),
+        Some(poses) => {
+            if poses.get_ref().is_empty() {
+                return Err(c.error(
+                    poses.span(),
+                    "optimization.poses_rad",
+                    "needs at least one pose".to_string(),
+                ));
+            }
+            poses
+                .get_ref()
+                .iter()
+                .enumerate()
+                .map(|(i, pose)| {
+                    let key = format!("optimization.poses_rad[{}]", i + 1);
+                    c.per_actuator(pose, &key, n)?;
+                    c.reals(pose, &key, Allowed::Within(-POSE_LIMIT_RAD, POSE_LIMIT_RAD))
+                })
+                .collect::<Result<Vec<_>, _>>()?
+        }
+    };
     Ok(OptimizationSettings {
         links,
         parametrization,
@@ -136,6 +159,7 @@ pub fn settings(
         max_iterations,
         move_limit,
         tolerance,
+        poses_rad,
     })
 }
 

@@ -38,6 +38,9 @@ pub struct RawProblem {
     pub optimization: Option<Spanned<RawOptimization>>,
 }
 
+/// A list of numbers with the span of each.
+pub type SpannedReals = Spanned<Vec<Spanned<f64>>>;
+
 /// One `[[links]]` entry.
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -223,6 +226,9 @@ pub struct RawOptimization {
     pub move_limit: Option<Spanned<f64>>,
     #[schemars(with = "Option<f64>")]
     pub tolerance: Option<Spanned<f64>>,
+    /// Poses (θ_1 … θ_N each) whose lowest fundamental frequency is maximized.
+    #[schemars(with = "Option<Vec<Vec<f64>>>")]
+    pub poses_rad: Option<Spanned<Vec<SpannedReals>>>,
 }
 
 /// `[sweep]`.

@@ -18,7 +18,7 @@ pub const MAX_ELEMENTS: i64 = crate::analysis::MAX_RESOLVED_ELEMENTS as i64;
 /// Most links an arm may have.
 const MAX_LINKS: usize = 100;
 /// Pose angles beyond ±6.3 rad (one turn) are almost certainly degrees.
-const POSE_LIMIT_RAD: f64 = 6.3;
+pub(super) const POSE_LIMIT_RAD: f64 = 6.3;
 /// Most unknowns of a model: every link at its finest mesh for ten links.
 /// The profile storage holds O(DOFs × border) entries, the border growing
 /// with the number of links; this keeps a model within a few hundred MB.

@@ -16,6 +16,7 @@ pub fn settings(links: Vec<usize>, p: Parametrization, lo: f64, hi: f64) -> Opti
         max_iterations: 300,
         move_limit: 0.1,
         tolerance: 1e-6,
+        poses_rad: Vec::new(),
     }
 }
 
@@ -178,5 +179,42 @@ fn linear_and_bspline_parametrizations_optimize_within_the_bounds() {
                 "{p:?}"
             );
         }
+    }
+}
+
+/// Pose-robust design (`poses_rad`): the bound formulation over the lowest
+/// modes of every pose maximizes the worst fundamental frequency. On the
+/// two-link arm straight and with the joint at π/2: the worst case rises,
+/// and it ends above the worst case of the design optimized for the
+/// straight arm alone (the property the formulation exists for); listing
+/// only the arm's own pose is the plain optimization, to the last bit.
+#[test]
+fn pose_robust_design_raises_the_worst_fundamental_over_the_poses() {
+    let arm = two_link(false);
+    let plain = settings(vec![0, 1], Parametrization::Nodal, 0.005, 0.02);
+    let own = OptimizationSettings {
+        poses_rad: vec![vec![0.0, 0.0]],
+        ..plain.clone()
+    };
+    let robust = OptimizationSettings {
+        poses_rad: vec![vec![0.0, 0.0], vec![0.0, std::f64::consts::FRAC_PI_2]],
+        ..plain.clone()
+    };
+    let straight = optimize(&arm, &plain, None).unwrap();
+    let same = optimize(&arm, &own, None).unwrap();
+    assert_eq!(straight.optimized_arm.links, same.optimized_arm.links);
+    let out = optimize(&arm, &robust, None).unwrap();
+    let worst = |a: &Arm| flexarm::optimize::worst_fundamental_hz(a, &robust).unwrap();
+    assert_eq!(out.initial_fundamental_hz, worst(&arm));
+    assert_eq!(out.optimized_fundamental_hz, worst(&out.optimized_arm));
+    assert!(out.optimized_fundamental_hz > out.initial_fundamental_hz);
+    assert!(
+        worst(&out.optimized_arm) > worst(&straight.optimized_arm),
+        "robust {} vs straight-only {}",
+        worst(&out.optimized_arm),
+        worst(&straight.optimized_arm)
+    );
+    for (m0, m1) in out.initial_mass_kg.iter().zip(&out.optimized_mass_kg) {
+        assert!((m0 - m1).abs() < 1e-9 * m0);
     }
 }
