@@ -61,9 +61,17 @@ pub fn plain(x: f64, significant: usize) -> String {
         return "0".into();
     }
     let magnitude = x.abs().log10().floor() as i64;
+    // Beyond these a plain number is a wall of digits or of zeros.
+    if !(PLAIN_MIN_EXPONENT..=PLAIN_MAX_EXPONENT).contains(&magnitude) {
+        return format!("{:.*e}", significant.saturating_sub(1), x);
+    }
     let decimals = (significant as i64 - 1 - magnitude).clamp(0, 12) as usize;
     format!("{x:.decimals$}")
 }
+
+/// Decimal exponents printed in plain notation; scientific outside.
+const PLAIN_MIN_EXPONENT: i64 = -12;
+const PLAIN_MAX_EXPONENT: i64 = 15;
 
 /// `x` in `unit` scaled by an SI prefix so that 1 ≤ |mantissa| < 1000,
 /// with `significant` digits: `si(2.1e-6, "m", 3)` is `2.10 µm`.
@@ -90,6 +98,9 @@ mod tests {
     fn numbers_read_plainly() {
         assert_eq!(plain(20.022_18, 5), "20.022");
         assert_eq!(plain(-0.858_4, 3), "-0.858");
+        // Extreme magnitudes stay readable.
+        assert_eq!(plain(1.166_326e150, 8), "1.1663260e150");
+        assert_eq!(plain(-2.5e-14, 3), "-2.50e-14");
         assert_eq!(plain(1234.6, 3), "1235");
         assert_eq!(si(2.1e-6, "m", 3), "2.10 µm");
         assert_eq!(si(-5.5e-5, "m", 2), "-55 µm");

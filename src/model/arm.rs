@@ -4,19 +4,19 @@
 //! located errors before it builds an [`Arm`]; an arm built in code is
 //! checked by [`Arm::validate`] (called by `Model::try_new`).
 
-use std::f64::consts::PI;
-
 use super::drives::Drive;
+use super::section::Section;
 
-/// One Euler–Bernoulli link of circular section, diameter linear between
-/// the nodes of its uniform mesh.
+/// One Euler–Bernoulli link of circular section (solid or a tube), outer
+/// diameter linear between the nodes of its uniform mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Link {
     pub length_m: f64,
     pub youngs_modulus_pa: f64,
     pub density_kg_m3: f64,
-    /// Nodal diameters, root to tip; `elements + 1` values.
+    /// Nodal (outer) diameters, root to tip; `elements + 1` values.
     pub diameters_m: Vec<f64>,
+    pub section: Section,
 }
 
 impl Link {
@@ -33,7 +33,14 @@ impl Link {
             youngs_modulus_pa,
             density_kg_m3,
             diameters_m: vec![diameter_m; elements + 1],
+            section: Section::Solid,
         }
+    }
+
+    /// The same link as a tube of constant `wall_m`.
+    pub fn tube(mut self, wall_m: f64) -> Self {
+        self.section = Section::Tube { wall_m };
+        self
     }
 
     /// The same link with other nodal diameters (as many as before).
@@ -51,31 +58,26 @@ impl Link {
         self.length_m / self.elements() as f64
     }
 
-    /// Mass of the link: ρ π/4 ∫ d² dx, exact for d linear per element.
+    /// Mass of the link: ρ ∫ A(d) dx, exact for d linear per element.
     pub fn mass_kg(&self) -> f64 {
         let h = self.element_length_m();
         self.diameters_m
             .windows(2)
-            .map(|d| element_mass_kg(self.density_kg_m3, h, d[0], d[1]))
+            .map(|d| self.density_kg_m3 * self.section.element_volume_m3(h, d[0], d[1]).0)
             .sum()
     }
 
     /// ∂(mass)/∂(nodal diameter), one value per node.
     pub fn mass_gradient_kg_per_m(&self) -> Vec<f64> {
         let h = self.element_length_m();
-        let c = self.density_kg_m3 * PI / 4.0 * h / 3.0;
         let mut g = vec![0.0; self.diameters_m.len()];
         for (e, d) in self.diameters_m.windows(2).enumerate() {
-            g[e] += c * (2.0 * d[0] + d[1]);
-            g[e + 1] += c * (d[0] + 2.0 * d[1]);
+            let (_, [ga, gb]) = self.section.element_volume_m3(h, d[0], d[1]);
+            g[e] += self.density_kg_m3 * ga;
+            g[e + 1] += self.density_kg_m3 * gb;
         }
         g
     }
-}
-
-/// ρ π/4 ∫₀ʰ d(x)² dx for d linear from `da` to `db`.
-fn element_mass_kg(density_kg_m3: f64, h: f64, da: f64, db: f64) -> f64 {
-    density_kg_m3 * PI / 4.0 * h * (da * da + da * db + db * db) / 3.0
 }
 
 /// A rigid body lumped at a point: translational mass and rotary inertia.
@@ -165,6 +167,15 @@ pub enum ArmError {
     },
     #[error("needs {expected} drives (one per actuator) or none, got {found}")]
     Drives { expected: usize, found: usize },
+    #[error(
+        "link {link}: the tube wall must be finite, > 0 and less than half the diameter at every node; wall {wall} m, diameter {diameter} m at node {node}"
+    )]
+    Wall {
+        link: usize,
+        node: usize,
+        wall: f64,
+        diameter: f64,
+    },
     #[error("needs {expected} pose angles (one per actuator) or none, got {found}")]
     Pose { expected: usize, found: usize },
     #[error("pose angle {actuator} must be a finite number, got {value}")]
@@ -210,6 +221,17 @@ impl Arm {
                     node: node + 1,
                     value,
                 });
+            }
+            if let Some(wall) = l.section.wall_m() {
+                let thin = |d: f64| positive(wall) && 2.0 * wall < d;
+                if let Some((node, &diameter)) = l.diameters_m.iter().enumerate().find(|(_, d)| !thin(**d)) {
+                    return Err(ArmError::Wall {
+                        link,
+                        node: node + 1,
+                        wall,
+                        diameter,
+                    });
+                }
             }
         }
         if self.joints.len() + 1 != self.links.len() {

@@ -8,9 +8,8 @@
 //! stiffness k_e = ∫ EI(x) N''ᵀ N'' dx          (4 × 4, over w_e)
 //! ```
 //!
-//! with m = ρπd²/4, EI = Eπd⁴/64 and d linear from d_a to d_b.
-
-use std::f64::consts::PI;
+//! with m = ρA(d), EI = E I(d) of the link's section and d linear from
+//! d_a to d_b.
 
 use super::arm::Link;
 use super::hermite;
@@ -28,15 +27,14 @@ pub fn element_matrices(link: &Link, e: usize) -> ElementMatrices {
     let h = link.element_length_m();
     let x_a = e as f64 * h;
     let (d_a, d_b) = (link.diameters_m[e], link.diameters_m[e + 1]);
-    let rho_a = link.density_kg_m3 * PI / 4.0;
-    let e_i = link.youngs_modulus_pa * PI / 64.0;
+    let (rho, e, section) = (link.density_kg_m3, link.youngs_modulus_pa, link.section);
     let mut out = ElementMatrices {
         mass: [[0.0; 6]; 6],
         stiffness: [[0.0; 4]; 4],
     };
     for &(s, w) in &GAUSS6 {
         let d = d_a + (d_b - d_a) * s;
-        let (m, ei) = (rho_a * d * d, e_i * d.powi(4));
+        let (m, ei) = (section.mass_per_length(rho, d), section.bending_stiffness(e, d));
         let n = hermite::values(s, h);
         let u = [1.0, x_a + s * h, n[0], n[1], n[2], n[3]];
         let c = hermite::curvatures(s, h);
@@ -59,6 +57,7 @@ pub fn element_matrices(link: &Link, e: usize) -> ElementMatrices {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     /// For a uniform element the Hermite stiffness is the textbook
     /// EI/h³ [[12, 6h, −12, 6h], …] and the flexural mass block is

@@ -9,8 +9,6 @@
 //! quotient λ = V/T accurate on fine meshes (Parlett, *The Symmetric
 //! Eigenvalue Problem*, §4.6 on the accuracy of Rayleigh quotients).
 
-use std::f64::consts::PI;
-
 use super::arm::Hub;
 use super::assembly::Model;
 use super::dofs::evaluate;
@@ -36,7 +34,7 @@ pub fn strain_energy(model: &Model, q: &[f64]) -> f64 {
     let mut v: f64 = servo_springs(model).map(|(i, kp)| kp * q[i] * q[i]).sum();
     for (k, link) in model.arm.links.iter().enumerate() {
         let h = link.element_length_m();
-        let ei = link.youngs_modulus_pa * PI / 64.0;
+        let (e_mod, section) = (link.youngs_modulus_pa, link.section);
         for e in 0..link.elements() {
             let we = element_values(model, k, e, q);
             let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
@@ -44,7 +42,7 @@ pub fn strain_energy(model: &Model, q: &[f64]) -> f64 {
                 let d = da + (db - da) * s;
                 let c = hermite::curvatures(s, h);
                 let curv: f64 = (0..4).map(|j| c[j] * we[j]).sum();
-                v += w * h * ei * d.powi(4) * curv * curv;
+                v += w * h * section.bending_stiffness(e_mod, d) * curv * curv;
             }
         }
     }
@@ -57,7 +55,7 @@ pub fn kinetic_energy(model: &Model, qd: &[f64]) -> f64 {
     let mut t = 0.0;
     for (k, link) in model.arm.links.iter().enumerate() {
         let h = link.element_length_m();
-        let rho = link.density_kg_m3 * PI / 4.0;
+        let (rho, section) = (link.density_kg_m3, link.section);
         let p = evaluate(&kin.base_position[k], qd);
         let a = evaluate(&kin.base_angle[k], qd);
         let axial = evaluate(&kin.base_axial[k], qd);
@@ -69,7 +67,7 @@ pub fn kinetic_energy(model: &Model, qd: &[f64]) -> f64 {
                 let n = hermite::values(s, h);
                 let x = (e as f64 + s) * h;
                 let y = p + x * a + (0..4).map(|j| n[j] * we[j]).sum::<f64>();
-                t += w * h * rho * d * d * (y * y + axial * axial);
+                t += w * h * section.mass_per_length(rho, d) * (y * y + axial * axial);
             }
         }
     }
@@ -119,8 +117,7 @@ pub fn energy_matrices(
     };
     for (k, link) in model.arm.links.iter().enumerate() {
         let h = link.element_length_m();
-        let rho = link.density_kg_m3 * PI / 4.0;
-        let ei = link.youngs_modulus_pa * PI / 64.0;
+        let (rho, e_mod, section) = (link.density_kg_m3, link.youngs_modulus_pa, link.section);
         let base_p: Vec<f64> = (0..p)
             .map(|j| kin.base_position[k].iter().map(|&(i, c)| c * col(j)[i]).sum())
             .collect();
@@ -144,10 +141,14 @@ pub fn energy_matrices(
                     curv[j] = (0..4).map(|t| c[t] * we[t]).sum();
                     y[j] = base_p[j] + x * base_a[j] + (0..4).map(|t| n[t] * we[t]).sum::<f64>();
                 }
-                outer(&mut kr, w * h * ei * d.powi(4), &curv);
-                outer(&mut mr, w * h * rho * d * d, &y);
+                let (stiffness, mass) = (
+                    section.bending_stiffness(e_mod, d),
+                    section.mass_per_length(rho, d),
+                );
+                outer(&mut kr, w * h * stiffness, &curv);
+                outer(&mut mr, w * h * mass, &y);
                 if bent {
-                    outer(&mut mr, w * h * rho * d * d, &axial);
+                    outer(&mut mr, w * h * mass, &axial);
                 }
             }
         }

@@ -12,6 +12,7 @@ mod field;
 mod hermite;
 mod profile;
 mod quadrature;
+mod section;
 mod sensitivity;
 
 pub use arm::{Arm, ArmError, Hub, Link, LumpedBody};
@@ -23,4 +24,5 @@ pub use energy::{energy_matrices, kinetic_energy, rayleigh_quotient, strain_ener
 pub use field::{Deflection, deflection};
 pub use profile::{ProfileCholesky, ProfileMatrix};
 pub use quadrature::GAUSS6;
+pub use section::Section;
 pub use sensitivity::eigenvalue_gradient;

@@ -13,8 +13,6 @@
 //! element's root node (s in place of 1 − s at its tip node). Lumped bodies
 //! do not depend on the diameters.
 
-use std::f64::consts::PI;
-
 use super::assembly::Model;
 use super::dofs::evaluate;
 use super::energy::kinetic_energy;
@@ -32,8 +30,7 @@ pub fn eigenvalue_gradient(model: &Model, phi: &[f64], lambda: f64) -> Vec<Vec<f
         .enumerate()
         .map(|(k, link)| {
             let h = link.element_length_m();
-            let rho = link.density_kg_m3 * PI / 4.0;
-            let ei = link.youngs_modulus_pa * PI / 64.0;
+            let (rho, e_mod, section) = (link.density_kg_m3, link.youngs_modulus_pa, link.section);
             let p = evaluate(&kin.base_position[k], phi);
             let a = evaluate(&kin.base_angle[k], phi);
             let axial = evaluate(&kin.base_axial[k], phi);
@@ -51,8 +48,8 @@ pub fn eigenvalue_gradient(model: &Model, phi: &[f64], lambda: f64) -> Vec<Vec<f
                     // ∂(integrand)/∂d at this point, times ∂d/∂d_a = 1 − s, ∂d/∂d_b = s.
                     let dd = w
                         * h
-                        * (4.0 * ei * d.powi(3) * curv * curv
-                            - lambda * 2.0 * rho * d * (y * y + axial * axial));
+                        * (e_mod * section.second_moment_derivative_m3(d) * curv * curv
+                            - lambda * rho * section.area_derivative_m(d) * (y * y + axial * axial));
                     g[e] += dd * (1.0 - s);
                     g[e + 1] += dd * s;
                 }

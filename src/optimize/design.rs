@@ -164,6 +164,17 @@ impl OptimizationSettings {
         if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
             return Err(format!("tolerance must be > 0, got {}", self.tolerance));
         }
+        if let Some(k) = self.links.iter().find(|&&k| {
+            arm.links[k]
+                .section
+                .wall_m()
+                .is_some_and(|w| self.diameter_min_m <= 2.0 * w)
+        }) {
+            return Err(format!(
+                "diameter_min_m must exceed twice link {}'s tube wall",
+                k + 1
+            ));
+        }
         for (i, pose) in self.poses_rad.iter().enumerate() {
             if pose.len() != arm.links.len() || !pose.iter().all(|v| v.is_finite()) {
                 return Err(format!(

@@ -57,6 +57,18 @@ pub fn settings(
         "optimization.diameter_min_m",
         Allowed::Positive,
     )?;
+    if let Some((k, wall)) = links
+        .iter()
+        .filter_map(|&k| arm.links[k].section.wall_m().map(|w| (k, w)))
+        .find(|&(_, w)| diameter_min_m <= 2.0 * w)
+    {
+        let msg = format!(
+            "must exceed twice link {}'s tube wall ({} m), got {diameter_min_m}",
+            k + 1,
+            2.0 * wall
+        );
+        return Err(c.error(o.diameter_min_m.span(), "optimization.diameter_min_m", msg));
+    }
     let max_key = "optimization.diameter_max_m";
     let diameter_max_m = c.real(&o.diameter_max_m, max_key, Allowed::Positive)?;
     if diameter_max_m <= diameter_min_m {

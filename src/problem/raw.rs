@@ -59,6 +59,28 @@ pub struct RawLink {
     pub diameters_m: Option<Spanned<Vec<Spanned<f64>>>>,
     #[schemars(with = "Option<RawTaper>")]
     pub taper: Option<Spanned<RawTaper>>,
+    /// `"solid"` (default) or `{ tube_wall_m = t }`.
+    #[schemars(with = "Option<SectionSchema>")]
+    pub section: Option<Spanned<toml::Value>>,
+}
+
+/// `section`: a keyword or a tube.
+#[derive(JsonSchema)]
+#[serde(untagged)]
+#[allow(dead_code)]
+enum SectionSchema {
+    Solid(SectionKeyword),
+    Tube {
+        /// Constant wall thickness, m (less than half the outer diameter).
+        tube_wall_m: f64,
+    },
+}
+
+#[derive(JsonSchema)]
+#[schemars(rename_all = "kebab-case")]
+#[allow(dead_code)]
+enum SectionKeyword {
+    Solid,
 }
 
 /// `taper = { root_m = …, tip_m = … }`: diameter linear from root to tip.

@@ -10,7 +10,7 @@ use super::check::{Allowed, Checker};
 use super::error::InputError;
 use super::raw::{RawHub, RawLink, RawLumped, RawProblem, RawSimulation, RawTorque};
 use crate::analysis::{Newmark, Rayleigh, Simulation, TorqueProfile};
-use crate::model::{Arm, Hub, Link, LumpedBody};
+use crate::model::{Arm, Hub, Link, LumpedBody, Section};
 
 /// Most elements a link may have: the finest mesh the eigensolver resolves
 /// (see [`crate::analysis::MAX_RESOLVED_ELEMENTS`]).
@@ -204,6 +204,39 @@ fn checked_name(c: &Checker, s: &str, span: Range<usize>) -> Result<String, Inpu
     Ok(s.to_string())
 }
 
+/// `section = "solid"` or `{ tube_wall_m = t }`, t < d/2 at every node.
+fn section(
+    c: &Checker,
+    v: &Spanned<toml::Value>,
+    key: &str,
+    diameters_m: &[f64],
+) -> Result<Section, InputError> {
+    let expected = "must be \"solid\" or { tube_wall_m = t }";
+    match v.get_ref() {
+        toml::Value::String(s) if s == "solid" => Ok(Section::Solid),
+        toml::Value::Table(t) if t.len() == 1 && t.contains_key("tube_wall_m") => {
+            let wall = t["tube_wall_m"]
+                .as_float()
+                .or_else(|| t["tube_wall_m"].as_integer().map(|i| i as f64));
+            let thinnest = diameters_m.iter().copied().fold(f64::INFINITY, f64::min);
+            match wall {
+                Some(w) if w.is_finite() && w > 0.0 && 2.0 * w < thinnest => Ok(Section::Tube { wall_m: w }),
+                Some(w) => Err(c.error(
+                    v.span(),
+                    &format!("{key}.tube_wall_m"),
+                    format!("must be in (0, d/2) with d = {thinnest} m the thinnest nodal diameter, got {w}"),
+                )),
+                None => Err(c.error(
+                    v.span(),
+                    &format!("{key}.tube_wall_m"),
+                    format!("must be a number, got {}", t["tube_wall_m"]),
+                )),
+            }
+        }
+        other => Err(c.error(v.span(), key, format!("{expected}, got {other}"))),
+    }
+}
+
 fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link, InputError> {
     let k = |name: &str| format!("{key}.{name}");
     let length_m = c.real(&l.length_m, &k("length_m"), Allowed::Positive)?;
@@ -247,11 +280,16 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
             ));
         }
     };
+    let section = match &l.section {
+        None => Section::Solid,
+        Some(v) => section(c, v, &k("section"), &diameters_m)?,
+    };
     let link = Link {
         length_m,
         youngs_modulus_pa,
         density_kg_m3,
         diameters_m,
+        section,
     };
     if !link.mass_kg().is_finite() {
         let msg = format!("has a mass of {} kg, beyond double precision", link.mass_kg());

@@ -94,6 +94,9 @@ pub struct LinkSummary {
     pub mass_kg: f64,
     pub root_diameter_m: f64,
     pub tip_diameter_m: f64,
+    /// A tube's wall thickness (absent for a solid rod).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tube_wall_m: Option<f64>,
 }
 
 /// The whole summary; blocks of later stages are present only after them.
@@ -142,6 +145,7 @@ impl Summary {
                 mass_kg: l.mass_kg(),
                 root_diameter_m: l.diameters_m[0],
                 tip_diameter_m: l.diameters_m.last().copied().unwrap_or(f64::NAN),
+                tube_wall_m: l.section.wall_m(),
             })
             .collect();
         let mut frequencies_hz = modes.frequencies_hz();

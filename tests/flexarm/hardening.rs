@@ -104,7 +104,14 @@ fn help_of_help_and_the_generated_references() {
 fn issue_non_finite_results_are_exit_1_with_nothing_written() {
     let sine = "[[torques]]\nprofile = \"sine\"\namplitude_nm = 0.2\n";
     let cases = [
-        ("modulus", LINK.replace("69.0e9", "1e308"), "modes"),
+        // E = 1e308 on the 10 mm rod is computed exactly (f₁ = 1.17e150 Hz,
+        // the √E scaling of the seed link); a 1 m rod makes EI overflow.
+        (
+            "modulus",
+            LINK.replace("69.0e9", "1e308")
+                .replace("diameter_m = 0.01", "diameter_m = 1.0"),
+            "modes",
+        ),
         (
             "stiffness damping",
             format!("{LINK}{sine}[simulation]\nrayleigh = {{ beta = 1e300 }}\n"),
@@ -296,7 +303,10 @@ fn issue_a_results_folder_holds_one_runs_files() {
         "simulate's files are gone"
     );
     assert!(tmp.path().join("out/mode_shapes.csv").is_file());
-    std::fs::write(tmp.path().join("bad.toml"), LINK.replace("69.0e9", "1e308")).unwrap();
+    let overflowing = LINK
+        .replace("69.0e9", "1e308")
+        .replace("diameter_m = 0.01", "diameter_m = 1.0");
+    std::fs::write(tmp.path().join("bad.toml"), overflowing).unwrap();
     assert_eq!(
         run(tmp.path(), &["modes", "bad.toml", "--out", "out"])
             .status

@@ -14,4 +14,5 @@ mod optimize;
 mod pose;
 mod problem_files;
 mod scale;
+mod sections;
 mod sweeps;
