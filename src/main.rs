@@ -25,6 +25,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Static equilibrium under [gravity] with the drives holding: tip
+    /// deflections, servo sag, bending moment and stress along each link.
+    #[command(after_help = "Example:\n  flexarm static problems/tube_arm_vertical.toml")]
+    Static(Common),
     /// Natural frequencies (Hz and rad/s) and mode shapes.
     #[command(after_help = "Example:\n  flexarm modes problems/paper_uniform.toml --json")]
     Modes(Common),
@@ -103,6 +107,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Modes(c) => commands::modes(&c.file, &c.options()),
+        Command::Static(c) => commands::statics(&c.file, &c.options()),
         Command::Simulate(c) => commands::simulate(&c.file, &c.options()),
         Command::Sweep(c) => commands::sweep(&c.file, &c.options()),
         Command::Optimize { common, require_gain } => {

@@ -12,6 +12,7 @@ mod range;
 mod response;
 mod settings;
 mod spectrum;
+mod statics;
 mod torque;
 
 pub use actuation::{Actuation, Loads};
@@ -31,4 +32,5 @@ pub use response::{
 };
 pub use settings::{Newmark, Rayleigh, Simulation};
 pub use spectrum::dominant_frequency_hz;
+pub use statics::{StaticError, StaticPoint, Statics, solve_statics};
 pub use torque::TorqueProfile;

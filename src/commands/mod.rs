@@ -7,6 +7,7 @@ mod modes;
 mod optimize;
 mod progress;
 mod simulate;
+mod statics;
 mod sweep;
 mod text;
 
@@ -17,6 +18,7 @@ pub use check::check;
 pub use modes::modes;
 pub use optimize::optimize;
 pub use simulate::{Run, simulate};
+pub use statics::statics;
 pub use sweep::{run_variants, sweep};
 
 /// `flexarm schema`: the JSON Schema of the problem file.
@@ -55,6 +57,8 @@ pub enum CommandError {
     Simulation(#[from] SimulationError),
     #[error("invalid arm")]
     Arm(#[from] crate::model::ArmError),
+    #[error("static analysis failed")]
+    Static(#[from] crate::analysis::StaticError),
     /// The results folder cannot be used; found before any computation.
     #[error(transparent)]
     OutputUnusable(#[from] OutputError),
@@ -80,6 +84,7 @@ impl CommandError {
         match self {
             Self::Problem(_) | Self::Arm(_) | Self::Usage(_) | Self::OutputUnusable(_) => 2,
             Self::Modal(_)
+            | Self::Static(_)
             | Self::Simulation(_)
             | Self::Optimize(_)
             | Self::Output { .. }

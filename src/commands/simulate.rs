@@ -28,6 +28,13 @@ pub(crate) fn run(
     dir: Option<&OutputDir>,
     progress: &mut dyn FnMut(usize),
 ) -> Result<Run, CommandError> {
+    if problem.gravity_m_s2 > 0.0 {
+        return Err(CommandError::Usage(format!(
+            "{}: [gravity] is used by `flexarm static`; the linear dynamics under gravity are not built yet \
+             (remove [gravity] to simulate the arm in the horizontal plane)",
+            problem.name
+        )));
+    }
     let mut a = analyze(command, problem, true)?;
     let sim = a.problem.simulation;
     let links = a.problem.arm.links.len();

@@ -95,6 +95,10 @@ pub struct Kinematics {
     pub tip_position: Vec<SparseRow>,
     /// Rotation of the tangent at link k's tip.
     pub tip_slope: Vec<SparseRow>,
+    /// Displacement of link k's base along the base frame's Y axis.
+    pub base_y: Vec<SparseRow>,
+    /// cos ψ_k: a lateral displacement in link k's frame moves Y by this much.
+    pub cos_psi: Vec<f64>,
     /// Displacement of the last tip along the base frame's Y axis.
     pub tip_y: SparseRow,
 }
@@ -108,6 +112,8 @@ impl Kinematics {
             base_angle: Vec::with_capacity(n),
             tip_position: Vec::with_capacity(n),
             tip_slope: Vec::with_capacity(n),
+            base_y: Vec::with_capacity(n),
+            cos_psi: Vec::with_capacity(n),
             tip_y: Vec::new(),
         };
         let psi: Vec<f64> = (0..n)
@@ -140,6 +146,8 @@ impl Kinematics {
             kin.tip_position.push(tip_position);
             angle = tip_slope.clone();
             kin.tip_slope.push(tip_slope);
+            kin.base_y.push(kin.tip_y.clone());
+            kin.cos_psi.push(psi[k].cos());
             kin.tip_y.extend(scaled(&u, psi[k].cos()));
             relative_tips.push(u);
         }

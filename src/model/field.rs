@@ -28,3 +28,12 @@ pub fn deflection(model: &Model, q: &[f64], k: usize, x_m: f64) -> Deflection {
     let y_m = evaluate(&kin.base_position[k], q) + x_m * evaluate(&kin.base_angle[k], q) + w_m;
     Deflection { w_m, y_m }
 }
+
+/// The curvature w_k''(x) of `q` in element `e` of link `k` at local
+/// coordinate `s` ∈ [0, 1] (linear inside an element, discontinuous
+/// between elements: the Hermite elements are C¹).
+pub fn curvature(model: &Model, q: &[f64], k: usize, e: usize, s: f64) -> f64 {
+    let c = hermite::curvatures(s, model.arm.links[k].element_length_m());
+    let dofs = model.dofs.element_dofs(k, e);
+    (0..4).map(|j| dofs[j].map_or(0.0, |i| c[j] * q[i])).sum()
+}

@@ -39,6 +39,9 @@ pub struct Problem {
     pub actuation: Actuation,
     /// `[metrics] settle_band_m`: the settle band of the tips, m.
     pub settle_band_m: f64,
+    /// `[gravity] acceleration_m_s2` along −Y of the base frame (0: the
+    /// seed's horizontal plane).
+    pub gravity_m_s2: f64,
     pub simulation: Simulation,
     /// The `[optimization]` study, when the file has one.
     pub optimization: Option<OptimizationSettings>,

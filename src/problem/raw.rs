@@ -31,6 +31,8 @@ pub struct RawProblem {
     #[schemars(with = "Option<Vec<f64>>")]
     pub pose_rad: Option<Spanned<Vec<Spanned<f64>>>>,
     pub metrics: Option<RawMetrics>,
+    #[schemars(with = "Option<RawGravity>")]
+    pub gravity: Option<Spanned<RawGravity>>,
     pub simulation: Option<RawSimulation>,
     #[schemars(with = "Option<RawSweep>")]
     pub sweep: Option<Spanned<RawSweep>>,
@@ -189,6 +191,15 @@ pub struct RawMetrics {
     /// Settled when |w_tip| stays within ± this, m (default 1e-4).
     #[schemars(with = "Option<f64>")]
     pub settle_band_m: Option<Spanned<f64>>,
+}
+
+/// `[gravity]`: the arm works in a vertical plane.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawGravity {
+    /// g along −Y of the base frame, m/s² (default 0).
+    #[schemars(with = "Option<f64>")]
+    pub acceleration_m_s2: Option<Spanned<f64>>,
 }
 
 /// `[simulation]`.

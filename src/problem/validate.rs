@@ -8,7 +8,7 @@ use toml::Spanned;
 use super::Problem;
 use super::check::{Allowed, Checker};
 use super::error::InputError;
-use super::raw::{RawHub, RawLink, RawLumped, RawProblem, RawSimulation, RawTorque};
+use super::raw::{RawGravity, RawHub, RawLink, RawLumped, RawProblem, RawSimulation, RawTorque};
 use crate::analysis::{Newmark, Rayleigh, Simulation, TorqueProfile};
 use crate::model::{Arm, Hub, Link, LumpedBody, Section};
 
@@ -160,11 +160,16 @@ pub fn problem(
         Allowed::Positive,
         crate::analysis::DEFAULT_SETTLE_BAND_M,
     )?;
+    let gravity_m_s2 = match &raw.gravity {
+        None => 0.0,
+        Some(g) => gravity(c, g, &arm)?,
+    };
     Ok(Problem {
         sweep,
         optimization,
         actuation,
         settle_band_m,
+        gravity_m_s2,
         name,
         description: raw.description.unwrap_or_default(),
         arm,
@@ -172,6 +177,35 @@ pub fn problem(
         torques,
         simulation,
     })
+}
+
+/// Largest gravity accepted, m/s²: far above any planet's surface.
+const MAX_GRAVITY_M_S2: f64 = 1000.0;
+
+/// `[gravity]`: g in range, and every actuator held (servo, locked or the
+/// clamped hub): the linear model has no equilibrium with a free joint
+/// under a load.
+fn gravity(c: &Checker, g: &Spanned<RawGravity>, arm: &Arm) -> Result<f64, InputError> {
+    let value = c.real_or(
+        &g.get_ref().acceleration_m_s2,
+        "gravity.acceleration_m_s2",
+        Allowed::Within(0.0, MAX_GRAVITY_M_S2),
+        0.0,
+    )?;
+    let free = (0..arm.links.len())
+        .find(|&k| arm.drive(k) == crate::model::Drive::Free && !(k == 0 && arm.hub == Hub::Clamped));
+    match free {
+        Some(k) if value > 0.0 => Err(c.error(
+            g.span(),
+            "gravity",
+            format!(
+                "actuator {} is free: under gravity the linear model needs every joint held; \
+                 give it a [[drives]] entry of kind \"servo\" or \"locked\"",
+                k + 1
+            ),
+        )),
+        _ => Ok(value),
+    }
 }
 
 /// Names become folder names under results/: keep them to a safe alphabet

@@ -35,6 +35,9 @@ pub fn to_toml(p: &Problem) -> String {
             let _ = writeln!(s, "section = {{ tube_wall_m = {wall:?} }}");
         }
     }
+    if p.gravity_m_s2 > 0.0 {
+        let _ = writeln!(s, "\n[gravity]\nacceleration_m_s2 = {:?}", p.gravity_m_s2);
+    }
     let _ = writeln!(s, "\n[hub]");
     match p.arm.hub {
         Hub::Clamped => {

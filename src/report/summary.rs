@@ -132,6 +132,9 @@ pub struct Summary {
     pub response: Option<ResponseMetrics>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub optimization: Option<super::optimization::OptimizationSummary>,
+    /// After `static`.
+    #[serde(rename = "static", skip_serializing_if = "Option::is_none")]
+    pub statics: Option<super::statics::StaticSummary>,
 }
 
 impl Summary {
@@ -169,6 +172,7 @@ impl Summary {
             warnings: Vec::new(),
             response: None,
             optimization: None,
+            statics: None,
         }
     }
 

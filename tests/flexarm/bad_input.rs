@@ -29,8 +29,8 @@ fn fixtures_give_their_exact_messages() {
         ),
         (
             "unknown section",
-            format!("{LINK}[gravity]\ng = 9.81\n"),
-            "bad.toml:7:2: gravity: unknown field `gravity`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `drives`, `pose_rad`, `metrics`, `simulation`, `sweep`, `optimization`",
+            format!("{LINK}[wind]\nspeed_m_s = 3.0\n"),
+            "bad.toml:7:2: wind: unknown field `wind`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `drives`, `pose_rad`, `metrics`, `gravity`, `simulation`, `sweep`, `optimization`",
         ),
         (
             "wrong type",

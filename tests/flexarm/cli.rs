@@ -416,3 +416,83 @@ fn simulate_warns_when_the_joint_leaves_the_linear_range() {
     let quiet = run_in(&["simulate", "problems/paper_sine.toml", "--quiet"], tmp.path());
     assert!(quiet.status.success() && quiet.stderr.is_empty());
 }
+
+/// `flexarm static` on the vertical tube arm: the servos hold the weight,
+/// so each servo's sag is the gravity moment outboard of it over k_p,
+/// exactly (the consistent loads carry the exact weight and its moment
+/// arm); the root stress of link 1 is that moment times c/I to the
+/// element-end moment's error (~5e-4 at 10 elements per link). Gravity in
+/// `simulate`, or with a free joint, is a usage error (exit 2).
+#[test]
+fn static_holds_the_weight_by_hand_and_gravity_elsewhere_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_in(
+        &["static", "problems/tube_arm_vertical.toml", "--json"],
+        tmp.path(),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["summary.json", "deflection.csv", "static.svg"] {
+        assert!(tmp.path().join(f).is_file(), "{f}");
+    }
+    assert_svg(&tmp.path().join("static.svg"));
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let st = &s["static"];
+    let mass: Vec<f64> = s["links"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l["mass_kg"].as_f64().unwrap())
+        .collect();
+    let problem = flexarm::problem::Problem::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/tube_arm_vertical.toml"
+    )))
+    .unwrap();
+    let (joint, payload) = (problem.arm.joints[0].mass_kg, problem.arm.payload.mass_kg);
+    let g = 9.81;
+    // Moments about the hub and about the joint (links 1 m, straight arm).
+    let hub_moment = g * (mass[0] * 0.5 + mass[1] * 1.5 + joint * 1.0 + payload * 2.0);
+    let joint_moment = g * (mass[1] * 0.5 + payload * 1.0);
+    let theta: Vec<f64> = st["theta_rad"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(
+        (theta[0] + hub_moment / 400.0).abs() < 1e-10 * hub_moment / 400.0,
+        "{}",
+        theta[0]
+    );
+    assert!(
+        (theta[1] + joint_moment / 60.0).abs() < 1e-10 * joint_moment / 60.0,
+        "{}",
+        theta[1]
+    );
+    let (d, t): (f64, f64) = (0.03, 0.001);
+    let inertia = std::f64::consts::PI * (d.powi(4) - (d - 2.0 * t).powi(4)) / 64.0;
+    let root = &st["peak_stress"][0];
+    assert_eq!(root["x_m"].as_f64().unwrap(), 0.0);
+    let sigma = hub_moment * (d / 2.0) / inertia;
+    let rel = (root["stress_pa"].as_f64().unwrap().abs() - sigma).abs() / sigma;
+    assert!(rel < 1e-3, "{rel:e}");
+    let simulate = run_in(&["simulate", "problems/tube_arm_vertical.toml"], tmp.path());
+    assert_eq!(simulate.status.code(), Some(2));
+    let input = tempfile::tempdir().unwrap();
+    let free = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/tube_arm_vertical.toml"
+    ))
+    .unwrap()
+    .replacen(
+        "kind = \"servo\"\nstiffness_nm_rad = 60.0\ndamping_nms_rad = 3.0",
+        "kind = \"free\"",
+        1,
+    );
+    let file = input.path().join("free.toml");
+    std::fs::write(&file, free).unwrap();
+    let out = run_in(&["static", file.to_str().unwrap()], tmp.path());
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("gravity: actuator 2 is free"), "{e}");
+}

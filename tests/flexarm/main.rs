@@ -15,4 +15,5 @@ mod pose;
 mod problem_files;
 mod scale;
 mod sections;
+mod statics;
 mod sweeps;

@@ -1,0 +1,61 @@
+//! `flexarm static FILE`: the equilibrium under gravity with the drives
+//! holding.
+
+use std::path::Path;
+
+use super::{CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
+use crate::analysis::solve_statics;
+use crate::problem::Problem;
+use crate::report::{StaticSummary, deflection_table, statics_figure};
+
+pub fn statics(path: &Path, opts: &Options) -> Result<String, CommandError> {
+    let problem = Problem::load(path)?;
+    if problem.gravity_m_s2 == 0.0 {
+        return Err(CommandError::Usage(format!(
+            "{}: has no load for `static` (give [gravity] acceleration_m_s2)",
+            path.display()
+        )));
+    }
+    let staging = prepare(opts, &problem.name)?;
+    let mut a = analyze("static", problem, false)?;
+    let g = a.problem.gravity_m_s2;
+    let s = solve_statics(&a.model, g)?;
+    let dir = staging.dir();
+    write(&dir, "deflection.csv", deflection_table(&s))?;
+    write(&dir, "static.svg", statics_figure(&a.problem.name, &s).to_svg())?;
+    a.summary.statics = Some(StaticSummary::new(&s, g));
+    let json = a.summary.to_json();
+    write(&dir, "summary.json", &json)?;
+    let folder = commit(staging)?;
+    super::warn(opts, "", &a.summary.warnings);
+    Ok(stdout(opts, json, || {
+        let mut t = frequency_table(&a);
+        t.push_str(&format!("  static equilibrium under g = {g} m/s²\n"));
+        for (k, w) in s.tip_deflection_m.iter().enumerate() {
+            t.push_str(&format!(
+                "  link {}: tip deflection {}",
+                k + 1,
+                super::text::si(*w, "m", 4)
+            ));
+            if let Some(p) = s.peak_stress(k) {
+                t.push_str(&format!(
+                    ", peak stress {} at x = {} m",
+                    super::text::si(p.stress_pa, "Pa", 4),
+                    super::text::plain(p.x_m, 4)
+                ));
+            }
+            t.push('\n');
+        }
+        for (k, theta) in s.theta_rad.iter().enumerate() {
+            if *theta != 0.0 {
+                t.push_str(&format!(
+                    "  θ{} sags by {}\n",
+                    k + 1,
+                    super::text::si(*theta, "rad", 4)
+                ));
+            }
+        }
+        t.push_str(&format!("results in {}\n", folder.display()));
+        t
+    }))
+}

@@ -1,0 +1,163 @@
+//! Statics under gravity (docs/model.md, "Statics"): the FE equilibrium
+//! against beam closed forms and a servo's hand-derived sag.
+
+use std::f64::consts::PI;
+
+use flexarm::analysis::solve_statics;
+use flexarm::model::{Arm, Drive, Hub, Link, LumpedBody, Model};
+
+const G: f64 = 9.81;
+const E: f64 = 69e9;
+const RHO: f64 = 2766.7;
+const D: f64 = 0.01;
+
+/// Hermite elements with consistent loads give the exact nodal
+/// deflections of a beam under polynomial loads (the cubic interpolates
+/// the exact solution at the nodes); what remains is the solve's roundoff,
+/// eps · κ(K) with κ ~ (elements)⁴ ≈ 3e6 at 40 elements: ~5e-10
+/// (measured 1.4e-10).
+const NODAL_TOL: f64 = 1e-9;
+
+fn body(mass_kg: f64) -> LumpedBody {
+    LumpedBody {
+        mass_kg,
+        inertia_kg_m2: 0.0,
+    }
+}
+
+fn arm(links: Vec<Link>, hub: Hub, joints: Vec<LumpedBody>, payload: f64, drives: Vec<Drive>) -> Arm {
+    Arm {
+        links,
+        hub,
+        joints,
+        payload: body(payload),
+        drives,
+        pose_rad: Vec::new(),
+    }
+}
+
+/// A horizontal cantilever under its weight q = ρAg and a tip mass P/g:
+/// w(L) = −(qL⁴/8EI + PL³/3EI) and root stress (qL²/2 + PL) c / I. The
+/// root moment is the element end's, linear in an element against the
+/// exact quadratic: off by about q h²/12 (measured 4e-5 relative at 40
+/// elements, h = 2.5 cm).
+#[test]
+fn cantilever_under_self_weight_and_a_tip_load() {
+    const ROOT_STRESS_TOL: f64 = 1e-4;
+    let (len, tip_mass) = (1.2, 0.15);
+    let a = arm(
+        vec![Link::uniform(len, 40, E, RHO, D)],
+        Hub::Clamped,
+        vec![],
+        tip_mass,
+        vec![],
+    );
+    let s = solve_statics(&Model::new(a), G).unwrap();
+    let (area, inertia) = (PI * D * D / 4.0, PI * D.powi(4) / 64.0);
+    let (q, p) = (RHO * area * G, tip_mass * G);
+    let tip = -(q * len.powi(4) / (8.0 * E * inertia) + p * len.powi(3) / (3.0 * E * inertia));
+    assert!(
+        (s.tip_deflection_m[0] - tip).abs() < NODAL_TOL * tip.abs(),
+        "{} vs {tip}",
+        s.tip_deflection_m[0]
+    );
+    let root = (q * len * len / 2.0 + p * len) * (D / 2.0) / inertia;
+    let peak = s.peak_stress(0).unwrap();
+    assert_eq!(peak.x_m, 0.0);
+    let rel = (peak.stress_pa.abs() - root).abs() / root;
+    assert!(rel < ROOT_STRESS_TOL, "{} vs {root} ({rel:e})", peak.stress_pa);
+    // Bending down: w'' = −qL²/2EI − PL/EI < 0 at the root, and M, σ
+    // signed like it.
+    assert!(peak.moment_nm < 0.0 && peak.stress_pa < 0.0);
+}
+
+/// A locked joint is a rigid connection: two equal links in line with the
+/// joint locked are one cantilever of length 2L with a point mass m_j at
+/// L: w(2L) = −(q(2L)⁴/8EI + m_j g · 5L³/6EI + m_p g (2L)³/3EI).
+#[test]
+fn a_locked_joint_makes_one_cantilever() {
+    let (len, joint, tip_mass) = (0.7, 0.2, 0.05);
+    let link = Link::uniform(len, 20, E, RHO, D);
+    let a = arm(
+        vec![link.clone(), link],
+        Hub::Clamped,
+        vec![body(joint)],
+        tip_mass,
+        vec![Drive::Free, Drive::Locked],
+    );
+    let s = solve_statics(&Model::new(a), G).unwrap();
+    let ei = E * PI * D.powi(4) / 64.0;
+    let q = RHO * PI * D * D / 4.0 * G;
+    let total = 2.0 * len;
+    // Link 2's tip deflection in its frame, plus link 1's tip motion
+    // carried along: with the joint locked the frames stay aligned, so
+    // the absolute tip is w_1(L) + L w_1'(L) + w_2(L).
+    let tip_abs = s
+        .points
+        .iter()
+        .rfind(|p| p.link == 0)
+        .map(|p| p.w_m + len * p.slope_rad)
+        .unwrap()
+        + s.tip_deflection_m[1];
+    let exact = -(q * total.powi(4) / (8.0 * ei)
+        + joint * G * 5.0 * len.powi(3) / (6.0 * ei)
+        + tip_mass * G * total.powi(3) / (3.0 * ei));
+    assert!(
+        (tip_abs - exact).abs() < NODAL_TOL * exact.abs(),
+        "{tip_abs} vs {exact}"
+    );
+}
+
+/// A nearly rigid link (E × 1e6) on a servo hub sags by the gravity
+/// moment over the servo stiffness: θ = −g (m L/2 + m_p L) / k_p, the
+/// link's own bending adding (k_p L / EI)-small corrections (~1e-7).
+#[test]
+fn a_servo_hub_sags_by_the_gravity_moment_over_its_stiffness() {
+    let (len, kp, tip_mass) = (0.8, 40.0, 0.1);
+    let a = arm(
+        vec![Link::uniform(len, 10, E * 1e6, RHO, D)],
+        Hub::Free { inertia_kg_m2: 0.01 },
+        vec![],
+        tip_mass,
+        vec![Drive::Servo {
+            stiffness_nm_rad: kp,
+            damping_nms_rad: 0.0,
+        }],
+    );
+    let model = Model::new(a);
+    let m = model.arm.links[0].mass_kg();
+    let s = solve_statics(&model, G).unwrap();
+    let sag = -G * (m * len / 2.0 + tip_mass * len) / kp;
+    assert!(
+        (s.theta_rad[0] - sag).abs() < 1e-6 * sag.abs(),
+        "{} vs {sag}",
+        s.theta_rad[0]
+    );
+    // A free hub cannot hold the arm.
+    let mut free = model.arm.clone();
+    free.drives = vec![Drive::Free];
+    assert!(solve_statics(&Model::new(free), G).is_err());
+}
+
+/// At a pose the weight acts on the lateral direction by cos ψ: a
+/// cantilever raised by 45° deflects cos 45° times as much as the level
+/// one, and a vertical one not at all (its weight is axial, and the
+/// linear model's links are axially rigid).
+#[test]
+fn a_raised_cantilever_carries_the_lateral_part_of_its_weight() {
+    let tip = |pose: f64| {
+        let mut a = arm(
+            vec![Link::uniform(1.0, 16, E, RHO, D)],
+            Hub::Clamped,
+            vec![],
+            0.1,
+            vec![],
+        );
+        a.pose_rad = vec![pose];
+        solve_statics(&Model::new(a), G).unwrap().tip_deflection_m[0]
+    };
+    let level = tip(0.0);
+    let raised = tip(std::f64::consts::FRAC_PI_4);
+    assert!((raised - level * std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12 * level.abs());
+    assert!(tip(std::f64::consts::FRAC_PI_2).abs() < 1e-15 * level.abs());
+}
