@@ -23,7 +23,9 @@ pub fn statics(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let dir = staging.dir();
     write(&dir, "deflection.csv", deflection_table(&s))?;
     write(&dir, "static.svg", statics_figure(&a.problem.name, &s).to_svg())?;
-    a.summary.statics = Some(StaticSummary::new(&s, g));
+    let yield_pa: Vec<Option<f64>> = a.problem.arm.links.iter().map(|l| l.yield_strength_pa).collect();
+    let block = StaticSummary::new(&s, g, &yield_pa);
+    a.summary.statics = Some(block.clone());
     let json = a.summary.to_json();
     write(&dir, "summary.json", &json)?;
     let folder = commit(staging)?;
@@ -37,12 +39,15 @@ pub fn statics(path: &Path, opts: &Options) -> Result<String, CommandError> {
                 k + 1,
                 super::text::si(*w, "m", 4)
             ));
-            if let Some(p) = s.peak_stress(k) {
+            if let Some(p) = block.peak_stress.iter().find(|p| p.link == k + 1) {
                 t.push_str(&format!(
                     ", peak stress {} at x = {} m",
                     super::text::si(p.stress_pa, "Pa", 4),
                     super::text::plain(p.x_m, 4)
                 ));
+                if let Some(f) = p.safety_factor {
+                    t.push_str(&format!(", safety factor {}", super::text::plain(f, 3)));
+                }
             }
             t.push('\n');
         }

@@ -17,6 +17,8 @@ pub struct Link {
     /// Nodal (outer) diameters, root to tip; `elements + 1` values.
     pub diameters_m: Vec<f64>,
     pub section: Section,
+    /// The material's yield strength, Pa, when known (safety factors).
+    pub yield_strength_pa: Option<f64>,
 }
 
 impl Link {
@@ -34,6 +36,7 @@ impl Link {
             density_kg_m3,
             diameters_m: vec![diameter_m; elements + 1],
             section: Section::Solid,
+            yield_strength_pa: None,
         }
     }
 

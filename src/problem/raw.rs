@@ -61,6 +61,9 @@ pub struct RawLink {
     pub diameters_m: Option<Spanned<Vec<Spanned<f64>>>>,
     #[schemars(with = "Option<RawTaper>")]
     pub taper: Option<Spanned<RawTaper>>,
+    /// Pa; reports safety factors against the bending stress.
+    #[schemars(with = "Option<f64>")]
+    pub yield_strength_pa: Option<Spanned<f64>>,
     /// `"solid"` (default) or `{ tube_wall_m = t }`.
     #[schemars(with = "Option<SectionSchema>")]
     pub section: Option<Spanned<toml::Value>>,

@@ -324,6 +324,11 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
         density_kg_m3,
         diameters_m,
         section,
+        yield_strength_pa: l
+            .yield_strength_pa
+            .as_ref()
+            .map(|y| c.real(y, &k("yield_strength_pa"), Allowed::Positive))
+            .transpose()?,
     };
     if !link.mass_kg().is_finite() {
         let msg = format!("has a mass of {} kg, beyond double precision", link.mass_kg());

@@ -31,6 +31,9 @@ pub fn to_toml(p: &Problem) -> String {
             let list: Vec<String> = d.iter().map(|v| format!("{v:?}")).collect();
             let _ = writeln!(s, "diameters_m = [{}]", list.join(", "));
         }
+        if let Some(y) = link.yield_strength_pa {
+            let _ = writeln!(s, "yield_strength_pa = {y:?}");
+        }
         if let Some(wall) = link.section.wall_m() {
             let _ = writeln!(s, "section = {{ tube_wall_m = {wall:?} }}");
         }

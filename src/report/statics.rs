@@ -30,6 +30,9 @@ pub struct PeakStress {
     /// Signed like the moment (see `deflection.csv`).
     pub stress_pa: f64,
     pub x_m: f64,
+    /// yield strength / |σ|, where the link's yield strength is given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub safety_factor: Option<f64>,
 }
 
 /// The `static` block of `summary.json`.
@@ -44,7 +47,8 @@ pub struct StaticSummary {
 }
 
 impl StaticSummary {
-    pub fn new(s: &Statics, gravity_m_s2: f64) -> Self {
+    /// `yield_pa[k]`: link k's yield strength, if given.
+    pub fn new(s: &Statics, gravity_m_s2: f64, yield_pa: &[Option<f64>]) -> Self {
         let links = s.tip_deflection_m.len();
         Self {
             gravity_m_s2,
@@ -56,6 +60,11 @@ impl StaticSummary {
                     link: p.link + 1,
                     stress_pa: p.stress_pa,
                     x_m: p.x_m,
+                    safety_factor: yield_pa
+                        .get(p.link)
+                        .copied()
+                        .flatten()
+                        .map(|y| y / p.stress_pa.abs()),
                 })
                 .collect(),
         }

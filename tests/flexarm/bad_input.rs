@@ -25,7 +25,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "unknown key",
             format!("{LINK}colour = \"red\"\n"),
-            "bad.toml:7:1: links[1].colour: unknown field `colour`, expected one of `length_m`, `elements`, `youngs_modulus_pa`, `density_kg_m3`, `diameter_m`, `diameters_m`, `taper`, `section`",
+            "bad.toml:7:1: links[1].colour: unknown field `colour`, expected one of `length_m`, `elements`, `youngs_modulus_pa`, `density_kg_m3`, `diameter_m`, `diameters_m`, `taper`, `yield_strength_pa`, `section`",
         ),
         (
             "unknown section",

@@ -476,6 +476,9 @@ fn static_holds_the_weight_by_hand_and_gravity_elsewhere_is_refused() {
     let sigma = hub_moment * (d / 2.0) / inertia;
     let rel = (root["stress_pa"].as_f64().unwrap().abs() - sigma).abs() / sigma;
     assert!(rel < 1e-3, "{rel:e}");
+    // 6061-T6's 240 MPa over the peak stress.
+    let safety = root["safety_factor"].as_f64().unwrap();
+    assert_eq!(safety, 2.4e8 / root["stress_pa"].as_f64().unwrap().abs());
     let simulate = run_in(&["simulate", "problems/tube_arm_vertical.toml"], tmp.path());
     assert_eq!(simulate.status.code(), Some(2));
     let input = tempfile::tempdir().unwrap();
