@@ -25,7 +25,7 @@ pub use modal::{DENSE_MAX_DOFS, MAX_RESOLVED_ELEMENTS, MODAL_NEWMARK_MAX_DOFS, M
 pub use moves::{Move, MoveShape};
 pub use newmark::ModalNewmark;
 pub use newmark_direct::DirectNewmark;
-pub use range::{JOINT_RANGE_RAD, linear_range_warnings};
+pub use range::{JOINT_RANGE_RAD, linear_range_warnings, resolution_warnings};
 pub use response::{
     OwnedSample, Response, Sample, SimulationError, Stepper, excitation_end_s, integrate, simulate,
     simulate_driven,

@@ -49,6 +49,36 @@ pub fn linear_range_warnings(metrics: &ResponseMetrics, fundamental_hz: Option<f
     warnings
 }
 
+/// Largest period elongation of average-acceleration Newmark accepted
+/// at a tip's dominant residual frequency: ΔT/T ≈ (ωΔt)²/12 (Hughes,
+/// *The Finite Element Method*, §9.3), 1 % at 18 steps per period.
+pub const PERIOD_ERROR_RANGE: f64 = 0.01;
+
+/// Warnings for tips whose dominant residual vibration the time step
+/// `dt` under-resolves (its frequency then means little).
+pub fn resolution_warnings(metrics: &ResponseMetrics, dt: f64) -> Vec<String> {
+    metrics
+        .residual
+        .iter()
+        .enumerate()
+        .filter_map(|(k, r)| {
+            let f = r.dominant_hz?;
+            let wdt = std::f64::consts::TAU * f * dt;
+            let error = wdt * wdt / 12.0;
+            (error > PERIOD_ERROR_RANGE).then(|| {
+                format!(
+                    "tip {}'s residual vibration at {:.4} Hz has {:.1} steps per period: Newmark stretches its period by about {:.1} %; \
+                     reduce time_step_s",
+                    k + 1,
+                    f,
+                    1.0 / (f * dt),
+                    100.0 * error
+                )
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -74,6 +104,26 @@ mod tests {
         assert!(w[0].starts_with("θ2 moves -0.860 rad from the pose"), "{}", w[0]);
         // 1 − cos 0.86 = 0.347.
         assert!(w[0].contains("off by 35 %"), "{}", w[0]);
+    }
+
+    /// (ωΔt)²/12 at the threshold: 18.1 steps per period.
+    #[test]
+    fn under_resolved_vibration_warns() {
+        let mut m = metrics(vec![0.0], vec![0.0]);
+        let residual = |f: f64| crate::analysis::Residual {
+            peak_m: 1e-3,
+            rms_m: 1e-4,
+            dominant_hz: Some(f),
+            settling_time_s: None,
+            settled: false,
+        };
+        let dt = 1e-3;
+        let limit = (12.0 * PERIOD_ERROR_RANGE).sqrt() / (std::f64::consts::TAU * dt);
+        m.residual = vec![residual(0.99 * limit), residual(1.01 * limit)];
+        let w = resolution_warnings(&m, dt);
+        assert_eq!(w.len(), 1);
+        assert!(w[0].starts_with("tip 2's residual vibration"), "{}", w[0]);
+        assert!(w[0].contains("18.0 steps per period"), "{}", w[0]);
     }
 
     /// ½ S (Ω/ω₁)² at the threshold: Ω = ω₁ √(2 · 0.01 / S).

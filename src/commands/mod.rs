@@ -129,6 +129,7 @@ pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result
         )),
         None => {}
     }
+    summary.warnings.extend(problem.arm.implausible());
     summary.inputs = Some(Inputs::new(
         &problem.arm,
         &problem.torques,

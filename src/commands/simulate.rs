@@ -5,7 +5,9 @@ use std::time::Instant;
 
 use super::progress::bar;
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
-use crate::analysis::{Loads, MetricsRecorder, SimulationError, integrate, linear_range_warnings};
+use crate::analysis::{
+    Loads, MetricsRecorder, SimulationError, integrate, linear_range_warnings, resolution_warnings,
+};
 use crate::problem::Problem;
 use crate::report::{BackgroundCsv, OutputDir, ResponseCsv, ResponseTraces, modes_table, response_figure};
 
@@ -88,6 +90,9 @@ pub(crate) fn run(
     if let Some(metrics) = &response {
         let f1 = a.basis.frequencies_hz().first().copied();
         a.summary.warnings.extend(linear_range_warnings(metrics, f1));
+        a.summary
+            .warnings
+            .extend(resolution_warnings(metrics, sim.time_step_s));
     }
     a.summary.response = response;
     Ok(Run { analyzed: a, traces })

@@ -117,7 +117,38 @@ pub struct Arm {
     pub pose_rad: Vec<f64>,
 }
 
+/// A link heavier than this is almost certainly a unit slip, kg.
+pub const PLAUSIBLE_LINK_MASS_KG: f64 = 1000.0;
+/// Beyond this diameter-to-length ratio a link is no slender beam.
+pub const PLAUSIBLE_SLENDERNESS: f64 = 0.2;
+
 impl Arm {
+    /// Legal inputs that are almost certainly mistakes (a unit slip, a
+    /// link too thick for beam theory), one sentence each.
+    pub fn implausible(&self) -> Vec<String> {
+        let mut warnings = Vec::new();
+        for (k, l) in self.links.iter().enumerate() {
+            let mass = l.mass_kg();
+            if mass > PLAUSIBLE_LINK_MASS_KG {
+                warnings.push(format!(
+                    "link {} weighs {:.0} kg, more than a tonne: a unit slip (mm typed as m)?",
+                    k + 1,
+                    mass
+                ));
+            }
+            let thickest = l.diameters_m.iter().copied().fold(0.0, f64::max);
+            if thickest > PLAUSIBLE_SLENDERNESS * l.length_m {
+                warnings.push(format!(
+                    "link {} is thicker than a fifth of its length (d = {thickest} m, L = {} m): \
+                     Euler–Bernoulli theory leaves out the shear and rotary inertia that matter there",
+                    k + 1,
+                    l.length_m
+                ));
+            }
+        }
+        warnings
+    }
+
     /// The pose angle of actuator k (0 for the straight arm).
     pub fn pose(&self, k: usize) -> f64 {
         self.pose_rad.get(k).copied().unwrap_or(0.0)

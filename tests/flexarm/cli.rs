@@ -499,3 +499,46 @@ fn static_holds_the_weight_by_hand_and_gravity_elsewhere_is_refused() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("gravity: actuator 2 is free"), "{e}");
 }
+
+/// Plausibility warnings. A 25 m "diameter" (meant as mm) is a legal
+/// input that weighs 1358 t: `modes` runs and warns of the mass and the
+/// slenderness. And Δt = 4 ms on the seed's sine study resolves the
+/// residual vibration with 12.7 steps per period: the warning's estimate
+/// of Newmark's period elongation, (ω₁Δt)²/12, is what the run shows (the
+/// dominant residual frequency sits below f₁ by that ratio, to 5 % of it).
+#[test]
+fn implausible_inputs_and_coarse_steps_warn() {
+    let input = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let thick = std::fs::read_to_string(format!("{root}/problems/paper_uniform.toml"))
+        .unwrap()
+        .replace("diameter_m = 0.01", "diameter_m = 25.0");
+    let file = input.path().join("thick.toml");
+    std::fs::write(&file, thick).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_in(&["modes", file.to_str().unwrap()], tmp.path());
+    assert!(out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("link 1 weighs 1358101 kg, more than a tonne"), "{e}");
+    assert!(e.contains("link 2 is thicker than a fifth of its length"), "{e}");
+    let coarse = std::fs::read_to_string(format!("{root}/problems/paper_sine.toml"))
+        .unwrap()
+        .replace("time_step_s = 1.0e-4", "time_step_s = 4.0e-3");
+    let file = input.path().join("coarse.toml");
+    std::fs::write(&file, coarse).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_in(&["simulate", file.to_str().unwrap(), "--json"], tmp.path());
+    assert!(out.status.success());
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let warnings = s["warnings"].to_string();
+    assert!(warnings.contains("12.7 steps per period"), "{warnings}");
+    let f1 = s["frequencies_hz"][0].as_f64().unwrap();
+    let dominant = s["response"]["residual"][1]["dominant_hz"].as_f64().unwrap();
+    let wdt = std::f64::consts::TAU * f1 * 4e-3;
+    let predicted = wdt * wdt / 12.0;
+    let seen = f1 / dominant - 1.0;
+    assert!(
+        (seen - predicted).abs() < 0.05 * predicted,
+        "seen {seen}, predicted {predicted}"
+    );
+}
