@@ -11,7 +11,9 @@ use super::text::{TextTable, plain, si};
 use super::{CommandError, Options, commit, prepare, stdout, write};
 use crate::optimize::{IterationRecord, OnIteration, optimize as run_optimizer, status_name};
 use crate::problem::{Problem, to_toml};
-use crate::report::{Comparison, OptimizationSummary, Summary, history_table, response_figure, shape_figure};
+use crate::report::{
+    Comparison, OptimizationSummary, Summary, history_table, profile_table, response_figure, shape_figure,
+};
 
 pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Result<String, CommandError> {
     let problem = Problem::load(path)?;
@@ -98,6 +100,7 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
     summary.warnings.extend(out.start_note.clone());
     summary.optimization = Some(OptimizationSummary::new(&out, comparison));
     write(&dir, "history.csv", history_table(&out.history))?;
+    write(&dir, "profile.csv", profile_table(&out))?;
     write(
         &dir,
         "shape.svg",

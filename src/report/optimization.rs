@@ -69,6 +69,26 @@ impl OptimizationSummary {
     }
 }
 
+/// `profile.csv`: the optimized shape as a table for CAD, `link, x_m,
+/// outer_diameter_m` at every node of every designed link (links
+/// 1-based; the diameter is linear between nodes).
+pub fn profile_table(out: &OptimizationOutcome) -> String {
+    let mut t = Table::new(&["link", "x_m", "outer_diameter_m"]);
+    for &k in &out.links {
+        let link = &out.optimized_arm.links[k];
+        let h = link.element_length_m();
+        for (j, d) in link.diameters_m.iter().enumerate() {
+            // `{:?}` of an f64 is its shortest round-trip form.
+            t.row(&[
+                (k + 1).to_string(),
+                format!("{:?}", j as f64 * h),
+                format!("{d:?}"),
+            ]);
+        }
+    }
+    t.into_string()
+}
+
 /// `iteration, f1_hz, …, fm_hz, mass1_kg, …, max_violation, move_limit,
 /// step_norm, subproblem, accepted, mode_order`.
 pub fn history_table(records: &[IterationRecord]) -> String {

@@ -216,11 +216,32 @@ fn optimize_passes_the_gate_and_optimized_toml_reproduces_the_frequency() {
     for f in [
         "summary.json",
         "history.csv",
+        "profile.csv",
         "shape.svg",
         "optimized.toml",
         "compare.svg",
     ] {
         assert!(tmp.path().join(f).is_file(), "{f}");
+    }
+    // profile.csv is optimized.toml's shape node by node, read back exactly.
+    let optimized = flexarm::problem::Problem::load(&tmp.path().join("optimized.toml")).unwrap();
+    let mut rows = csv::Reader::from_path(tmp.path().join("profile.csv")).unwrap();
+    let rows: Vec<(usize, f64, f64)> = rows
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            (
+                r[0].parse().unwrap(),
+                r[1].parse().unwrap(),
+                r[2].parse().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(rows.len(), 22);
+    for (link, x, d) in rows {
+        let l = &optimized.arm.links[link - 1];
+        let j = (x / l.element_length_m()).round() as usize;
+        assert_eq!(d, l.diameters_m[j], "link {link} x {x}");
     }
     assert_svg(&tmp.path().join("shape.svg"));
     assert_svg(&tmp.path().join("compare.svg"));
