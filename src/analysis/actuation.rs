@@ -66,6 +66,9 @@ pub struct Loads<'a> {
     /// (k_p, k_d) per actuator.
     gains: Vec<(f64, f64)>,
     rigid: Option<RigidInverse>,
+    /// g (m/s²) and its generalized force F_g over q, when the arm works
+    /// in a vertical plane.
+    gravity: Option<(f64, Vec<f64>)>,
 }
 
 impl<'a> Loads<'a> {
@@ -93,7 +96,20 @@ impl<'a> Loads<'a> {
             actuation,
             gains,
             rigid,
+            gravity: None,
         }
+    }
+
+    /// The same loads with gravity `g_m_s2` along −Y (none for 0): the
+    /// constant generalized force F_g of [`crate::model::gravity_load`].
+    pub fn with_gravity(mut self, model: &Model, g_m_s2: f64) -> Self {
+        self.gravity = (g_m_s2 > 0.0).then(|| (g_m_s2, crate::model::gravity_load(model, g_m_s2)));
+        self
+    }
+
+    /// g and F_g, when there is gravity.
+    pub fn gravity(&self) -> Option<(f64, &[f64])> {
+        self.gravity.as_ref().map(|(g, f)| (*g, f.as_slice()))
     }
 
     /// τ_k(t) of `[[torques]]`.

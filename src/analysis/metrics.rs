@@ -116,6 +116,9 @@ pub struct MetricsRecorder {
     settling: Vec<Settling>,
     /// Per actuator: whether it has a move, and its tracking error so far.
     tracking: Vec<Option<TrackingError>>,
+    /// The tips' deflections the residual vibration is measured about
+    /// (the static equilibrium under gravity; zeros without).
+    equilibrium_m: Vec<f64>,
 }
 
 impl MetricsRecorder {
@@ -141,7 +144,15 @@ impl MetricsRecorder {
                     })
                 })
                 .collect(),
+            equilibrium_m: vec![0.0; links],
         }
+    }
+
+    /// Measures the residual vibration and settling about these tip
+    /// deflections (one per tip) instead of about zero.
+    pub fn about(mut self, equilibrium_m: Vec<f64>) -> Self {
+        self.equilibrium_m = equilibrium_m;
+        self
     }
 
     pub fn push(&mut self, s: Sample<'_>) {
@@ -169,7 +180,8 @@ impl MetricsRecorder {
         self.count += 1;
         // Samples after the window, with a margin for the roundoff of t = kΔt.
         if s.time_s > self.excitation_end_s + 1e-12 {
-            for (k, &w) in s.tip_m.iter().enumerate() {
+            for (k, &tip) in s.tip_m.iter().enumerate() {
+                let w = tip - self.equilibrium_m[k];
                 self.residual[k].push(w);
                 let st = &mut self.settling[k];
                 if w.abs() > self.band_m {

@@ -52,6 +52,8 @@ pub struct ModalNewmark<'a> {
     actuator: (Vec<f64>, Vec<f64>),
     /// The servo dampers' coupling, when there are any.
     coupling: Option<Coupling>,
+    /// Φᵀ F_g, the modal force of gravity (constant).
+    gravity: Option<Vec<f64>>,
 }
 
 /// C̃ = diag(c) + U Uᵀ and the Woodbury pieces of the step's solve.
@@ -141,6 +143,12 @@ impl<'a> ModalNewmark<'a> {
             force: vec![0.0; n],
             actuator: (vec![0.0; actuators], vec![0.0; actuators]),
             coupling,
+            gravity: loads.gravity().map(|(_, f)| {
+                (phi.transpose() * nalgebra::DVector::from_column_slice(f))
+                    .iter()
+                    .copied()
+                    .collect()
+            }),
         };
         s.modal_force(0.0);
         let coupled = s.coupled_damping(&s.eta_dot);
@@ -167,9 +175,12 @@ impl<'a> ModalNewmark<'a> {
         self.step as f64 * self.dt
     }
 
-    /// f = Φᵀ F(t), F = f_k on θ_k.
+    /// f = Φᵀ F(t), F = f_k on θ_k plus gravity.
     fn modal_force(&mut self, t: f64) {
-        self.force.iter_mut().for_each(|f| *f = 0.0);
+        match &self.gravity {
+            Some(g) => self.force.copy_from_slice(g),
+            None => self.force.iter_mut().for_each(|f| *f = 0.0),
+        }
         let (forces, scratch) = &mut self.actuator;
         self.loads.forces(t, forces, scratch);
         for (row, &tau) in self.actuator_rows.iter().zip(forces.iter()) {

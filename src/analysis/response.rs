@@ -24,6 +24,8 @@ pub enum SimulationError {
     NonFinite { time_s: f64 },
     #[error("the effective matrix M + γΔt C + βΔt² K is not positive definite")]
     EffectiveMatrix,
+    #[error("under gravity every joint must be held: the stiffness matrix is singular")]
+    Unheld,
     /// A sink failed (e.g. writing `response.csv`).
     #[error("recording the response failed")]
     Sink(#[source] std::io::Error),
@@ -144,8 +146,10 @@ fn theta_rows(model: &Model) -> Vec<SparseRow> {
 
 /// The brake torque of each locked actuator as a row over q̈ (and, with
 /// mass-proportional damping, over α q̇): row θ_k of the mass matrix of the
-/// arm with the joint released, where θ_k ≡ 0. Empty rows elsewhere.
-fn brake_rows(model: &Model) -> Vec<SparseRow> {
+/// arm with the joint released, where θ_k ≡ 0; and the weight it holds,
+/// −F_g[θ_k] of the released arm under gravity `g_m_s2`. Empty rows and
+/// zeros elsewhere.
+fn brake_rows(model: &Model, g_m_s2: f64) -> (Vec<SparseRow>, Vec<f64>) {
     let n = model.arm.links.len();
     let mut rows = vec![SparseRow::new(); n];
     let mut released = model.arm.clone();
@@ -156,6 +160,8 @@ fn brake_rows(model: &Model) -> Vec<SparseRow> {
         })
         .collect();
     let full = Model::new(released);
+    let weight = crate::model::gravity_load(&full, g_m_s2);
+    let mut held = vec![0.0; n];
     // Reduced index → released index: the nodal blocks shift, θ maps by actuator.
     let mut map = vec![0; model.len()];
     for k in 0..n {
@@ -173,12 +179,13 @@ fn brake_rows(model: &Model) -> Vec<SparseRow> {
         let Some(t) = full.dofs.theta[k] else {
             continue;
         };
+        held[k] = -weight[t];
         *row = (0..model.len())
             .map(|i| (i, full.mass.get(t, map[i])))
             .filter(|&(_, v)| v != 0.0)
             .collect();
     }
-    rows
+    (rows, held)
 }
 
 /// Rows over q in the stepper's coordinates: as they are for physical
@@ -253,12 +260,21 @@ pub fn integrate(
     sink: &mut dyn FnMut(Sample<'_>) -> Result<(), SimulationError>,
 ) -> Result<(), SimulationError> {
     let zero = vec![0.0; model.len()];
+    // Under gravity the run starts at rest in the static equilibrium.
+    let start = match loads.gravity() {
+        None => zero.clone(),
+        Some((_, f)) => model
+            .stiffness
+            .cholesky()
+            .ok_or(SimulationError::Unheld)?
+            .solve(f),
+    };
     if basis.is_complete() {
-        let mut stepper = ModalNewmark::new(model, basis, loads, sim, &zero, &zero);
+        let mut stepper = ModalNewmark::new(model, basis, loads, sim, &start, &zero);
         record(&mut stepper, model, Some(basis), loads, sim, sink)
     } else {
         let mut stepper =
-            DirectNewmark::new(model, loads, sim, &zero, &zero).ok_or(SimulationError::EffectiveMatrix)?;
+            DirectNewmark::new(model, loads, sim, &start, &zero).ok_or(SimulationError::EffectiveMatrix)?;
         record(&mut stepper, model, None, loads, sim, sink)
     }
 }
@@ -325,7 +341,13 @@ fn record(
     let outputs = Rows::new(output_rows(model), basis);
     let thetas = Rows::new(theta_rows(model), basis);
     let locked = (0..links).any(|k| model.arm.drive(k) == Drive::Locked);
-    let brakes = locked.then(|| Rows::new(brake_rows(model), basis));
+    let g_m_s2 = loads.gravity().map_or(0.0, |(g, _)| g);
+    let (brakes, held) = if locked {
+        let (rows, held) = brake_rows(model, g_m_s2);
+        (Some(Rows::new(rows, basis)), held)
+    } else {
+        (None, vec![0.0; links])
+    };
     // θ̇ enters only the servos' PD law.
     let servo = (0..links).any(|k| matches!(model.arm.drive(k), Drive::Servo { .. }));
     let alpha = sim.rayleigh.alpha;
@@ -347,7 +369,7 @@ fn record(
             brakes.apply(stepper.velocity(), &mut brake_v);
         }
         for k in 0..links {
-            tau[k] = brake_a[k] + alpha * brake_v[k];
+            tau[k] = brake_a[k] + alpha * brake_v[k] + held[k];
             reference[k] = loads.reference(k, time_s).0;
         }
         loads.actuator_torques(

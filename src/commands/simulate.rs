@@ -30,13 +30,6 @@ pub(crate) fn run(
     dir: Option<&OutputDir>,
     progress: &mut dyn FnMut(usize),
 ) -> Result<Run, CommandError> {
-    if problem.gravity_m_s2 > 0.0 {
-        return Err(CommandError::Usage(format!(
-            "{}: [gravity] is used by `flexarm static`; the linear dynamics under gravity are not built yet \
-             (remove [gravity] to simulate the arm in the horizontal plane)",
-            problem.name
-        )));
-    }
     let mut a = analyze(command, problem, true)?;
     let sim = a.problem.simulation;
     let links = a.problem.arm.links.len();
@@ -45,6 +38,11 @@ pub(crate) fn run(
         .map(|k| a.problem.actuation.move_of(k).is_some())
         .collect();
     let mut metrics = MetricsRecorder::new(links, end_s, sim.time_step_s, a.problem.settle_band_m, &tracked);
+    if a.problem.gravity_m_s2 > 0.0 {
+        // The run starts in the static equilibrium; vibration is about it.
+        let statics = crate::analysis::solve_statics(&a.model, a.problem.gravity_m_s2)?;
+        metrics = metrics.about(statics.tip_deflection_m);
+    }
     let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s, &tracked);
     let csv_path = dir.map(|d| d.path().join("response.csv"));
     let output = |source| CommandError::Output {
@@ -60,7 +58,8 @@ pub(crate) fn run(
         None => None,
     };
     let t0 = Instant::now();
-    let loads = Loads::new(&a.model, &a.problem.torques, &a.problem.actuation);
+    let loads = Loads::new(&a.model, &a.problem.torques, &a.problem.actuation)
+        .with_gravity(&a.model, a.problem.gravity_m_s2);
     // response.csv is formatted and written on a second thread while this
     // one integrates, then computes the spectra while that one finishes.
     let response = std::thread::scope(|scope| {

@@ -442,8 +442,9 @@ fn simulate_warns_when_the_joint_leaves_the_linear_range() {
 /// so each servo's sag is the gravity moment outboard of it over k_p,
 /// exactly (the consistent loads carry the exact weight and its moment
 /// arm); the root stress of link 1 is that moment times c/I to the
-/// element-end moment's error (~5e-4 at 10 elements per link). Gravity in
-/// `simulate`, or with a free joint, is a usage error (exit 2).
+/// element-end moment's error (~5e-4 at 10 elements per link); `simulate`
+/// starts from that equilibrium. Gravity with a free joint is a usage
+/// error (exit 2).
 #[test]
 fn static_holds_the_weight_by_hand_and_gravity_elsewhere_is_refused() {
     let tmp = tempfile::tempdir().unwrap();
@@ -500,8 +501,36 @@ fn static_holds_the_weight_by_hand_and_gravity_elsewhere_is_refused() {
     // 6061-T6's 240 MPa over the peak stress.
     let safety = root["safety_factor"].as_f64().unwrap();
     assert_eq!(safety, 2.4e8 / root["stress_pa"].as_f64().unwrap().abs());
-    let simulate = run_in(&["simulate", "problems/tube_arm_vertical.toml"], tmp.path());
-    assert_eq!(simulate.status.code(), Some(2));
+    // `simulate` starts at rest in that equilibrium: the servos' torques
+    // at t = 0 are the gravity moments.
+    let sim_dir = tempfile::tempdir().unwrap();
+    let simulate = run_in(
+        &["simulate", "problems/tube_arm_vertical.toml", "--quiet"],
+        sim_dir.path(),
+    );
+    assert!(
+        simulate.status.success(),
+        "{}",
+        String::from_utf8_lossy(&simulate.stderr)
+    );
+    let csv = std::fs::read_to_string(sim_dir.path().join("response.csv")).unwrap();
+    let first: Vec<f64> = csv
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!(
+        (first[6] - hub_moment).abs() < 1e-9 * hub_moment,
+        "{} vs {hub_moment}",
+        first[6]
+    );
+    assert!(
+        (first[7] - joint_moment).abs() < 1e-9 * joint_moment,
+        "{} vs {joint_moment}",
+        first[7]
+    );
     let input = tempfile::tempdir().unwrap();
     let free = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),

@@ -161,3 +161,94 @@ fn a_raised_cantilever_carries_the_lateral_part_of_its_weight() {
     assert!((raised - level * std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12 * level.abs());
     assert!(tip(std::f64::consts::FRAC_PI_2).abs() < 1e-15 * level.abs());
 }
+
+mod dynamics_under_gravity {
+    use super::*;
+    use flexarm::analysis::{Actuation, Loads, ModalBasis, Simulation, TorqueProfile, simulate_driven};
+
+    /// A two-link arm in a vertical plane: servo hub, locked or servo joint.
+    fn vertical(joint: Drive) -> Arm {
+        arm(
+            vec![Link::uniform(0.8, 8, E, RHO, D), Link::uniform(0.6, 6, E, RHO, D)],
+            Hub::Free { inertia_kg_m2: 0.02 },
+            vec![body(0.05)],
+            0.03,
+            vec![
+                Drive::Servo {
+                    stiffness_nm_rad: 60.0,
+                    damping_nms_rad: 0.5,
+                },
+                joint,
+            ],
+        )
+    }
+
+    fn sim() -> Simulation {
+        Simulation {
+            end_time_s: 0.5,
+            time_step_s: 1e-4,
+            ..Simulation::default()
+        }
+    }
+
+    /// Released at rest in its static equilibrium, the arm stays there:
+    /// the response is the static solution at every step (roundoff), and
+    /// the locked joint's brake holds the weight outboard of it, g (m₂L₂/2
+    /// + m_p L₂), by hand.
+    #[test]
+    fn at_rest_in_equilibrium_the_arm_stays_and_the_brake_holds_the_weight() {
+        let model = Model::new(vertical(Drive::Locked));
+        let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
+        let none = vec![TorqueProfile::None; 2];
+        let actuation = Actuation::default();
+        let loads = Loads::new(&model, &none, &actuation).with_gravity(&model, G);
+        let r = simulate_driven(&model, &basis, &loads, 0.0, &sim()).unwrap();
+        let st = solve_statics(&model, G).unwrap();
+        let last = r.time_s.len() - 1;
+        assert!((r.theta_rad[0][last] - st.theta_rad[0]).abs() < 1e-12 * st.theta_rad[0].abs());
+        for k in 0..2 {
+            assert!((r.tip_m[k][last] - st.tip_deflection_m[k]).abs() < 1e-10 * st.tip_deflection_m[k].abs());
+        }
+        let m2 = model.arm.links[1].mass_kg();
+        let weight = G * (m2 * 0.6 / 2.0 + 0.03 * 0.6);
+        // The brake's torque balances the weight's moment about the joint
+        // (in the linear model, about the straight configuration).
+        let brake = r.tau_nm[1][last];
+        // Exact loads; q̈ is roundoff at rest.
+        assert!((brake - weight).abs() < 1e-9 * weight, "{brake} vs {weight}");
+    }
+
+    /// Linear superposition: under gravity plus a torque the response is
+    /// the static equilibrium plus the response to the torque alone.
+    #[test]
+    fn gravity_superposes_on_the_response_to_torques() {
+        let model = Model::new(vertical(Drive::Servo {
+            stiffness_nm_rad: 12.0,
+            damping_nms_rad: 0.1,
+        }));
+        let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
+        let torques = vec![
+            TorqueProfile::BangBang {
+                amplitude_nm: 0.3,
+                duration_s: 0.2,
+            },
+            TorqueProfile::None,
+        ];
+        let actuation = Actuation::default();
+        let plain = Loads::new(&model, &torques, &actuation);
+        let heavy = Loads::new(&model, &torques, &actuation).with_gravity(&model, G);
+        let a = simulate_driven(&model, &basis, &plain, 0.2, &sim()).unwrap();
+        let b = simulate_driven(&model, &basis, &heavy, 0.2, &sim()).unwrap();
+        let st = solve_statics(&model, G).unwrap();
+        for k in 0..2 {
+            let peak = a.tip_m[k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (x, y) in a.tip_m[k].iter().zip(&b.tip_m[k]) {
+                assert!((y - st.tip_deflection_m[k] - x).abs() < 1e-9 * peak);
+            }
+            let peak = a.theta_rad[k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (x, y) in a.theta_rad[k].iter().zip(&b.theta_rad[k]) {
+                assert!((y - st.theta_rad[k] - x).abs() < 1e-9 * peak);
+            }
+        }
+    }
+}
