@@ -18,6 +18,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::moves::Move;
+use super::response::SimulationError;
 use super::torque::TorqueProfile;
 use crate::model::{Drive, Model};
 
@@ -58,6 +59,14 @@ struct RigidInverse {
     m_ff_inv: DMatrix<f64>,
 }
 
+/// Gravity as a constant load, with the equilibrium it gives.
+#[derive(Debug, Clone)]
+struct Gravity {
+    g_m_s2: f64,
+    force: Vec<f64>,
+    equilibrium: Vec<f64>,
+}
+
 /// The generalized actuator forces f_k(t) of a run.
 #[derive(Debug, Clone)]
 pub struct Loads<'a> {
@@ -66,9 +75,9 @@ pub struct Loads<'a> {
     /// (k_p, k_d) per actuator.
     gains: Vec<(f64, f64)>,
     rigid: Option<RigidInverse>,
-    /// g (m/s²) and its generalized force F_g over q, when the arm works
-    /// in a vertical plane.
-    gravity: Option<(f64, Vec<f64>)>,
+    /// When the arm works in a vertical plane: g (m/s²), its generalized
+    /// force F_g over q, and the static equilibrium K q = F_g a run starts from.
+    gravity: Option<Gravity>,
 }
 
 impl<'a> Loads<'a> {
@@ -101,15 +110,33 @@ impl<'a> Loads<'a> {
     }
 
     /// The same loads with gravity `g_m_s2` along −Y (none for 0): the
-    /// constant generalized force F_g of [`crate::model::gravity_load`].
-    pub fn with_gravity(mut self, model: &Model, g_m_s2: f64) -> Self {
-        self.gravity = (g_m_s2 > 0.0).then(|| (g_m_s2, crate::model::gravity_load(model, g_m_s2)));
-        self
+    /// constant generalized force F_g of [`crate::model::gravity_load`] and
+    /// its static equilibrium; an error when a free joint cannot hold it.
+    pub fn with_gravity(mut self, model: &Model, g_m_s2: f64) -> Result<Self, SimulationError> {
+        if g_m_s2 > 0.0 {
+            let force = crate::model::gravity_load(model, g_m_s2);
+            let equilibrium = model
+                .stiffness
+                .cholesky()
+                .ok_or(SimulationError::Unheld)?
+                .solve(&force);
+            self.gravity = Some(Gravity {
+                g_m_s2,
+                force,
+                equilibrium,
+            });
+        }
+        Ok(self)
     }
 
     /// g and F_g, when there is gravity.
     pub fn gravity(&self) -> Option<(f64, &[f64])> {
-        self.gravity.as_ref().map(|(g, f)| (*g, f.as_slice()))
+        self.gravity.as_ref().map(|g| (g.g_m_s2, g.force.as_slice()))
+    }
+
+    /// The static equilibrium under gravity (q over the model), if any.
+    pub fn equilibrium(&self) -> Option<&[f64]> {
+        self.gravity.as_ref().map(|g| g.equilibrium.as_slice())
     }
 
     /// τ_k(t) of `[[torques]]`.

@@ -77,7 +77,8 @@ pub fn damped_modes(
     let mut previous: Option<Vec<DampedMode>> = None;
     loop {
         let basis = ModalBasis::lowest(model, m)?;
-        let basis = if m < elastic {
+        // Without servo dampers C is proportional: the modes need no correction.
+        let basis = if m < elastic && !dampers.is_empty() {
             basis.with_static_correction(model, &dampers)?
         } else {
             basis

@@ -13,6 +13,7 @@ mod response;
 mod settings;
 mod spectrum;
 mod statics;
+mod subspace;
 mod torque;
 
 pub use actuation::{Actuation, Loads};

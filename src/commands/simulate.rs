@@ -37,11 +37,12 @@ pub(crate) fn run(
     let tracked: Vec<bool> = (0..links)
         .map(|k| a.problem.actuation.move_of(k).is_some())
         .collect();
+    let loads = Loads::new(&a.model, &a.problem.torques, &a.problem.actuation)
+        .with_gravity(&a.model, a.problem.gravity_m_s2)?;
     let mut metrics = MetricsRecorder::new(links, end_s, sim.time_step_s, a.problem.settle_band_m, &tracked);
-    if a.problem.gravity_m_s2 > 0.0 {
+    if let Some(q0) = loads.equilibrium() {
         // The run starts in the static equilibrium; vibration is about it.
-        let statics = crate::analysis::solve_statics(&a.model, a.problem.gravity_m_s2)?;
-        metrics = metrics.about(statics.tip_deflection_m);
+        metrics = metrics.about((0..links).map(|k| q0[a.model.dofs.tip_deflection(k)]).collect());
     }
     let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s, &tracked);
     let csv_path = dir.map(|d| d.path().join("response.csv"));
@@ -58,8 +59,6 @@ pub(crate) fn run(
         None => None,
     };
     let t0 = Instant::now();
-    let loads = Loads::new(&a.model, &a.problem.torques, &a.problem.actuation)
-        .with_gravity(&a.model, a.problem.gravity_m_s2);
     // response.csv is formatted and written on a second thread while this
     // one integrates, then computes the spectra while that one finishes.
     let response = std::thread::scope(|scope| {
