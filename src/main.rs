@@ -48,6 +48,46 @@ enum Command {
         #[arg(long, value_name = "G")]
         require_gain: Option<f64>,
     },
+    /// The [study]: many variants (grid, latin-hypercube, monte-carlo) of
+    /// one problem, each run as modes, simulate, static or optimize, in
+    /// parallel; shardable across a cluster.
+    #[command(
+        after_help = "Examples:\n  flexarm study problems/study_monte_carlo.toml\n  flexarm study problems/study_monte_carlo.toml --shard 2/8 --resume\n  sbatch examples/slurm/study.sbatch (a Slurm job array, then a merge)"
+    )]
+    Study {
+        #[command(flatten)]
+        common: Common,
+        /// Run only shard K of N: the variants i with i mod N = K − 1.
+        /// Without it, a Slurm job array's SLURM_ARRAY_TASK_* variables
+        /// choose the shard; default folder results/<name>-shard-K-of-N/.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Keep the finished rows of the run in the results folder and run
+        /// only the rest (refused if the problem file changed).
+        #[arg(long)]
+        resume: bool,
+        /// `--keep runs`: each variant's problem file and full results in
+        /// runs/<variant>.toml and runs/<variant>/.
+        #[arg(long, value_name = "WHAT", value_parser = ["runs"])]
+        keep: Option<String>,
+    },
+    /// Join the results folders of a study's shards into one, as the
+    /// unsharded run writes it.
+    #[command(after_help = "Example:\n  flexarm merge results/mc-shard-*-of-4 --out results/mc")]
+    Merge {
+        /// The shards' results folders, in any order.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The merged study's folder.
+        #[arg(long, value_name = "DIR", required = true)]
+        out: PathBuf,
+        /// Print summary.json to stdout, and nothing else.
+        #[arg(long)]
+        json: bool,
+        /// No text on stdout.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Validate problem files, run nothing.
     #[command(after_help = "Example:\n  flexarm check problems/*.toml")]
     Check {
@@ -112,6 +152,27 @@ fn main() -> ExitCode {
         Command::Sweep(c) => commands::sweep(&c.file, &c.options()),
         Command::Optimize { common, require_gain } => {
             commands::optimize(&common.file, &common.options(), *require_gain)
+        }
+        Command::Study {
+            common,
+            shard,
+            resume,
+            keep,
+        } => {
+            let flags = commands::StudyFlags {
+                shard: shard.clone(),
+                resume: *resume,
+                keep_runs: keep.is_some(),
+            };
+            commands::study(&common.file, &common.options(), &flags)
+        }
+        Command::Merge { dirs, out, json, quiet } => {
+            let opts = Options {
+                out: Some(out.clone()),
+                json: *json,
+                quiet: *quiet,
+            };
+            commands::merge(dirs, &opts)
         }
         Command::Check { files } => {
             return match commands::check(files) {
@@ -183,11 +244,5 @@ fn print(bytes: &[u8]) -> ExitCode {
 
 /// `error: ` and the error's chain, each cause once.
 fn report(e: &dyn std::error::Error) {
-    let mut text = format!("error: {e}");
-    let mut source = e.source();
-    while let Some(s) = source {
-        text.push_str(&format!(": {s}"));
-        source = s.source();
-    }
-    let _ = writeln!(std::io::stderr().lock(), "{text}");
+    let _ = writeln!(std::io::stderr().lock(), "error: {}", commands::error_chain(e));
 }

@@ -3,11 +3,15 @@
 //! results folder and returns what goes to stdout.
 
 mod check;
+mod journal;
+mod merge;
 mod modes;
 mod optimize;
 mod progress;
+mod shard;
 mod simulate;
 mod statics;
+mod study;
 mod sweep;
 mod text;
 
@@ -18,7 +22,10 @@ pub use check::check;
 pub use modes::modes;
 pub use optimize::optimize;
 pub use simulate::{Run, simulate};
+pub use merge::merge;
+pub use shard::Shard;
 pub use statics::statics;
+pub use study::{StudyFlags, study};
 pub use sweep::{run_variants, sweep};
 
 /// `flexarm schema`: the JSON Schema of the problem file.
@@ -76,6 +83,9 @@ pub enum CommandError {
     /// The study ran but a requirement (a gate) failed.
     #[error("{0}")]
     Gate(String),
+    /// A study ran, and some of its variants failed (their rows say why).
+    #[error("{0}")]
+    Variants(String),
 }
 
 impl CommandError {
@@ -88,9 +98,21 @@ impl CommandError {
             | Self::Simulation(_)
             | Self::Optimize(_)
             | Self::Output { .. }
-            | Self::Gate(_) => 1,
+            | Self::Gate(_)
+            | Self::Variants(_) => 1,
         }
     }
+}
+
+/// An error and its causes on one line, each cause once.
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        text.push_str(&format!(": {s}"));
+        source = s.source();
+    }
+    text
 }
 
 /// A problem assembled and solved for its modes, with stage timings.

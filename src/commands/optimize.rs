@@ -6,24 +6,26 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::progress::bar;
-use super::simulate::run;
+use super::simulate::{Run, run};
 use super::text::{TextTable, plain, si};
 use super::{CommandError, Options, commit, prepare, stdout, write};
-use crate::optimize::{IterationRecord, OnIteration, optimize as run_optimizer, pareto, status_name};
+use crate::optimize::{
+    IterationRecord, OnIteration, OptimizationOutcome, optimize as run_optimizer, pareto, status_name,
+};
 use crate::problem::{Problem, to_toml};
 use crate::report::{
-    Comparison, OptimizationSummary, Summary, history_table, pareto_figure, pareto_table, profile_table,
+    Comparison, OutputDir, OptimizationSummary, Summary, history_table, pareto_figure, pareto_table, profile_table,
     response_figure, shape_figure,
 };
 
 pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Result<String, CommandError> {
     let problem = Problem::load(path)?;
-    let Some(settings) = problem.optimization.clone() else {
+    if problem.optimization.is_none() {
         return Err(CommandError::Usage(format!(
             "{}: has no [optimization] section to run",
             path.display()
         )));
-    };
+    }
     if let Some(g) = require_gain.filter(|g| !(g.is_finite() && *g > 0.0)) {
         return Err(CommandError::Usage(format!(
             "--require-gain must be a positive number, got {g}"
@@ -31,8 +33,48 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
     }
     let staging = prepare(opts, &problem.name)?;
     let dir = staging.dir();
+    let o = compute(&problem, !(opts.quiet || opts.json))?;
+    let json = write_results(&dir, &o)?;
+    let folder = commit(staging)?;
+    super::warn(opts, "", &o.summary.warnings);
+    if let Some(why) = &o.outcome.solver_failure {
+        return Err(CommandError::Gate(format!(
+            "optimization failed: {why} (results in {})",
+            folder.display()
+        )));
+    }
+    let out = &o.outcome;
+    if let Some(g) = require_gain.filter(|&g| out.gain() < g) {
+        return Err(CommandError::Gate(format!(
+            "gate failed: gain {} < required {g} (f1 {} Hz → {} Hz)",
+            plain(out.gain(), 6),
+            plain(out.initial_fundamental_hz, 6),
+            plain(out.optimized_fundamental_hz, 6)
+        )));
+    }
+    Ok(stdout(opts, json, || table(&o.summary, &folder)))
+}
+
+/// An optimization with the dynamics of the initial and the optimized
+/// design, and the Pareto front when the file asks for one.
+pub(crate) struct Optimized {
+    pub summary: Summary,
+    pub outcome: OptimizationOutcome,
+    problem: Problem,
+    optimized: Problem,
+    initial: Run,
+    final_: Run,
+}
+
+/// Runs `problem`'s `[optimization]` (it must have one); `verbose` shows
+/// the iterations and progress bars.
+pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, CommandError> {
+    let settings = problem
+        .optimization
+        .clone()
+        .ok_or_else(|| CommandError::Usage(format!("{}: has no [optimization] section", problem.name)))?;
     let t0 = Instant::now();
-    let on_iteration: Option<OnIteration> = (!(opts.quiet || opts.json)).then(|| {
+    let on_iteration: Option<OnIteration> = verbose.then(|| {
         Arc::new(|r: &IterationRecord| {
             eprintln!(
                 "iteration {:>3}: f1 = {} Hz, move limit {}, {}{}",
@@ -53,15 +95,16 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
         optimization: None,
         pareto: None,
         sweep: None,
+        study: None,
         ..problem.clone()
     };
     let steps = problem.simulation.steps() as u64;
-    let progress = bar(steps, opts.quiet || opts.json, "simulate initial");
+    let progress = bar(steps, !verbose, "simulate initial");
     let initial = run("optimize", problem.clone(), None, &mut |d| {
         progress.set_position(d as u64)
     })?;
     progress.finish_and_clear();
-    let progress = bar(steps, opts.quiet || opts.json, "simulate optimized");
+    let progress = bar(steps, !verbose, "simulate optimized");
     let final_ = run("optimize", optimized.clone(), None, &mut |d| {
         progress.set_position(d as u64)
     })?;
@@ -101,58 +144,58 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
     }
     summary.warnings.extend(out.start_note.clone());
     summary.optimization = Some(OptimizationSummary::new(&out, comparison));
-    write(&dir, "history.csv", history_table(&out.history))?;
-    write(&dir, "profile.csv", profile_table(&out))?;
-    write(
-        &dir,
-        "shape.svg",
-        shape_figure(
-            &problem.name,
-            &out,
-            (settings.diameter_min_m, settings.diameter_max_m),
-        )
-        .to_svg(),
-    )?;
-    write(&dir, "optimized.toml", to_toml(&optimized))?;
-    let runs = [
-        ("initial".to_string(), &initial.traces),
-        ("optimized".to_string(), &final_.traces),
-    ];
-    write(
-        &dir,
-        "compare.svg",
-        response_figure(&format!("{}: initial vs optimized", problem.name), &runs).to_svg(),
-    )?;
-    if let Some(levels) = problem.pareto {
+    if let Some(levels) = &problem.pareto {
         // One optimization per mass level, each from its neighbour's optimum.
         let t3 = Instant::now();
         let front = pareto(&problem.arm, &settings, &levels.ratios())?;
         summary
             .timings_s
             .insert("pareto".into(), t3.elapsed().as_secs_f64());
-        write(&dir, "pareto.csv", pareto_table(&front))?;
-        write(&dir, "pareto.svg", pareto_figure(&problem.name, &front).to_svg())?;
         summary.pareto = Some(front);
     }
-    let json = summary.to_json();
-    write(&dir, "summary.json", &json)?;
-    let folder = commit(staging)?;
-    super::warn(opts, "", &summary.warnings);
-    if let Some(why) = &out.solver_failure {
-        return Err(CommandError::Gate(format!(
-            "optimization failed: {why} (results in {})",
-            folder.display()
-        )));
+    Ok(Optimized {
+        summary,
+        outcome: out,
+        problem: problem.clone(),
+        optimized,
+        initial,
+        final_,
+    })
+}
+
+/// Writes an optimization's files; returns its summary's JSON.
+pub(crate) fn write_results(dir: &OutputDir, o: &Optimized) -> Result<String, CommandError> {
+    let (problem, out) = (&o.problem, &o.outcome);
+    let settings = problem.optimization.as_ref().expect("an optimized problem has settings");
+    write(dir, "history.csv", history_table(&out.history))?;
+    write(dir, "profile.csv", profile_table(out))?;
+    write(
+        dir,
+        "shape.svg",
+        shape_figure(
+            &problem.name,
+            out,
+            (settings.diameter_min_m, settings.diameter_max_m),
+        )
+        .to_svg(),
+    )?;
+    write(dir, "optimized.toml", to_toml(&o.optimized))?;
+    let runs = [
+        ("initial".to_string(), &o.initial.traces),
+        ("optimized".to_string(), &o.final_.traces),
+    ];
+    write(
+        dir,
+        "compare.svg",
+        response_figure(&format!("{}: initial vs optimized", problem.name), &runs).to_svg(),
+    )?;
+    if let Some(front) = &o.summary.pareto {
+        write(dir, "pareto.csv", pareto_table(front))?;
+        write(dir, "pareto.svg", pareto_figure(&problem.name, front).to_svg())?;
     }
-    if let Some(g) = require_gain.filter(|&g| out.gain() < g) {
-        return Err(CommandError::Gate(format!(
-            "gate failed: gain {} < required {g} (f1 {} Hz → {} Hz)",
-            plain(out.gain(), 6),
-            plain(out.initial_fundamental_hz, 6),
-            plain(out.optimized_fundamental_hz, 6)
-        )));
-    }
-    Ok(stdout(opts, json, || table(&summary, &folder)))
+    let json = o.summary.to_json();
+    write(dir, "summary.json", &json)?;
+    Ok(json)
 }
 
 /// The comparison table on stdout: value initial, optimized, change in %.

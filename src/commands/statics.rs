@@ -3,40 +3,21 @@
 
 use std::path::Path;
 
-use super::{CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
-use crate::analysis::solve_statics;
+use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
+use crate::analysis::{Statics, solve_statics};
 use crate::problem::Problem;
 use crate::report::{StaticSummary, deflection_table, statics_figure};
 
 pub fn statics(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let problem = Problem::load(path)?;
-    if problem.gravity_m_s2 == 0.0 {
-        return Err(CommandError::Usage(format!(
-            "{}: has no load for `static` (give [gravity] acceleration_m_s2)",
-            path.display()
-        )));
-    }
-    // The nonlinear model lets a free joint carry gravity in a run; a
-    // static equilibrium still needs every joint held.
-    let arm = &problem.arm;
-    if let Some(k) = (0..arm.links.len()).find(|&k| arm.moves(k) && arm.drive(k) == crate::model::Drive::Free)
-    {
-        return Err(CommandError::Usage(format!(
-            "{}: actuator {} is free, so the arm has no static equilibrium under gravity; give it a [[drives]] entry of kind \"servo\" or \"locked\"",
-            path.display(),
-            k + 1
-        )));
-    }
+    held(&problem, path)?;
     let staging = prepare(opts, &problem.name)?;
-    let mut a = analyze("static", problem, false)?;
+    let (a, s) = equilibrium("static", problem, path)?;
     let g = a.problem.gravity_m_s2;
-    let s = solve_statics(&a.model, g)?;
+    let block = a.summary.statics.clone().expect("equilibrium sets the static block");
     let dir = staging.dir();
     write(&dir, "deflection.csv", deflection_table(&s))?;
     write(&dir, "static.svg", statics_figure(&a.problem.name, &s).to_svg())?;
-    let yield_pa: Vec<Option<f64>> = a.problem.arm.links.iter().map(|l| l.yield_strength_pa).collect();
-    let block = StaticSummary::new(&s, g, &yield_pa);
-    a.summary.statics = Some(block.clone());
     let json = a.summary.to_json();
     write(&dir, "summary.json", &json)?;
     let folder = commit(staging)?;
@@ -74,4 +55,43 @@ pub fn statics(path: &Path, opts: &Options) -> Result<String, CommandError> {
         t.push_str(&format!("results in {}\n", folder.display()));
         t
     }))
+}
+
+/// The equilibrium under the problem's gravity with the drives holding:
+/// the analyzed problem (its summary with the `static` block) and the
+/// solution along the links. `file` names the problem in errors.
+pub(crate) fn equilibrium(
+    command: &str,
+    problem: Problem,
+    file: &Path,
+) -> Result<(Analyzed, Statics), CommandError> {
+    held(&problem, file)?;
+    let mut a = analyze(command, problem, false)?;
+    let g = a.problem.gravity_m_s2;
+    let s = solve_statics(&a.model, g)?;
+    let yield_pa: Vec<Option<f64>> = a.problem.arm.links.iter().map(|l| l.yield_strength_pa).collect();
+    a.summary.statics = Some(StaticSummary::new(&s, g, &yield_pa));
+    Ok((a, s))
+}
+
+/// Whether the problem has a load and every actuator holds against it.
+fn held(problem: &Problem, file: &Path) -> Result<(), CommandError> {
+    if problem.gravity_m_s2 == 0.0 {
+        return Err(CommandError::Usage(format!(
+            "{}: has no load for `static` (give [gravity] acceleration_m_s2)",
+            file.display()
+        )));
+    }
+    // The nonlinear model lets a free joint carry gravity in a run; a
+    // static equilibrium still needs every joint held.
+    let arm = &problem.arm;
+    if let Some(k) = (0..arm.links.len()).find(|&k| arm.moves(k) && arm.drive(k) == crate::model::Drive::Free)
+    {
+        return Err(CommandError::Usage(format!(
+            "{}: actuator {} is free, so the arm has no static equilibrium under gravity; give it a [[drives]] entry of kind \"servo\" or \"locked\"",
+            file.display(),
+            k + 1
+        )));
+    }
+    Ok(())
 }

@@ -7,7 +7,9 @@ mod drives;
 mod error;
 mod optimization;
 mod raw;
+mod sampling;
 mod simulation;
+mod study;
 mod sweep;
 mod validate;
 mod write;
@@ -17,6 +19,7 @@ use std::path::Path;
 pub use error::{InputError, ProblemError, SourceMap};
 pub use raw::json_schema;
 pub use simulation::MAX_STEPS;
+pub use study::{Design, Distribution, MAX_VARIANTS, Study, StudyParameter, StudyRun, display};
 pub use sweep::{Sweep, SweepValue, sweep_folder};
 pub use validate::{MAX_ELEMENTS, MAX_MODE_COUNT};
 pub use write::to_toml;
@@ -51,6 +54,8 @@ pub struct Problem {
     pub pareto: Option<crate::optimize::ParetoLevels>,
     /// The `[sweep]` study, every variant validated, when the file has one.
     pub sweep: Option<Sweep>,
+    /// The `[study]`, when the file has one; its variants are built on demand.
+    pub study: Option<Study>,
 }
 
 /// Largest problem file read, in bytes: far above any real study (the

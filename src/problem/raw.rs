@@ -38,6 +38,8 @@ pub struct RawProblem {
     pub sweep: Option<Spanned<RawSweep>>,
     #[schemars(with = "Option<RawOptimization>")]
     pub optimization: Option<Spanned<RawOptimization>>,
+    #[schemars(with = "Option<RawStudy>")]
+    pub study: Option<Spanned<RawStudy>>,
 }
 
 /// A list of numbers with the span of each.
@@ -291,6 +293,53 @@ pub struct RawSweep {
     pub parameter: Spanned<String>,
     #[schemars(with = "Vec<serde_json::Value>")]
     pub values: Spanned<Vec<Spanned<toml::Value>>>,
+}
+
+/// `[study]`: many variants of one problem (docs/studies.md).
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawStudy {
+    /// modes | simulate | static | optimize
+    #[schemars(with = "Option<String>")]
+    pub run: Option<Spanned<String>>,
+    /// grid | latin-hypercube | monte-carlo
+    #[schemars(with = "Option<String>")]
+    pub design: Option<Spanned<String>>,
+    #[schemars(with = "Option<i64>")]
+    pub samples: Option<Spanned<i64>>,
+    #[schemars(with = "Option<i64>")]
+    pub seed: Option<Spanned<i64>>,
+    #[schemars(with = "Vec<RawStudyParameter>")]
+    pub parameters: Spanned<Vec<Spanned<RawStudyParameter>>>,
+}
+
+/// One `[[study.parameters]]` entry: a dotted path and exactly one of
+/// `values`, `range`, `uniform`, `normal`.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawStudyParameter {
+    #[schemars(with = "String")]
+    pub path: Spanned<String>,
+    #[schemars(with = "Option<Vec<serde_json::Value>>")]
+    pub values: Option<Spanned<Vec<Spanned<toml::Value>>>>,
+    #[schemars(with = "Option<RawRange>")]
+    pub range: Option<Spanned<RawRange>>,
+    #[schemars(with = "Option<[f64; 2]>")]
+    pub uniform: Option<SpannedReals>,
+    #[schemars(with = "Option<[f64; 2]>")]
+    pub normal: Option<SpannedReals>,
+}
+
+/// `range = { from, to, steps }`: `steps` values, both ends included.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRange {
+    #[schemars(with = "f64")]
+    pub from: Spanned<toml::Value>,
+    #[schemars(with = "f64")]
+    pub to: Spanned<toml::Value>,
+    #[schemars(with = "i64")]
+    pub steps: Spanned<i64>,
 }
 
 /// The torque profiles (docs/problem-file.md), for the JSON Schema only:

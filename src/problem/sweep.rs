@@ -90,11 +90,8 @@ pub fn sweep(c: &Checker, path: &Path, text: &str, raw: &Spanned<RawSweep>) -> R
             "needs at least one value, got none",
         ));
     }
-    let segments: Vec<&str> = parameter.split('.').collect();
-    if segments.iter().any(|s| s.is_empty()) || segments.first() == Some(&"sweep") {
-        let msg = format!("must be a dotted path to a key of the problem, got {parameter:?}");
-        return Err(c.error(r.parameter.span(), "sweep.parameter", msg));
-    }
+    let segments =
+        parse_path(&parameter, &["sweep"]).map_err(|msg| c.error(r.parameter.span(), "sweep.parameter", msg))?;
     let mut values = Vec::new();
     let mut variants = Vec::new();
     for (i, v) in r.values.get_ref().iter().enumerate() {
@@ -138,9 +135,20 @@ pub fn sweep(c: &Checker, path: &Path, text: &str, raw: &Spanned<RawSweep>) -> R
     })
 }
 
+/// The segments of a dotted path to a key of the problem; it may not start
+/// with one of `reserved` (the study sections themselves).
+pub(super) fn parse_path<'a>(path: &'a str, reserved: &[&str]) -> Result<Vec<&'a str>, String> {
+    let segments: Vec<&str> = path.split('.').collect();
+    let first = segments.first().copied().unwrap_or("");
+    if segments.iter().any(|s| s.is_empty()) || reserved.contains(&first) {
+        return Err(format!("must be a dotted path to a key of the problem, got {path:?}"));
+    }
+    Ok(segments)
+}
+
 /// Sets the value at `path` in `doc`, creating missing tables; `*` stands
 /// for every entry of a list.
-fn set(doc: &mut Table, path: &[&str], value: &Value) -> Result<(), String> {
+pub(super) fn set(doc: &mut Table, path: &[&str], value: &Value) -> Result<(), String> {
     let (head, rest) = path.split_first().expect("a path has a segment");
     if rest.is_empty() {
         doc.insert(head.to_string(), value.clone());

@@ -166,7 +166,7 @@ pub fn problem(
     if nonlinear {
         nonlinear_feedforward(c, &raw, &arm, &actuation)?;
     }
-    Ok(Problem {
+    let mut problem = Problem {
         sweep,
         optimization,
         pareto,
@@ -179,7 +179,12 @@ pub fn problem(
         mode_count,
         torques,
         simulation,
-    })
+        study: None,
+    };
+    if let Some(st) = &raw.study {
+        problem.study = Some(super::study::study(c, path, text, st, &problem)?);
+    }
+    Ok(problem)
 }
 
 /// Largest gravity accepted, m/s²: far above any planet's surface.

@@ -18,6 +18,7 @@ fn written_problem_files_read_back_identically() {
             optimization: None,
             pareto: None,
             sweep: None,
+            study: None,
             ..p
         };
         assert_eq!(back, expected, "{}:\n{text}", path.display());

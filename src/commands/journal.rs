@@ -1,0 +1,180 @@
+//! A study's folder (docs/studies.md): the problem file it ran
+//! (`problem.toml`), the journal its rows are appended to as they complete
+//! (`study.journal`), and at the end `study.csv` in variant order, which
+//! replaces the journal atomically. A study's rows outlive the process
+//! that computes them, so unlike the other commands' results the folder
+//! is written in place, not staged.
+
+use std::fs::{File, OpenOptions};
+use std::io::{self, BufWriter, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use super::CommandError;
+use crate::report::{OutputError, complete_rows};
+
+pub const JOURNAL: &str = "study.journal";
+pub const TABLE: &str = "study.csv";
+pub const RECORD: &str = "problem.toml";
+/// The file that marks a folder as flexarm's results.
+const MARKER: &str = "summary.json";
+
+/// A study's journal, open for appending rows.
+pub struct Journal {
+    dir: PathBuf,
+    file: Mutex<File>,
+    /// The table's header line.
+    header: Vec<u8>,
+}
+
+fn io_at(path: &Path) -> impl Fn(io::Error) -> CommandError + '_ {
+    move |source| CommandError::Output {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+impl Journal {
+    /// Opens the study folder `dir`. A fresh run replaces a previous
+    /// flexarm folder there; with `resume`, the complete rows of the run
+    /// that `dir` holds are kept (returned as their variants, sorted), after
+    /// checking it ran the same problem file and shard layout.
+    pub fn open(
+        dir: &Path,
+        problem: &[u8],
+        identity: &str,
+        header: Vec<u8>,
+        resume: bool,
+    ) -> Result<(Self, Vec<u64>), CommandError> {
+        let preamble = format!("# flexarm study journal: {identity}\n").into_bytes();
+        let journal = dir.join(JOURNAL);
+        let resumable = resume && dir.join(RECORD).is_file();
+        if !resumable {
+            fresh_folder(dir)?;
+            atomic_write(dir, RECORD, problem).map_err(io_at(dir))?;
+            let mut f = File::create(&journal).map_err(io_at(&journal))?;
+            f.write_all(&[preamble.as_slice(), &header].concat()).map_err(io_at(&journal))?;
+            let j = Self::new(dir, f, header);
+            return Ok((j, Vec::new()));
+        }
+        let recorded = std::fs::read(dir.join(RECORD)).map_err(io_at(dir))?;
+        if recorded != problem {
+            return Err(CommandError::Usage(format!(
+                "{}: the problem file differs from the one this study ran ({}); run without --resume to start over",
+                dir.display(),
+                dir.join(RECORD).display()
+            )));
+        }
+        let table = dir.join(TABLE);
+        if !journal.is_file() && table.is_file() {
+            // A finished study: its table becomes the journal again.
+            let text = std::fs::read(&table).map_err(io_at(&table))?;
+            if !text.starts_with(&header) {
+                return Err(mismatch(dir, "its study.csv has other columns"));
+            }
+            let mut f = File::create(&journal).map_err(io_at(&journal))?;
+            f.write_all(&[preamble.as_slice(), &text].concat()).map_err(io_at(&journal))?;
+        } else if !journal.is_file() {
+            let mut f = File::create(&journal).map_err(io_at(&journal))?;
+            f.write_all(&[preamble.as_slice(), &header].concat()).map_err(io_at(&journal))?;
+        }
+        let mut first = vec![0u8; preamble.len() + header.len()];
+        let read = File::open(&journal).and_then(|mut f| f.read_exact(&mut first));
+        if read.is_err() || first != [preamble.as_slice(), &header].concat() {
+            return Err(mismatch(dir, "its journal was written for another shard layout or columns"));
+        }
+        let (rows, end) = complete_rows(&journal, 2).map_err(io_at(&journal))?;
+        let f = OpenOptions::new().write(true).open(&journal).map_err(io_at(&journal))?;
+        // Drops a half-written last row.
+        f.set_len(end).map_err(io_at(&journal))?;
+        let mut f = OpenOptions::new().append(true).open(&journal).map_err(io_at(&journal))?;
+        f.seek(SeekFrom::End(0)).map_err(io_at(&journal))?;
+        let mut done: Vec<u64> = rows.into_iter().map(|(v, _, _)| v).collect();
+        done.sort_unstable();
+        done.dedup();
+        Ok((Self::new(dir, f, header), done))
+    }
+
+    fn new(dir: &Path, file: File, header: Vec<u8>) -> Self {
+        Self {
+            dir: dir.to_path_buf(),
+            file: Mutex::new(file),
+            header,
+        }
+    }
+
+    /// Appends one complete row in one write.
+    pub fn append(&self, line: &[u8]) -> Result<(), CommandError> {
+        let mut f = self.file.lock().unwrap_or_else(|e| e.into_inner());
+        f.write_all(line).map_err(io_at(&self.dir.join(JOURNAL)))
+    }
+
+    /// Writes `study.csv` from the journal in variant order and removes
+    /// the journal; returns the table's path.
+    pub fn finish(self) -> Result<PathBuf, CommandError> {
+        let path = self.dir.join(JOURNAL);
+        drop(self.file);
+        let (mut rows, _) = complete_rows(&path, 2).map_err(io_at(&path))?;
+        rows.sort_by_key(|r| r.0);
+        rows.dedup_by_key(|r| r.0);
+        let mut source = File::open(&path).map_err(io_at(&path))?;
+        let out = tempfile::NamedTempFile::new_in(&self.dir).map_err(io_at(&self.dir))?;
+        let mut w = BufWriter::new(out);
+        let mut line = Vec::new();
+        let copied = (|| -> io::Result<()> {
+            w.write_all(&self.header)?;
+            for (_, offset, len) in rows {
+                line.resize(len, 0);
+                source.seek(SeekFrom::Start(offset))?;
+                source.read_exact(&mut line)?;
+                w.write_all(&line)?;
+            }
+            Ok(())
+        })();
+        copied.map_err(io_at(&path))?;
+        let table = self.dir.join(TABLE);
+        w.into_inner()
+            .map_err(|e| io_at(&table)(e.into_error()))?
+            .persist(&table)
+            .map_err(|e| io_at(&table)(e.error))?;
+        std::fs::remove_file(&path).map_err(io_at(&path))?;
+        Ok(table)
+    }
+}
+
+fn mismatch(dir: &Path, why: &str) -> CommandError {
+    CommandError::Usage(format!(
+        "{}: cannot resume: {why}; run without --resume to start over",
+        dir.display()
+    ))
+}
+
+/// Makes `dir` an empty folder: new, or replacing an earlier flexarm
+/// results folder; a folder of other files is refused.
+pub fn fresh_folder(dir: &Path) -> Result<(), CommandError> {
+    match std::fs::symlink_metadata(dir) {
+        Ok(meta) if !meta.is_dir() => {
+            return Err(OutputError::NotAFolder { path: dir.to_path_buf() }.into());
+        }
+        Ok(_) => {
+            let mut entries = std::fs::read_dir(dir).map_err(io_at(dir))?;
+            let empty = entries.next().is_none();
+            let ours = [MARKER, JOURNAL, RECORD].iter().any(|f| dir.join(f).is_file());
+            if !empty && !ours {
+                return Err(OutputError::Foreign { path: dir.to_path_buf() }.into());
+            }
+            std::fs::remove_dir_all(dir).map_err(io_at(dir))?;
+        }
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+        Err(e) => return Err(io_at(dir)(e)),
+    }
+    std::fs::create_dir_all(dir).map_err(io_at(dir))
+}
+
+/// Writes `name` in `dir` through a temporary file and a rename.
+pub fn atomic_write(dir: &Path, name: &str, contents: &[u8]) -> io::Result<()> {
+    let mut f = tempfile::NamedTempFile::new_in(dir)?;
+    f.write_all(contents)?;
+    f.persist(dir.join(name)).map_err(|e| e.error)?;
+    Ok(())
+}

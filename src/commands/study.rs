@@ -1,0 +1,317 @@
+//! `flexarm study FILE`: every variant of `[study]` (or this shard's),
+//! validated first, then run in parallel on rayon's pool; each row is
+//! journaled as it completes, and `study.csv` (variant order) and
+//! `summary.json` are written at the end (docs/studies.md).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+use serde_json::Value;
+
+use super::journal::{Journal, TABLE, atomic_write};
+use super::progress::rate_bar;
+use super::shard::Shard;
+use super::{CommandError, Options, analyze, stdout};
+use crate::problem::{Design, Distribution, Problem, Study, StudyRun, display};
+use crate::report::{
+    Metric, MetricSet, StudyTotals, csv_line, study_header, study_metrics, study_row, study_totals,
+};
+
+/// The flags of `flexarm study`.
+#[derive(Debug, Clone, Default)]
+pub struct StudyFlags {
+    /// `--shard K/N`; without it a Slurm job array's variables are read.
+    pub shard: Option<String>,
+    /// `--resume`: keep the finished rows of the run in the folder.
+    pub resume: bool,
+    /// `--keep runs`: each variant's full results in `runs/<variant>/`.
+    pub keep_runs: bool,
+}
+
+/// `summary.json` of a study (or of merged shards).
+#[derive(Serialize)]
+pub(crate) struct StudySummary<'a> {
+    pub schema_version: u32,
+    pub name: &'a str,
+    pub tool_version: &'static str,
+    pub command: &'static str,
+    pub run: StudyRun,
+    pub design: Design,
+    pub seed: u64,
+    pub parameters: Vec<ParameterSummary<'a>>,
+    /// Variants of the whole study.
+    pub variants: u64,
+    /// This run's part of it; absent for the whole study.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
+    /// Rows in `study.csv`.
+    pub rows: usize,
+    pub completed: usize,
+    pub failed: usize,
+    /// Rows kept from the previous run by `--resume`.
+    pub skipped: usize,
+    pub failures: Vec<Failure>,
+    pub metrics: std::collections::BTreeMap<String, crate::report::MetricStatistics>,
+    pub timings_s: std::collections::BTreeMap<String, f64>,
+}
+
+#[derive(Serialize)]
+pub(crate) struct ParameterSummary<'a> {
+    path: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    values: Option<&'a [toml::Value]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    uniform: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    normal: Option<[f64; 2]>,
+}
+
+#[derive(Serialize)]
+pub(crate) struct Failure {
+    variant: u64,
+    error: String,
+}
+
+impl<'a> StudySummary<'a> {
+    pub(crate) fn new(problem: &'a Problem, study: &'a Study, shard: Shard, totals: StudyTotals) -> Self {
+        let parameters = study
+            .parameters
+            .iter()
+            .map(|p| {
+                let mut s = ParameterSummary {
+                    path: &p.path,
+                    values: None,
+                    uniform: None,
+                    normal: None,
+                };
+                match &p.distribution {
+                    Distribution::Values(v) => s.values = Some(v),
+                    Distribution::Uniform { low, high } => s.uniform = Some([*low, *high]),
+                    Distribution::Normal { mean, sd } => s.normal = Some([*mean, *sd]),
+                }
+                s
+            })
+            .collect();
+        Self {
+            schema_version: crate::report::SCHEMA_VERSION,
+            name: &problem.name,
+            tool_version: env!("CARGO_PKG_VERSION"),
+            command: "study",
+            run: study.run,
+            design: study.design,
+            seed: study.seed,
+            parameters,
+            variants: study.variants,
+            shard: (!shard.is_whole()).then_some(shard),
+            rows: totals.rows,
+            completed: totals.completed,
+            failed: totals.failed,
+            skipped: 0,
+            failures: totals
+                .failures
+                .into_iter()
+                .map(|(variant, error)| Failure { variant, error })
+                .collect(),
+            metrics: totals.metrics,
+            timings_s: Default::default(),
+        }
+    }
+}
+
+/// The columns of `problem`'s study: header line and metrics.
+pub(crate) fn columns(problem: &Problem, study: &Study) -> (Vec<u8>, Vec<Metric>) {
+    let set = match study.run {
+        StudyRun::Modes => MetricSet::Modes,
+        StudyRun::Simulate => MetricSet::Simulate,
+        StudyRun::Static => MetricSet::Static,
+        StudyRun::Optimize => MetricSet::Optimize,
+    };
+    let links = problem.arm.links.len();
+    let tracked: Vec<usize> = (0..links)
+        .filter(|&k| problem.actuation.move_of(k).is_some())
+        .collect();
+    let designed = problem
+        .optimization
+        .as_ref()
+        .map_or(Vec::new(), |o| o.links.iter().map(|k| k + 1).collect());
+    let metrics = study_metrics(set, links, &tracked, &designed);
+    let paths: Vec<String> = study.parameters.iter().map(|p| p.path.clone()).collect();
+    (csv_line(&study_header(&paths, &metrics)), metrics)
+}
+
+/// Whether summary statistics include quantiles: for sampled designs.
+pub(crate) fn wants_quantiles(design: Design) -> bool {
+    design != Design::Grid
+}
+
+/// The default folder: `results/<name>/`, or `results/<name>-shard-K-of-N/`.
+fn default_folder(name: &str, shard: Shard) -> PathBuf {
+    let folder = if shard.is_whole() {
+        name.to_string()
+    } else {
+        format!("{name}-shard-{}-of-{}", shard.k, shard.count)
+    };
+    Path::new("results").join(folder)
+}
+
+pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, CommandError> {
+    let t0 = Instant::now();
+    let problem = Problem::load(path)?;
+    let Some(study) = problem.study.clone() else {
+        return Err(CommandError::Usage(format!(
+            "{}: has no [study] section to run",
+            path.display()
+        )));
+    };
+    let shard = Shard::resolve(flags.shard.as_deref(), |k| std::env::var(k).ok())?;
+    let bytes = std::fs::read(path).map_err(|source| crate::problem::ProblemError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let dir = opts.out.clone().unwrap_or_else(|| default_folder(&problem.name, shard));
+    let (header, metrics) = columns(&problem, &study);
+    let identity = format!("{} variants, shard {}/{}", study.variants, shard.k, shard.count);
+    let (journal, done) = Journal::open(&dir, &bytes, &identity, header, flags.resume)?;
+    let pending: Vec<u64> = shard
+        .variants(study.variants)
+        .filter(|i| done.binary_search(i).is_err())
+        .collect();
+    let skipped = done.len();
+    drop(done);
+    // Every variant is validated before any runs; only the failures are kept.
+    let invalid: std::collections::BTreeMap<u64, String> = pending
+        .par_iter()
+        .filter_map(|&i| study.variant(i).err().map(|e| (i, e)))
+        .collect();
+    let t1 = Instant::now();
+    let progress = rate_bar(pending.len() as u64, opts.quiet || opts.json, "study");
+    let runs_dir = dir.join("runs");
+    if flags.keep_runs {
+        std::fs::create_dir_all(&runs_dir).map_err(|source| CommandError::Output {
+            path: runs_dir.clone(),
+            source,
+        })?;
+    }
+    let width = study.variants.saturating_sub(1).to_string().len();
+    pending.par_iter().try_for_each(|&i| {
+        let values: Vec<String> = study.values(i).iter().map(display).collect();
+        let outcome = match invalid.get(&i) {
+            Some(e) => Err(e.clone()),
+            None => {
+                let keep = flags.keep_runs.then(|| runs_dir.join(format!("{i:0width$}")));
+                run_variant(&study, i, keep.as_deref())
+            }
+        };
+        journal.append(&study_row(i, &values, outcome.as_ref().map_err(String::as_str), &metrics))?;
+        progress.inc(1);
+        Ok::<(), CommandError>(())
+    })?;
+    progress.finish_and_clear();
+    let t2 = Instant::now();
+    let table = journal.finish()?;
+    let totals = study_totals(&table, &metrics, wants_quantiles(study.design)).map_err(|source| {
+        CommandError::Output {
+            path: table.clone(),
+            source,
+        }
+    })?;
+    let failed = totals.failed;
+    let mut summary = StudySummary::new(&problem, &study, shard, totals);
+    summary.skipped = skipped;
+    summary.timings_s.insert("validate".into(), (t1 - t0).as_secs_f64());
+    summary.timings_s.insert("runs".into(), (t2 - t1).as_secs_f64());
+    summary.timings_s.insert("total".into(), t0.elapsed().as_secs_f64());
+    let json = crate::report::to_json(&summary);
+    atomic_write(&dir, "summary.json", json.as_bytes()).map_err(|source| CommandError::Output {
+        path: dir.join("summary.json"),
+        source,
+    })?;
+    if failed > 0 {
+        return Err(CommandError::Variants(format!(
+            "{failed} of {} variants failed (the `error` column of {}); the others ran",
+            summary.rows,
+            dir.join(TABLE).display()
+        )));
+    }
+    Ok(stdout(opts, json, || {
+        format!(
+            "{}: {} variants ({} run, {} kept from before) of {} in {:.3} s\nresults in {}\n",
+            problem.name,
+            summary.rows,
+            pending.len(),
+            skipped,
+            match study.run {
+                StudyRun::Modes => "modes",
+                StudyRun::Simulate => "simulate",
+                StudyRun::Static => "static",
+                StudyRun::Optimize => "optimize",
+            },
+            (t2 - t1).as_secs_f64(),
+            dir.display()
+        )
+    }))
+}
+
+/// Runs variant `i` and returns its summary as JSON, or its error on one
+/// line. With `keep`, the variant's problem file and its full results go
+/// to `keep.toml` and `keep/`, exactly as the single command writes them.
+fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, String> {
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match keep {
+        None => {
+            let problem = study.variant(i).map_err(CommandError::Usage)?;
+            compute(study.run, problem)
+        }
+        Some(dir) => {
+            let text = study.variant_text(i).map_err(CommandError::Usage)?;
+            let file = dir.with_extension("toml");
+            std::fs::write(&file, text).map_err(|source| CommandError::Output {
+                path: file.clone(),
+                source,
+            })?;
+            let opts = Options {
+                out: Some(dir.to_path_buf()),
+                json: true,
+                quiet: true,
+            };
+            let json = match study.run {
+                StudyRun::Modes => super::modes(&file, &opts),
+                StudyRun::Simulate => super::simulate(&file, &opts),
+                StudyRun::Static => super::statics(&file, &opts),
+                StudyRun::Optimize => super::optimize(&file, &opts, None),
+            }?;
+            serde_json::from_str(&json).map_err(|e| CommandError::Usage(format!("summary.json: {e}")))
+        }
+    }));
+    match outcome {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(super::error_chain(&e)),
+        Err(panic) => Err(format!(
+            "internal error (a bug: please report it): {}",
+            panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default()
+        )),
+    }
+}
+
+/// The summary of one variant computed in memory, as the single command
+/// computes it.
+fn compute(run: StudyRun, problem: Problem) -> Result<Value, CommandError> {
+    let summary = match run {
+        StudyRun::Modes => analyze("modes", problem, false)?.summary,
+        StudyRun::Simulate => super::simulate::run("simulate", problem, None, &mut |_| {})?.analyzed.summary,
+        StudyRun::Static => super::statics::equilibrium("static", problem, Path::new("variant"))?.0.summary,
+        StudyRun::Optimize => {
+            let o = super::optimize::compute(&problem, false)?;
+            if let Some(why) = &o.outcome.solver_failure {
+                return Err(CommandError::Gate(format!("optimization failed: {why}")));
+            }
+            o.summary
+        }
+    };
+    Ok(serde_json::to_value(&summary).expect("a summary serializes"))
+}

@@ -1,0 +1,309 @@
+//! Results of a study (docs/studies.md): the columns of `study.csv`, each
+//! metric read from a variant's `summary.json` by its JSON pointer (so a
+//! column is exactly the number the single run reports), one CSV line per
+//! variant, and the per-metric statistics of a finished table.
+
+use std::collections::BTreeMap;
+use std::io::{self, BufRead};
+use std::path::Path;
+
+use serde::Serialize;
+use serde_json::Value;
+
+/// A metric column: its name in `study.csv` and where the summary holds it.
+#[derive(Debug, Clone)]
+pub struct Metric {
+    pub name: String,
+    pointer: String,
+}
+
+impl Metric {
+    fn new(name: impl Into<String>, pointer: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            pointer: pointer.into(),
+        }
+    }
+
+    /// The cell of this metric in `summary`: a number in shortest
+    /// round-trip form, text as is, empty when the summary has none.
+    fn cell(&self, summary: &Value, number: &mut zmij::Buffer) -> String {
+        match summary.pointer(&self.pointer) {
+            Some(Value::Number(n)) => match (n.as_u64(), n.as_i64(), n.as_f64()) {
+                (Some(u), _, _) => u.to_string(),
+                (None, Some(i), _) => i.to_string(),
+                (None, None, Some(x)) => number.format(x).to_string(),
+                _ => String::new(),
+            },
+            Some(Value::String(s)) => s.clone(),
+            Some(Value::Bool(b)) => b.to_string(),
+            _ => String::new(),
+        }
+    }
+}
+
+/// What a study's variants are run for, as the columns need it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MetricSet {
+    Modes,
+    Simulate,
+    Static,
+    Optimize,
+}
+
+/// The metric columns of a study of an arm with `links` links; `tracked`
+/// are the actuators (0-based) with a servo move, `designed` the designed
+/// links (1-based) of an optimization. Names as in `sweep.csv`.
+pub fn study_metrics(set: MetricSet, links: usize, tracked: &[usize], designed: &[usize]) -> Vec<Metric> {
+    let mut m = vec![
+        Metric::new("fundamental_hz", "/frequencies_hz/0"),
+        Metric::new("second_hz", "/frequencies_hz/1"),
+        Metric::new("total_link_mass_kg", "/total_link_mass_kg"),
+    ];
+    let per = |m: &mut Vec<Metric>, name: &dyn Fn(usize) -> String, ptr: &dyn Fn(usize) -> String| {
+        m.extend((0..links).map(|k| Metric::new(name(k + 1), ptr(k))));
+    };
+    match set {
+        MetricSet::Modes => {}
+        MetricSet::Simulate => {
+            per(&mut m, &|k| format!("final_theta{k}_rad"), &|k| format!("/response/final_theta_rad/{k}"));
+            per(&mut m, &|k| format!("peak_theta{k}_rad"), &|k| format!("/response/peak_theta_rad/{k}"));
+            per(&mut m, &|k| format!("peak_tip{k}_m"), &|k| format!("/response/peak_tip_m/{k}"));
+            per(&mut m, &|k| format!("residual_peak_tip{k}_m"), &|k| format!("/response/residual/{k}/peak_m"));
+            per(&mut m, &|k| format!("residual_rms_tip{k}_m"), &|k| format!("/response/residual/{k}/rms_m"));
+            per(&mut m, &|k| format!("residual_dominant_tip{k}_hz"), &|k| {
+                format!("/response/residual/{k}/dominant_hz")
+            });
+            per(&mut m, &|k| format!("settling_time_tip{k}_s"), &|k| {
+                format!("/response/residual/{k}/settling_time_s")
+            });
+            m.extend(tracked.iter().map(|k| {
+                Metric::new(
+                    format!("tracking_error_max{}_rad", k + 1),
+                    format!("/response/tracking_error_rad/{k}/max_rad"),
+                )
+            }));
+        }
+        MetricSet::Static => {
+            per(&mut m, &|k| format!("static_tip_deflection{k}_m"), &|k| format!("/static/tip_deflection_m/{k}"));
+            per(&mut m, &|k| format!("static_theta{k}_rad"), &|k| format!("/static/theta_rad/{k}"));
+            per(&mut m, &|k| format!("peak_stress{k}_pa"), &|k| format!("/static/peak_stress/{k}/stress_pa"));
+            per(&mut m, &|k| format!("safety_factor{k}"), &|k| format!("/static/peak_stress/{k}/safety_factor"));
+        }
+        MetricSet::Optimize => {
+            m.push(Metric::new("initial_fundamental_hz", "/optimization/initial_fundamental_hz"));
+            m.push(Metric::new("optimized_fundamental_hz", "/optimization/optimized_fundamental_hz"));
+            m.push(Metric::new("gain", "/optimization/gain"));
+            m.push(Metric::new("iterations", "/optimization/iterations"));
+            m.extend(designed.iter().enumerate().map(|(j, link)| {
+                Metric::new(
+                    format!("optimized_mass_link{link}_kg"),
+                    format!("/optimization/optimized_mass_kg/{j}"),
+                )
+            }));
+            m.push(Metric::new("termination", "/optimization/termination"));
+        }
+    }
+    m
+}
+
+/// `variant`, the parameters by their dotted paths, the metrics, `error`.
+pub fn study_header(parameters: &[String], metrics: &[Metric]) -> Vec<String> {
+    let mut h = vec!["variant".to_string()];
+    h.extend(parameters.iter().cloned());
+    h.extend(metrics.iter().map(|m| m.name.clone()));
+    h.push("error".into());
+    h
+}
+
+/// One CSV record (ending in `\n`) from its cells.
+pub fn csv_line<S: AsRef<str>>(cells: &[S]) -> Vec<u8> {
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    // Writing to memory cannot fail.
+    let _ = w.write_record(cells.iter().map(AsRef::as_ref));
+    w.into_inner().unwrap_or_default()
+}
+
+/// The row of `variant`: its parameter values, then the metrics of its
+/// summary, or empty metrics and the error (on one line).
+pub fn study_row(variant: u64, values: &[String], outcome: Result<&Value, &str>, metrics: &[Metric]) -> Vec<u8> {
+    let mut cells = vec![variant.to_string()];
+    cells.extend(values.iter().cloned());
+    let mut number = zmij::Buffer::new();
+    match outcome {
+        Ok(summary) => {
+            cells.extend(metrics.iter().map(|m| m.cell(summary, &mut number)));
+            cells.push(String::new());
+        }
+        Err(e) => {
+            cells.extend(metrics.iter().map(|_| String::new()));
+            cells.push(e.split_whitespace().collect::<Vec<_>>().join(" "));
+        }
+    }
+    csv_line(&cells)
+}
+
+/// The variant number a `study.csv` line starts with.
+pub fn row_variant(line: &[u8]) -> Option<u64> {
+    let end = line.iter().position(|&b| b == b',')?;
+    std::str::from_utf8(&line[..end]).ok()?.parse().ok()
+}
+
+/// Statistics of one metric over the variants that ran.
+#[derive(Debug, Clone, Serialize)]
+pub struct MetricStatistics {
+    /// Variants with a finite value.
+    pub count: usize,
+    pub min: f64,
+    pub mean: f64,
+    pub max: f64,
+    /// `p05`, `p25`, `p50`, `p75`, `p95` (linear interpolation between
+    /// order statistics), for sampled designs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quantiles: Option<BTreeMap<String, f64>>,
+}
+
+/// The counts and statistics of a finished `study.csv`.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyTotals {
+    pub rows: usize,
+    pub completed: usize,
+    pub failed: usize,
+    /// The first failures (variant and error), at most [`FAILURES_LISTED`].
+    pub failures: Vec<(u64, String)>,
+    pub metrics: BTreeMap<String, MetricStatistics>,
+}
+
+/// Failures listed in the summary; `study.csv` has them all.
+pub const FAILURES_LISTED: usize = 20;
+
+/// The quantiles reported, by name.
+const QUANTILES: [(&str, f64); 5] = [("p05", 0.05), ("p25", 0.25), ("p50", 0.5), ("p75", 0.75), ("p95", 0.95)];
+
+/// Reads `study.csv` once per numeric metric, so memory holds one column
+/// (8 bytes per variant), never the table.
+pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Result<StudyTotals> {
+    let reader = || -> io::Result<csv::Reader<std::fs::File>> { Ok(csv::Reader::from_reader(std::fs::File::open(path)?)) };
+    let header: Vec<String> = reader()?.headers().map_err(io::Error::other)?.iter().map(String::from).collect();
+    let error_col = header.len() - 1;
+    let (mut rows, mut failed, mut failures) = (0, 0, Vec::new());
+    for rec in reader()?.records() {
+        let rec = rec.map_err(io::Error::other)?;
+        rows += 1;
+        if !rec[error_col].is_empty() {
+            failed += 1;
+            if failures.len() < FAILURES_LISTED {
+                failures.push((rec[0].parse().unwrap_or(0), rec[error_col].to_string()));
+            }
+        }
+    }
+    let mut stats = BTreeMap::new();
+    for m in metrics {
+        let Some(col) = header.iter().position(|h| *h == m.name) else {
+            continue;
+        };
+        let mut xs = Vec::new();
+        let mut numeric = true;
+        for rec in reader()?.records() {
+            let rec = rec.map_err(io::Error::other)?;
+            let cell = &rec[col];
+            if cell.is_empty() {
+                continue;
+            }
+            match cell.parse::<f64>() {
+                Ok(x) if x.is_finite() => xs.push(x),
+                Ok(_) => {}
+                Err(_) => {
+                    numeric = false;
+                    break;
+                }
+            }
+        }
+        if !numeric || xs.is_empty() {
+            continue;
+        }
+        xs.sort_by(f64::total_cmp);
+        let n = xs.len();
+        let q = |p: f64| {
+            let h = p * (n - 1) as f64;
+            let (lo, frac) = (h.floor() as usize, h.fract());
+            xs[lo] + frac * (xs[(lo + 1).min(n - 1)] - xs[lo])
+        };
+        stats.insert(
+            m.name.clone(),
+            MetricStatistics {
+                count: n,
+                min: xs[0],
+                mean: xs.iter().sum::<f64>() / n as f64,
+                max: xs[n - 1],
+                quantiles: quantiles.then(|| QUANTILES.iter().map(|(k, p)| (k.to_string(), q(*p))).collect()),
+            },
+        );
+    }
+    Ok(StudyTotals {
+        rows,
+        completed: rows - failed,
+        failed,
+        failures,
+        metrics: stats,
+    })
+}
+
+/// The complete lines of a journal or table after its `skip` first lines:
+/// (variant, byte offset, length); a last line without its `\n` (a run
+/// killed mid-write) is not complete. Also returns where the complete part
+/// ends.
+pub fn complete_rows(path: &Path, skip: usize) -> io::Result<(Vec<(u64, u64, usize)>, u64)> {
+    let mut r = io::BufReader::new(std::fs::File::open(path)?);
+    let (mut rows, mut offset, mut line) = (Vec::new(), 0u64, Vec::new());
+    let mut index = 0;
+    loop {
+        line.clear();
+        let n = r.read_until(b'\n', &mut line)?;
+        if n == 0 || line.last() != Some(&b'\n') {
+            break;
+        }
+        if index >= skip {
+            let variant = row_variant(&line)
+                .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidData, format!("line {} has no variant number", index + 1)))?;
+            rows.push((variant, offset, n));
+        }
+        offset += n as u64;
+        index += 1;
+    }
+    Ok((rows, offset))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A metric is the summary's number bit for bit; a missing one is
+    /// empty; an error row has empty metrics and a one-line error.
+    #[test]
+    fn rows_read_the_summary() {
+        let metrics = study_metrics(MetricSet::Modes, 2, &[], &[]);
+        let x = 0.1 + 0.2;
+        let summary = serde_json::json!({"frequencies_hz": [x], "total_link_mass_kg": 1.5e-300});
+        let line = study_row(7, &["a,b".into()], Ok(&summary), &metrics);
+        let text = String::from_utf8(line).unwrap();
+        let rec: Vec<String> = csv::Reader::from_reader(format!("h1,h2,h3,h4,h5,h6\n{text}").as_bytes())
+            .records()
+            .next()
+            .unwrap()
+            .unwrap()
+            .iter()
+            .map(String::from)
+            .collect();
+        assert_eq!(rec[0], "7");
+        assert_eq!(rec[1], "a,b");
+        assert_eq!(rec[2].parse::<f64>().unwrap().to_bits(), x.to_bits());
+        assert_eq!(rec[3], "");
+        assert_eq!(rec[4].parse::<f64>().unwrap(), 1.5e-300);
+        assert_eq!(rec[5], "");
+        let line = study_row(8, &["1".into()], Err("bad\nthing  here"), &metrics);
+        assert_eq!(String::from_utf8(line).unwrap(), "8,1,,,,bad thing here\n");
+    }
+}
