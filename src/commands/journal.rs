@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use super::CommandError;
+use super::shard::Shard;
 use crate::report::{OutputError, complete_rows};
 
 pub const JOURNAL: &str = "study.journal";
@@ -42,10 +43,12 @@ impl Journal {
     pub fn open(
         dir: &Path,
         problem: &[u8],
-        identity: &str,
+        variants: u64,
+        shard: Shard,
         header: Vec<u8>,
         resume: bool,
     ) -> Result<(Self, Vec<u64>), CommandError> {
+        let identity = identity(variants, shard);
         let preamble = format!("# flexarm study journal: {identity}\n").into_bytes();
         let journal = dir.join(JOURNAL);
         let resumable = resume && dir.join(RECORD).is_file();
@@ -67,7 +70,11 @@ impl Journal {
         }
         let table = dir.join(TABLE);
         if !journal.is_file() && table.is_file() {
-            // A finished study: its table becomes the journal again.
+            // A finished study: its table becomes the journal again, if its
+            // summary records the same layout.
+            if finished_identity(dir).as_deref() != Some(identity.as_str()) {
+                return Err(mismatch(dir, "it ran another shard layout"));
+            }
             let text = std::fs::read(&table).map_err(io_at(&table))?;
             if !text.starts_with(&header) {
                 return Err(mismatch(dir, "its study.csv has other columns"));
@@ -140,6 +147,24 @@ impl Journal {
         std::fs::remove_file(&path).map_err(io_at(&path))?;
         Ok(table)
     }
+}
+
+/// What a finished study's `summary.json` says it ran, in the words of
+/// the journal's first line.
+fn finished_identity(dir: &Path) -> Option<String> {
+    let text = std::fs::read(dir.join(MARKER)).ok()?;
+    let v: serde_json::Value = serde_json::from_slice(&text).ok()?;
+    let (k, count) = match &v["shard"] {
+        serde_json::Value::Null => (1, 1),
+        shard => (shard["index"].as_u64()?, shard["count"].as_u64()?),
+    };
+    Some(identity(v["variants"].as_u64()?, Shard { k, count }))
+}
+
+/// What a study's journal records of its run: the study's size and the
+/// shard, so a resume cannot mix two layouts.
+pub fn identity(variants: u64, shard: Shard) -> String {
+    format!("{variants} variants, shard {}/{}", shard.k, shard.count)
 }
 
 fn mismatch(dir: &Path, why: &str) -> CommandError {

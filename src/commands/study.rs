@@ -52,6 +52,8 @@ pub(crate) struct StudySummary<'a> {
     pub failed: usize,
     /// Rows kept from the previous run by `--resume`.
     pub skipped: usize,
+    /// Variants this process ran (validated, then run or failed).
+    pub ran: usize,
     pub failures: Vec<Failure>,
     pub metrics: std::collections::BTreeMap<String, crate::report::MetricStatistics>,
     pub timings_s: std::collections::BTreeMap<String, f64>,
@@ -109,6 +111,7 @@ impl<'a> StudySummary<'a> {
             completed: totals.completed,
             failed: totals.failed,
             skipped: 0,
+            ran: 0,
             failures: totals
                 .failures
                 .into_iter()
@@ -172,8 +175,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     })?;
     let dir = opts.out.clone().unwrap_or_else(|| default_folder(&problem.name, shard));
     let (header, metrics) = columns(&problem, &study);
-    let identity = format!("{} variants, shard {}/{}", study.variants, shard.k, shard.count);
-    let (journal, done) = Journal::open(&dir, &bytes, &identity, header, flags.resume)?;
+    let (journal, done) = Journal::open(&dir, &bytes, study.variants, shard, header, flags.resume)?;
     let pending: Vec<u64> = shard
         .variants(study.variants)
         .filter(|i| done.binary_search(i).is_err())
@@ -220,6 +222,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     let failed = totals.failed;
     let mut summary = StudySummary::new(&problem, &study, shard, totals);
     summary.skipped = skipped;
+    summary.ran = pending.len();
     summary.timings_s.insert("validate".into(), (t1 - t0).as_secs_f64());
     summary.timings_s.insert("runs".into(), (t2 - t1).as_secs_f64());
     summary.timings_s.insert("total".into(), t0.elapsed().as_secs_f64());

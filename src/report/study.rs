@@ -285,7 +285,7 @@ mod tests {
     #[test]
     fn rows_read_the_summary() {
         let metrics = study_metrics(MetricSet::Modes, 2, &[], &[]);
-        let x = 0.1 + 0.2;
+        let x: f64 = 0.1 + 0.2;
         let summary = serde_json::json!({"frequencies_hz": [x], "total_link_mass_kg": 1.5e-300});
         let line = study_row(7, &["a,b".into()], Ok(&summary), &metrics);
         let text = String::from_utf8(line).unwrap();

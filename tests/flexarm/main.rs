@@ -17,4 +17,5 @@ mod problem_files;
 mod scale;
 mod sections;
 mod statics;
+mod studies;
 mod sweeps;

@@ -1,0 +1,432 @@
+//! `flexarm study` and `flexarm merge` end to end (docs/studies.md): rows
+//! against single runs of the same variants, shards and Slurm arrays merged
+//! byte for byte, resume after a kill, the samplers' statistics, failing
+//! variants.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn flexarm_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_flexarm"));
+    c.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));
+    for var in ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_COUNT"] {
+        c.env_remove(var);
+    }
+    c.envs(env.iter().copied());
+    c.output().expect("the binary runs")
+}
+
+fn flexarm(args: &[&str]) -> Output {
+    flexarm_env(args, &[])
+}
+
+fn ok(out: &Output) {
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The seed's two-link arm (Sec. 4) with the paper's sine torques, then `tail`.
+fn seed_arm(tail: &str) -> String {
+    let link = "[[links]]\nlength_m = 1.0\nelements = 10\nyoungs_modulus_pa = 69.0e9\ndensity_kg_m3 = 2766.7\ndiameter_m = 0.01\n";
+    format!(
+        "name = \"s\"\n{link}{link}[hub]\nmass_ratio = 5.0\nradius_m = 0.05\n[[joints]]\nmass_ratio = 0.01\n[payload]\nmass_ratio = 0.02\n\
+         [[torques]]\nprofile = \"sine\"\namplitude_nm = 0.2\nduration_s = 2.0\n\
+         [[torques]]\nprofile = \"sine\"\namplitude_nm = 0.04\nduration_s = 2.0\n\
+         [simulation]\nend_time_s = 3.0\ntime_step_s = 1.0e-3\n{tail}"
+    )
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// study.csv as a header and rows of cells.
+fn table(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(dir.join("study.csv")).unwrap();
+    let header = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r
+        .records()
+        .map(|rec| rec.unwrap().iter().map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+fn column(header: &[String], name: &str) -> usize {
+    header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"))
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Each row of a grid study's `fundamental_hz` is, bit for bit, what
+/// `flexarm modes` prints for that variant written out by hand; the grid
+/// varies the last parameter fastest.
+#[test]
+fn grid_rows_equal_single_modes_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = "[study]\nrun = \"modes\"\ndesign = \"grid\"\n\
+        [[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [0.0, 0.1, 0.5]\n\
+        [[study.parameters]]\npath = \"links.2.length_m\"\nrange = { from = 0.5, to = 1.5, steps = 3 }\n";
+    let file = write(tmp.path(), "grid.toml", &seed_arm(study));
+    let out = tmp.path().join("out");
+    ok(&flexarm(&["study", s(&file), "--out", s(&out), "--quiet"]));
+    let (header, rows) = table(&out);
+    assert_eq!(rows.len(), 9);
+    let (payload, length, f1) = (
+        column(&header, "payload.mass_ratio"),
+        column(&header, "links.2.length_m"),
+        column(&header, "fundamental_hz"),
+    );
+    let mut k = 0;
+    for mu in ["0.0", "0.1", "0.5"] {
+        for l2 in ["0.5", "1.0", "1.5"] {
+            let row = &rows[k];
+            assert_eq!(row[0], k.to_string());
+            assert_eq!(row[payload].parse::<f64>().unwrap(), mu.parse::<f64>().unwrap());
+            assert_eq!(row[length].parse::<f64>().unwrap(), l2.parse::<f64>().unwrap());
+            // The variant by hand: the same file with the two keys edited.
+            let text = seed_arm("")
+                .replacen("mass_ratio = 0.02", &format!("mass_ratio = {mu}"), 1)
+                .rsplitn(2, "length_m = 1.0")
+                .collect::<Vec<_>>()
+                .into_iter()
+                .rev()
+                .collect::<Vec<_>>()
+                .join(&format!("length_m = {l2}"));
+            let single = write(tmp.path(), &format!("v{k}.toml"), &text);
+            let run = flexarm(&["modes", s(&single), "--json", "--out", s(&tmp.path().join(format!("v{k}")))]);
+            ok(&run);
+            let json: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+            let expected = json["frequencies_hz"][0].as_f64().unwrap();
+            assert_eq!(
+                row[f1].parse::<f64>().unwrap().to_bits(),
+                expected.to_bits(),
+                "variant {k} (μ = {mu}, L2 = {l2})"
+            );
+            k += 1;
+        }
+    }
+    let sum = summary(&out);
+    assert_eq!((sum["variants"].as_u64(), sum["completed"].as_u64(), sum["failed"].as_u64()), (Some(9), Some(9), Some(0)));
+    let f: Vec<f64> = rows.iter().map(|r| r[f1].parse().unwrap()).collect();
+    let stats = &sum["metrics"]["fundamental_hz"];
+    assert_eq!(stats["min"].as_f64().unwrap(), f.iter().copied().fold(f64::INFINITY, f64::min));
+    assert_eq!(stats["max"].as_f64().unwrap(), f.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let mean = f.iter().sum::<f64>() / 9.0;
+    assert!((stats["mean"].as_f64().unwrap() - mean).abs() <= 1e-15 * mean);
+}
+
+/// A Monte Carlo study of `samples` modes runs of the seed arm.
+fn monte_carlo(samples: usize, seed: u64) -> String {
+    seed_arm(&format!(
+        "[study]\nrun = \"modes\"\ndesign = \"monte-carlo\"\nsamples = {samples}\nseed = {seed}\n\
+         [[study.parameters]]\npath = \"links.*.youngs_modulus_pa\"\nuniform = [65.55e9, 72.45e9]\n\
+         [[study.parameters]]\npath = \"payload.mass_ratio\"\nnormal = [0.02, 0.002]\n"
+    ))
+}
+
+/// Three shards by `--shard` and by a Slurm array numbered 4-6, merged in
+/// any order, give the unsharded `study.csv` byte for byte; an array that
+/// is not contiguous is refused.
+#[test]
+fn shards_and_slurm_arrays_merge_to_the_unsharded_study() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "mc.toml", &monte_carlo(40, 3));
+    let whole = tmp.path().join("whole");
+    ok(&flexarm(&["study", s(&file), "--out", s(&whole), "--quiet"]));
+    let expected = std::fs::read(whole.join("study.csv")).unwrap();
+    let mut flags = Vec::new();
+    let mut slurm = Vec::new();
+    for k in 1..=3 {
+        let dir = tmp.path().join(format!("flag{k}"));
+        ok(&flexarm(&["study", s(&file), "--shard", &format!("{k}/3"), "--out", s(&dir), "--quiet"]));
+        let sdir = tmp.path().join(format!("slurm{k}"));
+        let id = (k + 3).to_string();
+        let env = [("SLURM_ARRAY_TASK_ID", id.as_str()), ("SLURM_ARRAY_TASK_MIN", "4"), ("SLURM_ARRAY_TASK_COUNT", "3")];
+        ok(&flexarm_env(&["study", s(&file), "--out", s(&sdir), "--quiet"], &env));
+        assert_eq!(
+            std::fs::read(dir.join("study.csv")).unwrap(),
+            std::fs::read(sdir.join("study.csv")).unwrap(),
+            "Slurm task {id} of 4-6 is shard {k}/3"
+        );
+        assert_eq!(summary(&sdir)["shard"]["index"].as_u64(), Some(k));
+        flags.push(dir);
+        slurm.push(sdir);
+    }
+    for (order, name) in [([2, 0, 1], "merged-a"), ([0, 1, 2], "merged-b")] {
+        let merged = tmp.path().join(name);
+        let mut args = vec!["merge".to_string()];
+        args.extend(order.iter().map(|&i| s(&flags[i]).to_string()));
+        args.extend(["--out".into(), s(&merged).into(), "--quiet".into()]);
+        ok(&flexarm(&args.iter().map(String::as_str).collect::<Vec<_>>()));
+        assert!(std::fs::read(merged.join("study.csv")).unwrap() == expected, "{name}");
+        assert_eq!(summary(&merged)["metrics"], summary(&whole)["metrics"]);
+    }
+    // A missing shard, a non-contiguous array.
+    let out = flexarm(&["merge", s(&flags[0]), s(&flags[2]), "--out", s(&tmp.path().join("partial"))]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!tmp.path().join("partial").exists());
+    let env = [("SLURM_ARRAY_TASK_ID", "9"), ("SLURM_ARRAY_TASK_MIN", "4"), ("SLURM_ARRAY_TASK_COUNT", "3")];
+    let out = flexarm_env(&["study", s(&file), "--out", s(&tmp.path().join("gap"))], &env);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--shard"));
+    assert!(!tmp.path().join("gap").exists());
+}
+
+/// The same seed gives the same file byte for byte; another seed other
+/// samples. The sample mean and variance of each parameter lie within 4
+/// standard errors of the distribution's.
+#[test]
+fn monte_carlo_is_deterministic_and_samples_its_distributions() {
+    let tmp = tempfile::tempdir().unwrap();
+    let n = 2000;
+    let file = write(tmp.path(), "mc.toml", &monte_carlo(n, 11));
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    ok(&flexarm(&["study", s(&file), "--out", s(&a), "--quiet"]));
+    ok(&flexarm(&["study", s(&file), "--out", s(&b), "--quiet"]));
+    assert!(std::fs::read(a.join("study.csv")).unwrap() == std::fs::read(b.join("study.csv")).unwrap());
+    let other = write(tmp.path(), "mc2.toml", &monte_carlo(n, 12));
+    let c = tmp.path().join("c");
+    ok(&flexarm(&["study", s(&other), "--out", s(&c), "--quiet"]));
+    let (header, rows) = table(&a);
+    let (_, rows_c) = table(&c);
+    let e = column(&header, "links.*.youngs_modulus_pa");
+    assert_ne!(rows[0][e], rows_c[0][e]);
+    let stats = |k: usize| {
+        let x: Vec<f64> = rows.iter().map(|r| r[k].parse().unwrap()).collect();
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        (mean, var)
+    };
+    let nf = n as f64;
+    // Uniform on [a, b]: mean (a+b)/2, variance w²/12, Var(s²) = (w⁴/80 − w⁴/144)/n.
+    let (lo, hi) = (65.55e9, 72.45e9);
+    let w: f64 = hi - lo;
+    let (mean, var) = stats(e);
+    assert!((mean - (lo + hi) / 2.0).abs() < 4.0 * (w * w / 12.0 / nf).sqrt(), "mean {mean}");
+    let se_var = (w.powi(4) * (1.0 / 80.0 - 1.0 / 144.0) / nf).sqrt();
+    assert!((var - w * w / 12.0).abs() < 4.0 * se_var, "variance {var}");
+    assert!(rows.iter().all(|r| (lo..=hi).contains(&r[e].parse::<f64>().unwrap())));
+    // Normal(μ, σ): SE of the mean σ/√n, of the variance σ²√(2/(n−1)).
+    let (mu, sd) = (0.02, 0.002);
+    let (mean, var) = stats(column(&header, "payload.mass_ratio"));
+    assert!((mean - mu).abs() < 4.0 * sd / nf.sqrt(), "mean {mean}");
+    assert!((var - sd * sd).abs() < 4.0 * sd * sd * (2.0 / (nf - 1.0)).sqrt(), "variance {var}");
+    let q = &summary(&a)["metrics"]["fundamental_hz"]["quantiles"];
+    assert!(q["p05"].as_f64() < q["p50"].as_f64() && q["p50"].as_f64() < q["p95"].as_f64());
+}
+
+/// Φ(x) by Simpson on the density: independent of the tool's inverse.
+fn normal_cdf(x: f64) -> f64 {
+    let n = 4000;
+    let h = x / n as f64;
+    let phi = |t: f64| (-0.5 * t * t).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let mut acc = phi(0.0) + phi(x);
+    for i in 1..n {
+        acc += if i % 2 == 1 { 4.0 } else { 2.0 } * phi(i as f64 * h);
+    }
+    0.5 + acc * h / 3.0
+}
+
+/// Latin hypercube: each parameter's n equal-probability strata hold
+/// exactly one sample each, a uniform one directly, a normal one through
+/// its CDF.
+#[test]
+fn latin_hypercube_strata_each_hold_one_sample() {
+    let tmp = tempfile::tempdir().unwrap();
+    let n = 97;
+    let file = write(
+        tmp.path(),
+        "lhs.toml",
+        &seed_arm(&format!(
+            "[study]\nrun = \"modes\"\ndesign = \"latin-hypercube\"\nsamples = {n}\nseed = 5\n\
+             [[study.parameters]]\npath = \"hub.mass_ratio\"\nuniform = [4.5, 5.5]\n\
+             [[study.parameters]]\npath = \"payload.mass_ratio\"\nnormal = [0.02, 0.002]\n"
+        )),
+    );
+    let out = tmp.path().join("out");
+    ok(&flexarm(&["study", s(&file), "--out", s(&out), "--quiet"]));
+    let (header, rows) = table(&out);
+    assert_eq!(rows.len(), n);
+    let strata = |k: usize, to_p: &dyn Fn(f64) -> f64| {
+        let mut seen = vec![0; n];
+        for r in &rows {
+            let p = to_p(r[k].parse().unwrap());
+            seen[((p * n as f64).floor() as usize).min(n - 1)] += 1;
+        }
+        seen
+    };
+    assert_eq!(strata(column(&header, "hub.mass_ratio"), &|x| (x - 4.5) / 1.0), vec![1; n]);
+    assert_eq!(
+        strata(column(&header, "payload.mass_ratio"), &|x| normal_cdf((x - 0.02) / 0.002)),
+        vec![1; n]
+    );
+}
+
+/// A variant that is not a valid problem and one whose solver fails get
+/// their rows with the error; the others run; the exit code is 1.
+#[test]
+fn failing_variants_get_error_rows_and_exit_1() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = "[[links]]\nlength_m = 1.0\nelements = 4\nyoungs_modulus_pa = 69.0e9\ndensity_kg_m3 = 2766.7\ndiameter_m = 0.01\n\
+        [hub]\ninertia_kg_m2 = 0.01\n[[torques]]\nprofile = \"bang-bang\"\namplitude_nm = 0.01\nduration_s = 0.5\n\
+        [simulation]\nend_time_s = 0.5\ntime_step_s = 1e-3\nmodel = \"nonlinear\"\n\
+        [study]\n[[study.parameters]]\npath = \"torques.1.amplitude_nm\"\nvalues = [0.01, 1000.0]\n\
+        [[study.parameters]]\npath = \"links.1.length_m\"\nvalues = [1.0, -1.0]\n";
+    let file = write(tmp.path(), "fail.toml", text);
+    let out_dir = tmp.path().join("out");
+    let out = flexarm(&["study", s(&file), "--out", s(&out_dir), "--quiet"]);
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("3 of 4 variants failed"));
+    let (header, rows) = table(&out_dir);
+    let (err, f1) = (column(&header, "error"), column(&header, "fundamental_hz"));
+    assert_eq!(rows[0][err], "");
+    assert!(!rows[0][f1].is_empty());
+    for k in [1, 3] {
+        assert!(rows[k][err].contains("links.1.length_m = -1"), "{}", rows[k][err]);
+        assert!(rows[k][err].contains("must be > 0"), "{}", rows[k][err]);
+        assert_eq!(rows[k][f1], "");
+    }
+    assert!(rows[2][err].contains("Newton"), "{}", rows[2][err]);
+    let sum = summary(&out_dir);
+    assert_eq!((sum["completed"].as_u64(), sum["failed"].as_u64()), (Some(1), Some(3)));
+    assert_eq!(sum["failures"][1]["variant"].as_u64(), Some(2));
+}
+
+/// Killed mid-study (a real SIGKILL, then a half-written row added), the
+/// study resumes: the final file equals an uninterrupted run's byte for
+/// byte, and only the rows that were not complete are computed again.
+/// A changed problem file or another shard layout is refused.
+#[test]
+fn resume_after_a_kill_recomputes_only_what_was_missing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = "[study]\nrun = \"simulate\"\ndesign = \"monte-carlo\"\nsamples = 300\n\
+        [[study.parameters]]\npath = \"payload.mass_ratio\"\nuniform = [0.01, 0.03]\n";
+    let file = write(tmp.path(), "r.toml", &seed_arm(study));
+    let fresh = tmp.path().join("fresh");
+    ok(&flexarm(&["study", s(&file), "--out", s(&fresh), "--quiet"]));
+    let expected = std::fs::read(fresh.join("study.csv")).unwrap();
+    let dir = tmp.path().join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_flexarm"))
+        .args(["study", s(&file), "--out", s(&dir), "--quiet"])
+        .spawn()
+        .unwrap();
+    let journal = dir.join("study.journal");
+    let t0 = std::time::Instant::now();
+    while std::fs::read(&journal).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count()) < 12 {
+        assert!(t0.elapsed().as_secs() < 60, "the study writes its journal");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    if journal.exists() {
+        // A row cut off mid-write, as a kill can leave it.
+        let mut f = std::fs::OpenOptions::new().append(true).open(&journal).unwrap();
+        std::io::Write::write_all(&mut f, b"299,0.0123").unwrap();
+    }
+    let complete = std::fs::read(&journal)
+        .map(|b| b.iter().filter(|&&c| c == b'\n').count() - 2)
+        .unwrap_or(300);
+    eprintln!("killed with {complete} of 300 rows complete");
+    let out = flexarm(&["study", s(&file), "--out", s(&dir), "--resume", "--json"]);
+    ok(&out);
+    let sum: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(sum["skipped"].as_u64(), Some(complete as u64));
+    assert_eq!(sum["ran"].as_u64(), Some(300 - complete as u64));
+    assert!(std::fs::read(dir.join("study.csv")).unwrap() == expected);
+    assert!(!journal.exists());
+    // Resuming a finished study runs nothing and rewrites the same file.
+    let out = flexarm(&["study", s(&file), "--out", s(&dir), "--resume", "--json"]);
+    ok(&out);
+    let sum: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((sum["skipped"].as_u64(), sum["ran"].as_u64()), (Some(300), Some(0)));
+    assert!(std::fs::read(dir.join("study.csv")).unwrap() == expected);
+    // Another file, another layout: refused, nothing changed.
+    let changed = write(tmp.path(), "r.toml", &seed_arm(&study.replace("0.03", "0.04")));
+    let out = flexarm(&["study", s(&changed), "--out", s(&dir), "--resume"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("differs"));
+    let file = write(tmp.path(), "r.toml", &seed_arm(study));
+    let out = flexarm(&["study", s(&file), "--out", s(&dir), "--resume", "--shard", "1/2"]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read(dir.join("study.csv")).unwrap() == expected);
+}
+
+/// `static` and `optimize` per variant report what the single commands
+/// report; `--keep runs` leaves each variant's problem file and results.
+#[test]
+fn static_and_optimize_variants_match_the_single_commands() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tube_arm_vertical.toml")).unwrap();
+    let base = base.split("[study]").next().unwrap().to_string();
+    let file = write(
+        tmp.path(),
+        "st.toml",
+        &format!("{base}\n[study]\nrun = \"static\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [0.02, 0.2]\n"),
+    );
+    let out = tmp.path().join("st");
+    ok(&flexarm(&["study", s(&file), "--out", s(&out), "--quiet", "--keep", "runs"]));
+    let (header, rows) = table(&out);
+    let single = flexarm(&["static", "problems/tube_arm_vertical.toml", "--json", "--out", s(&tmp.path().join("single"))]);
+    ok(&single);
+    let json: serde_json::Value = serde_json::from_slice(&single.stdout).unwrap();
+    let col = column(&header, "static_tip_deflection2_m");
+    assert_eq!(rows[0][col].parse::<f64>().unwrap(), json["static"]["tip_deflection_m"][1].as_f64().unwrap());
+    let stress = column(&header, "peak_stress1_pa");
+    assert_eq!(rows[0][stress].parse::<f64>().unwrap(), json["static"]["peak_stress"][0]["stress_pa"].as_f64().unwrap());
+    // A heavier payload sags more.
+    assert!(rows[1][col].parse::<f64>().unwrap() < rows[0][col].parse::<f64>().unwrap());
+    let kept = summary(&out.join("runs/1"));
+    assert_eq!(kept["static"]["tip_deflection_m"][1].as_f64().unwrap(), rows[1][col].parse::<f64>().unwrap());
+    assert!(out.join("runs/1.toml").is_file() && out.join("runs/1/deflection.csv").is_file());
+
+    let opt = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_optimize.toml")).unwrap();
+    let file = write(
+        tmp.path(),
+        "opt.toml",
+        &format!("{opt}\n[study]\nrun = \"optimize\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [0.02]\n"),
+    );
+    let out = tmp.path().join("opt");
+    ok(&flexarm(&["study", s(&file), "--out", s(&out), "--quiet"]));
+    let (header, rows) = table(&out);
+    let single = flexarm(&["optimize", "problems/paper_optimize.toml", "--json", "--out", s(&tmp.path().join("o1"))]);
+    ok(&single);
+    let json: serde_json::Value = serde_json::from_slice(&single.stdout).unwrap();
+    let o = &json["optimization"];
+    for (name, key) in [("optimized_fundamental_hz", "optimized_fundamental_hz"), ("gain", "gain")] {
+        assert_eq!(rows[0][column(&header, name)].parse::<f64>().unwrap(), o[key].as_f64().unwrap(), "{name}");
+    }
+    assert_eq!(rows[0][column(&header, "termination")], o["termination"].as_str().unwrap());
+}
+
+/// Bad `[study]` input is exit 2 with the key and the reason, before any
+/// run and with no folder written.
+#[test]
+fn bad_studies_are_refused_before_any_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases = [
+        ("[study]\n[[study.parameters]]\npath = \"payload.mas_ratio\"\nvalues = [1.0]\n", "has no key \"mas_ratio\""),
+        ("[study]\n[[study.parameters]]\npath = \"links.1.length_m\"\nuniform = [1.0, 2.0]\n", "`uniform` is for latin-hypercube"),
+        ("[study]\ndesign = \"monte-carlo\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nuniform = [1.0, 2.0]\n", "needs `samples`"),
+        ("[study]\ndesign = \"monte-carlo\"\nsamples = 10\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nnormal = [1.0, -2.0]\n", "the sd must be > 0"),
+        ("[study]\nrun = \"static\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [1.0]\n", "needs a load"),
+        ("[study]\ndesign = \"grid\"\n[[study.parameters]]\npath = \"links.1.elements\"\nrange = { from = 1, to = 1000, steps = 1000 }\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nrange = { from = 0.0, to = 1.0, steps = 1000000 }\n", "combinations"),
+        ("[study]\nsamples = 3\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [1.0]\n", "a grid has one variant per combination"),
+    ];
+    for (k, (study, message)) in cases.iter().enumerate() {
+        let file = write(tmp.path(), &format!("bad{k}.toml"), &seed_arm(study));
+        let dir = tmp.path().join(format!("out{k}"));
+        let out = flexarm(&["study", s(&file), "--out", s(&dir)]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{study}: {err}");
+        assert!(err.contains(message), "{study}: {err}");
+        assert!(err.contains(&format!("bad{k}.toml:")), "located: {err}");
+        assert!(!dir.exists());
+    }
+}
