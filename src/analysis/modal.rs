@@ -105,7 +105,7 @@ impl ModalBasis {
     pub fn solve(model: &Model, count: usize) -> Result<Self, ModalError> {
         resolvable(model)?;
         if model.len() <= DENSE_MAX_DOFS {
-            Ok(Self::dense(model)?.truncate(count))
+            Self::dense_lowest(model, count)
         } else {
             Self::lowest(model, count)
         }
@@ -183,6 +183,13 @@ impl ModalBasis {
 
     /// Solves the generalized problem of `model` densely.
     pub fn dense(model: &Model) -> Result<Self, ModalError> {
+        Self::dense_lowest(model, model.len())
+    }
+
+    /// The rigid modes and the lowest `count` elastic ones of the dense
+    /// solve; only those are back-transformed, given their Rayleigh
+    /// quotients and verified (each column is computed as in [`Self::dense`]).
+    fn dense_lowest(model: &Model, count: usize) -> Result<Self, ModalError> {
         let n = model.len();
         let m = model.mass.to_dense();
         let k = model.stiffness.to_dense();
@@ -205,11 +212,12 @@ impl ModalBasis {
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
         let rigid = model.rigid_coordinates().len();
-        let v = DMatrix::from_fn(n, n, |r, c| eig.eigenvectors[(r, order[c])]);
+        let keep = (rigid + count).min(n);
+        let v = DMatrix::from_fn(n, keep, |r, c| eig.eigenvectors[(r, order[c])]);
         let vectors = lt
             .solve_upper_triangular(&v)
             .ok_or(ModalError::MassNotPositiveDefinite)?;
-        let eigenvalues = (0..n)
+        let eigenvalues = (0..keep)
             .map(|c| {
                 if c < rigid {
                     0.0
@@ -334,14 +342,6 @@ impl ModalBasis {
             }
         }
         Ok(())
-    }
-
-    /// Keeps the rigid modes and the lowest `count` elastic ones.
-    fn truncate(mut self, count: usize) -> Self {
-        let keep = (self.rigid + count).min(self.eigenvalues.len());
-        self.eigenvalues.truncate(keep);
-        self.vectors = self.vectors.columns(0, keep).into_owned();
-        self
     }
 
     /// Natural circular frequencies ω (rad/s), nonzero ones, ascending.
