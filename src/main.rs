@@ -166,7 +166,12 @@ fn main() -> ExitCode {
             };
             commands::study(&common.file, &common.options(), &flags)
         }
-        Command::Merge { dirs, out, json, quiet } => {
+        Command::Merge {
+            dirs,
+            out,
+            json,
+            quiet,
+        } => {
             let opts = Options {
                 out: Some(out.clone()),
                 json: *json,

@@ -56,7 +56,8 @@ impl Journal {
             fresh_folder(dir)?;
             atomic_write(dir, RECORD, problem).map_err(io_at(dir))?;
             let mut f = File::create(&journal).map_err(io_at(&journal))?;
-            f.write_all(&[preamble.as_slice(), &header].concat()).map_err(io_at(&journal))?;
+            f.write_all(&[preamble.as_slice(), &header].concat())
+                .map_err(io_at(&journal))?;
             let j = Self::new(dir, f, header);
             return Ok((j, Vec::new()));
         }
@@ -80,23 +81,34 @@ impl Journal {
                 return Err(mismatch(dir, "its study.csv has other columns"));
             }
             let mut f = File::create(&journal).map_err(io_at(&journal))?;
-            f.write_all(&[preamble.as_slice(), &text].concat()).map_err(io_at(&journal))?;
+            f.write_all(&[preamble.as_slice(), &text].concat())
+                .map_err(io_at(&journal))?;
         } else if !journal.is_file() {
             let mut f = File::create(&journal).map_err(io_at(&journal))?;
-            f.write_all(&[preamble.as_slice(), &header].concat()).map_err(io_at(&journal))?;
+            f.write_all(&[preamble.as_slice(), &header].concat())
+                .map_err(io_at(&journal))?;
         }
         let mut first = vec![0u8; preamble.len() + header.len()];
         let read = File::open(&journal).and_then(|mut f| f.read_exact(&mut first));
         if read.is_err() || first != [preamble.as_slice(), &header].concat() {
-            return Err(mismatch(dir, "its journal was written for another shard layout or columns"));
+            return Err(mismatch(
+                dir,
+                "its journal was written for another shard layout or columns",
+            ));
         }
         let (rows, end) = complete_rows(&journal, 2).map_err(io_at(&journal))?;
-        let f = OpenOptions::new().write(true).open(&journal).map_err(io_at(&journal))?;
+        let f = OpenOptions::new()
+            .write(true)
+            .open(&journal)
+            .map_err(io_at(&journal))?;
         // Drops a half-written last row.
         f.set_len(end).map_err(io_at(&journal))?;
-        let mut f = OpenOptions::new().append(true).open(&journal).map_err(io_at(&journal))?;
+        let mut f = OpenOptions::new()
+            .append(true)
+            .open(&journal)
+            .map_err(io_at(&journal))?;
         f.seek(SeekFrom::End(0)).map_err(io_at(&journal))?;
-        let mut done: Vec<u64> = rows.into_iter().map(|(v, _, _)| v).collect();
+        let mut done: Vec<u64> = rows.into_iter().map(|r| r.variant).collect();
         done.sort_unstable();
         done.dedup();
         Ok((Self::new(dir, f, header), done))
@@ -122,17 +134,17 @@ impl Journal {
         let path = self.dir.join(JOURNAL);
         drop(self.file);
         let (mut rows, _) = complete_rows(&path, 2).map_err(io_at(&path))?;
-        rows.sort_by_key(|r| r.0);
-        rows.dedup_by_key(|r| r.0);
+        rows.sort_by_key(|r| r.variant);
+        rows.dedup_by_key(|r| r.variant);
         let mut source = File::open(&path).map_err(io_at(&path))?;
         let out = tempfile::NamedTempFile::new_in(&self.dir).map_err(io_at(&self.dir))?;
         let mut w = BufWriter::new(out);
         let mut line = Vec::new();
         let copied = (|| -> io::Result<()> {
             w.write_all(&self.header)?;
-            for (_, offset, len) in rows {
-                line.resize(len, 0);
-                source.seek(SeekFrom::Start(offset))?;
+            for r in rows {
+                line.resize(r.len, 0);
+                source.seek(SeekFrom::Start(r.offset))?;
                 source.read_exact(&mut line)?;
                 w.write_all(&line)?;
             }
@@ -179,14 +191,20 @@ fn mismatch(dir: &Path, why: &str) -> CommandError {
 pub fn fresh_folder(dir: &Path) -> Result<(), CommandError> {
     match std::fs::symlink_metadata(dir) {
         Ok(meta) if !meta.is_dir() => {
-            return Err(OutputError::NotAFolder { path: dir.to_path_buf() }.into());
+            return Err(OutputError::NotAFolder {
+                path: dir.to_path_buf(),
+            }
+            .into());
         }
         Ok(_) => {
             let mut entries = std::fs::read_dir(dir).map_err(io_at(dir))?;
             let empty = entries.next().is_none();
             let ours = [MARKER, JOURNAL, RECORD].iter().any(|f| dir.join(f).is_file());
             if !empty && !ours {
-                return Err(OutputError::Foreign { path: dir.to_path_buf() }.into());
+                return Err(OutputError::Foreign {
+                    path: dir.to_path_buf(),
+                }
+                .into());
             }
             std::fs::remove_dir_all(dir).map_err(io_at(dir))?;
         }

@@ -38,7 +38,10 @@ fn shard_of(dir: &Path) -> Result<Shard, CommandError> {
     let v: serde_json::Value = serde_json::from_slice(&text)
         .map_err(|e| CommandError::Usage(format!("{}: {e}", dir.join("summary.json").display())))?;
     if v["command"] != "study" {
-        return Err(CommandError::Usage(format!("{}: is not a study's results", dir.display())));
+        return Err(CommandError::Usage(format!(
+            "{}: is not a study's results",
+            dir.display()
+        )));
     }
     match (v["shard"]["index"].as_u64(), v["shard"]["count"].as_u64()) {
         (Some(k), Some(count)) => Ok(Shard { k, count }),
@@ -53,7 +56,9 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
         .clone()
         .ok_or_else(|| CommandError::Usage("merge needs --out DIR: where the merged study goes".into()))?;
     let Some(first) = dirs.first() else {
-        return Err(CommandError::Usage("merge needs the study folders to join".into()));
+        return Err(CommandError::Usage(
+            "merge needs the study folders to join".into(),
+        ));
     };
     let record = read(&first.join(RECORD))?;
     let mut parts = Vec::with_capacity(dirs.len());
@@ -85,7 +90,9 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
     }
     let out_canonical = std::fs::canonicalize(&out).ok();
     if let Some(o) = &out_canonical
-        && dirs.iter().any(|d| std::fs::canonicalize(d).ok().as_ref() == Some(o))
+        && dirs
+            .iter()
+            .any(|d| std::fs::canonicalize(d).ok().as_ref() == Some(o))
     {
         return Err(CommandError::Usage(format!(
             "--out {} is one of the folders to merge; give a new folder",
@@ -107,9 +114,10 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
     let mut readers = Vec::with_capacity(parts.len());
     for p in &parts {
         let path = p.dir.join(TABLE);
-        let mut r = BufReader::new(std::fs::File::open(&path).map_err(|e| {
-            CommandError::Usage(format!("{}: not a finished shard ({e})", path.display()))
-        })?);
+        let mut r =
+            BufReader::new(std::fs::File::open(&path).map_err(|e| {
+                CommandError::Usage(format!("{}: not a finished shard ({e})", path.display()))
+            })?);
         let mut line = Vec::new();
         r.read_until(b'\n', &mut line).map_err(output)?;
         if line != header {
@@ -163,7 +171,9 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
     let totals = study_totals(&table, &metrics, wants_quantiles(study.design)).map_err(output)?;
     let failed = totals.failed;
     let mut summary = StudySummary::new(&problem, &study, Shard::WHOLE, totals);
-    summary.timings_s.insert("merge".into(), t0.elapsed().as_secs_f64());
+    summary
+        .timings_s
+        .insert("merge".into(), t0.elapsed().as_secs_f64());
     let json = crate::report::to_json(&summary);
     atomic_write(&out, "summary.json", json.as_bytes()).map_err(output)?;
     if failed > 0 {

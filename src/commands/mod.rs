@@ -19,11 +19,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub use check::check;
+pub use merge::merge;
 pub use modes::modes;
 pub use optimize::optimize;
-pub use simulate::{Run, simulate};
-pub use merge::merge;
 pub use shard::Shard;
+pub use simulate::{Run, simulate};
 pub use statics::statics;
 pub use study::{StudyFlags, study};
 pub use sweep::{run_variants, sweep};

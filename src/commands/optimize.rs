@@ -14,8 +14,8 @@ use crate::optimize::{
 };
 use crate::problem::{Problem, to_toml};
 use crate::report::{
-    Comparison, OutputDir, OptimizationSummary, Summary, history_table, pareto_figure, pareto_table, profile_table,
-    response_figure, shape_figure,
+    Comparison, OptimizationSummary, OutputDir, Summary, history_table, pareto_figure, pareto_table,
+    profile_table, response_figure, shape_figure,
 };
 
 pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Result<String, CommandError> {
@@ -166,7 +166,10 @@ pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, Com
 /// Writes an optimization's files; returns its summary's JSON.
 pub(crate) fn write_results(dir: &OutputDir, o: &Optimized) -> Result<String, CommandError> {
     let (problem, out) = (&o.problem, &o.outcome);
-    let settings = problem.optimization.as_ref().expect("an optimized problem has settings");
+    let settings = problem
+        .optimization
+        .as_ref()
+        .expect("an optimized problem has settings");
     write(dir, "history.csv", history_table(&out.history))?;
     write(dir, "profile.csv", profile_table(out))?;
     write(

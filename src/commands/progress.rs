@@ -11,7 +11,12 @@ pub fn bar(total: u64, quiet: bool, what: &str) -> ProgressBar {
 
 /// A bar for many short runs: done / total, the rate and the time left.
 pub fn rate_bar(total: u64, quiet: bool, what: &str) -> ProgressBar {
-    styled(total, quiet, what, "{msg} [{bar:40}] {pos}/{len} ({per_sec}, {eta} left)")
+    styled(
+        total,
+        quiet,
+        what,
+        "{msg} [{bar:40}] {pos}/{len} ({per_sec}, {eta} left)",
+    )
 }
 
 fn styled(total: u64, quiet: bool, what: &str, template: &str) -> ProgressBar {

@@ -24,7 +24,10 @@ impl Shard {
             ))
         };
         let (k, n) = text.split_once('/').ok_or_else(bad)?;
-        let (k, count): (u64, u64) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        let (k, count): (u64, u64) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
         if k == 0 || k > count {
             return Err(bad());
         }
@@ -47,7 +50,9 @@ impl Shard {
                 ))
             })?;
             value.trim().parse().map_err(|_| {
-                CommandError::Usage(format!("{name} must be a whole number, got {value:?}; pass --shard K/N"))
+                CommandError::Usage(format!(
+                    "{name} must be a whole number, got {value:?}; pass --shard K/N"
+                ))
             })
         };
         let id = number("SLURM_ARRAY_TASK_ID", Some(id))?;
@@ -88,16 +93,30 @@ mod tests {
     #[test]
     fn slurm_arrays_need_not_start_at_zero() {
         for (id, k) in [("4", 1), ("5", 2), ("6", 3)] {
-            let vars = [("SLURM_ARRAY_TASK_ID", id), ("SLURM_ARRAY_TASK_MIN", "4"), ("SLURM_ARRAY_TASK_COUNT", "3")];
-            assert_eq!(Shard::resolve(None, env(&vars)).unwrap(), Shard::parse(&format!("{k}/3")).unwrap());
+            let vars = [
+                ("SLURM_ARRAY_TASK_ID", id),
+                ("SLURM_ARRAY_TASK_MIN", "4"),
+                ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ];
+            assert_eq!(
+                Shard::resolve(None, env(&vars)).unwrap(),
+                Shard::parse(&format!("{k}/3")).unwrap()
+            );
         }
         // --array=1,3,5: task 5 is number 4 of 3: not contiguous.
-        let vars = [("SLURM_ARRAY_TASK_ID", "5"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_COUNT", "3")];
+        let vars = [
+            ("SLURM_ARRAY_TASK_ID", "5"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ];
         let e = Shard::resolve(None, env(&vars)).unwrap_err();
         assert!(e.to_string().contains("--shard"), "{e}");
         assert_eq!(e.exit_code(), 2);
         // The flag wins over the environment; no array is the whole study.
-        assert_eq!(Shard::resolve(Some("2/2"), env(&vars)).unwrap(), Shard { k: 2, count: 2 });
+        assert_eq!(
+            Shard::resolve(Some("2/2"), env(&vars)).unwrap(),
+            Shard { k: 2, count: 2 }
+        );
         assert_eq!(Shard::resolve(None, env(&[])).unwrap(), Shard::WHOLE);
     }
 
@@ -112,7 +131,9 @@ mod tests {
     #[test]
     fn shards_partition_the_variants() {
         for count in 1..6 {
-            let mut all: Vec<u64> = (1..=count).flat_map(|k| Shard { k, count }.variants(17)).collect();
+            let mut all: Vec<u64> = (1..=count)
+                .flat_map(|k| Shard { k, count }.variants(17))
+                .collect();
             all.sort();
             assert_eq!(all, (0..17).collect::<Vec<_>>());
         }

@@ -14,7 +14,11 @@ pub fn statics(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let staging = prepare(opts, &problem.name)?;
     let (a, s) = equilibrium("static", problem, path)?;
     let g = a.problem.gravity_m_s2;
-    let block = a.summary.statics.clone().expect("equilibrium sets the static block");
+    let block = a
+        .summary
+        .statics
+        .clone()
+        .expect("equilibrium sets the static block");
     let dir = staging.dir();
     write(&dir, "deflection.csv", deflection_table(&s))?;
     write(&dir, "static.svg", statics_figure(&a.problem.name, &s).to_svg())?;

@@ -173,7 +173,10 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
         path: path.to_path_buf(),
         source,
     })?;
-    let dir = opts.out.clone().unwrap_or_else(|| default_folder(&problem.name, shard));
+    let dir = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| default_folder(&problem.name, shard));
     let (header, metrics) = columns(&problem, &study);
     let (journal, done) = Journal::open(&dir, &bytes, study.variants, shard, header, flags.resume)?;
     let pending: Vec<u64> = shard
@@ -206,7 +209,12 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
                 run_variant(&study, i, keep.as_deref())
             }
         };
-        journal.append(&study_row(i, &values, outcome.as_ref().map_err(String::as_str), &metrics))?;
+        journal.append(&study_row(
+            i,
+            &values,
+            outcome.as_ref().map_err(String::as_str),
+            &metrics,
+        ))?;
         progress.inc(1);
         Ok::<(), CommandError>(())
     })?;
@@ -223,9 +231,13 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     let mut summary = StudySummary::new(&problem, &study, shard, totals);
     summary.skipped = skipped;
     summary.ran = pending.len();
-    summary.timings_s.insert("validate".into(), (t1 - t0).as_secs_f64());
+    summary
+        .timings_s
+        .insert("validate".into(), (t1 - t0).as_secs_f64());
     summary.timings_s.insert("runs".into(), (t2 - t1).as_secs_f64());
-    summary.timings_s.insert("total".into(), t0.elapsed().as_secs_f64());
+    summary
+        .timings_s
+        .insert("total".into(), t0.elapsed().as_secs_f64());
     let json = crate::report::to_json(&summary);
     atomic_write(&dir, "summary.json", json.as_bytes()).map_err(|source| CommandError::Output {
         path: dir.join("summary.json"),
@@ -306,8 +318,16 @@ fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, Stri
 fn compute(run: StudyRun, problem: Problem) -> Result<Value, CommandError> {
     let summary = match run {
         StudyRun::Modes => analyze("modes", problem, false)?.summary,
-        StudyRun::Simulate => super::simulate::run("simulate", problem, None, &mut |_| {})?.analyzed.summary,
-        StudyRun::Static => super::statics::equilibrium("static", problem, Path::new("variant"))?.0.summary,
+        StudyRun::Simulate => {
+            super::simulate::run("simulate", problem, None, &mut |_| {})?
+                .analyzed
+                .summary
+        }
+        StudyRun::Static => {
+            super::statics::equilibrium("static", problem, Path::new("variant"))?
+                .0
+                .summary
+        }
         StudyRun::Optimize => {
             let o = super::optimize::compute(&problem, false)?;
             if let Some(why) = &o.outcome.solver_failure {

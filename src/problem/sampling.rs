@@ -72,7 +72,7 @@ pub fn normal_quantile(p: f64) -> f64 {
         -3.969683028665376e1,
         2.209460984245205e2,
         -2.759285104469687e2,
-        1.383577518672690e2,
+        1.38357751867269e2,
         -3.066479806614716e1,
         2.506628277459239,
     ];
@@ -136,12 +136,28 @@ mod tests {
     /// the density; Simpson's own error at 20,000 panels is ~1e-18.
     #[test]
     fn normal_quantile_inverts_the_cdf() {
-        for p in [1e-6, 1e-3, 0.02, 0.02425, 0.1, 0.3, 0.5, 0.7, 0.9, 0.975, 0.999, 1.0 - 1e-6] {
+        for p in [
+            1e-6,
+            1e-3,
+            0.02,
+            0.02425,
+            0.1,
+            0.3,
+            0.5,
+            0.7,
+            0.9,
+            0.975,
+            0.999,
+            1.0 - 1e-6,
+        ] {
             let x = normal_quantile(p);
             let density = (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
             let tolerance = 1.2e-9 * x.abs().max(1e-3) * density + 1e-15;
             let err = (normal_cdf(x) - p).abs();
-            assert!(err <= tolerance, "p = {p}: Φ(x) − p = {err:e} (tolerance {tolerance:e})");
+            assert!(
+                err <= tolerance,
+                "p = {p}: Φ(x) − p = {err:e} (tolerance {tolerance:e})"
+            );
         }
     }
 

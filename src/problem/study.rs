@@ -48,8 +48,14 @@ pub enum Design {
 pub enum Distribution {
     /// Grid values (a `range` is expanded to its values).
     Values(Vec<Value>),
-    Uniform { low: f64, high: f64 },
-    Normal { mean: f64, sd: f64 },
+    Uniform {
+        low: f64,
+        high: f64,
+    },
+    Normal {
+        mean: f64,
+        sd: f64,
+    },
 }
 
 impl Distribution {
@@ -105,7 +111,13 @@ impl Study {
                 values
             }
             Design::MonteCarlo => (0..self.parameters.len())
-                .map(|k| Value::Float(self.parameters[k].distribution.quantile(unit(self.seed, i, k as u64))))
+                .map(|k| {
+                    Value::Float(
+                        self.parameters[k]
+                            .distribution
+                            .quantile(unit(self.seed, i, k as u64)),
+                    )
+                })
                 .collect(),
             Design::LatinHypercube => (0..self.parameters.len())
                 .map(|k| {
@@ -138,7 +150,12 @@ impl Study {
                 .zip(self.values(i))
                 .map(|(p, v)| format!("{} = {}", p.path, display(&v)))
                 .collect();
-            format!("{} gives an invalid problem: {}: {}", values.join(", "), e.key, e.message)
+            format!(
+                "{} gives an invalid problem: {}: {}",
+                values.join(", "),
+                e.key,
+                e.message
+            )
         })
     }
 }
@@ -171,7 +188,9 @@ pub fn study(
             "static" => StudyRun::Static,
             "optimize" => StudyRun::Optimize,
             other => {
-                let msg = format!("must be one of \"modes\", \"simulate\", \"static\", \"optimize\", got {other:?}");
+                let msg = format!(
+                    "must be one of \"modes\", \"simulate\", \"static\", \"optimize\", got {other:?}"
+                );
                 return Err(c.error(s.span(), "study.run", msg));
             }
         },
@@ -192,7 +211,8 @@ pub fn study(
             "latin-hypercube" => Design::LatinHypercube,
             "monte-carlo" => Design::MonteCarlo,
             other => {
-                let msg = format!("must be one of \"grid\", \"latin-hypercube\", \"monte-carlo\", got {other:?}");
+                let msg =
+                    format!("must be one of \"grid\", \"latin-hypercube\", \"monte-carlo\", got {other:?}");
                 return Err(c.error(s.span(), "study.design", msg));
             }
         },
@@ -203,7 +223,11 @@ pub fn study(
     };
     let params = r.parameters.get_ref();
     if params.is_empty() {
-        return Err(c.error(r.parameters.span(), "study.parameters", "needs at least one parameter, got none"));
+        return Err(c.error(
+            r.parameters.span(),
+            "study.parameters",
+            "needs at least one parameter, got none",
+        ));
     }
     let schema = serde_json::to_value(schemars::schema_for!(RawProblem)).expect("the schema serializes");
     let mut parameters = Vec::with_capacity(params.len());
@@ -211,7 +235,8 @@ pub fn study(
         let key = format!("study.parameters[{}]", k + 1);
         let path = p.get_ref().path.get_ref().clone();
         let path_key = format!("{key}.path");
-        if let Err(msg) = parse_path(&path, &["study", "sweep"]).and_then(|segments| names_a_key(&schema, &segments))
+        if let Err(msg) =
+            parse_path(&path, &["study", "sweep"]).and_then(|segments| names_a_key(&schema, &segments))
         {
             return Err(c.error(p.get_ref().path.span(), &path_key, msg));
         }
@@ -225,7 +250,8 @@ pub fn study(
     let variants = match design {
         Design::Grid => {
             if let Some(s) = &r.samples {
-                let msg = "is for latin-hypercube and monte-carlo designs; a grid has one variant per combination";
+                let msg =
+                    "is for latin-hypercube and monte-carlo designs; a grid has one variant per combination";
                 return Err(c.error(s.span(), "study.samples", msg));
             }
             let mut total: u64 = 1;
@@ -276,7 +302,12 @@ fn distribution(
     design: Design,
 ) -> Result<Distribution, InputError> {
     let p = raw.get_ref();
-    let given = [p.values.is_some(), p.range.is_some(), p.uniform.is_some(), p.normal.is_some()];
+    let given = [
+        p.values.is_some(),
+        p.range.is_some(),
+        p.uniform.is_some(),
+        p.normal.is_some(),
+    ];
     if given.iter().filter(|g| **g).count() != 1 {
         let msg = "needs exactly one of `values`, `range` (grid), `uniform`, `normal` (latin-hypercube, monte-carlo)";
         return Err(c.error(raw.span(), key, msg));
@@ -284,9 +315,13 @@ fn distribution(
     let grid = design == Design::Grid;
     let wrong = |span: std::ops::Range<usize>, name: &str| {
         let msg = if grid {
-            format!("`{name}` is for latin-hypercube and monte-carlo designs; a grid takes `values` or `range`")
+            format!(
+                "`{name}` is for latin-hypercube and monte-carlo designs; a grid takes `values` or `range`"
+            )
         } else {
-            format!("`{name}` is for a grid; a sampled design takes `uniform = [low, high]` or `normal = [mean, sd]`")
+            format!(
+                "`{name}` is for a grid; a sampled design takes `uniform = [low, high]` or `normal = [mean, sd]`"
+            )
         };
         Err(c.error(span, &format!("{key}.{name}"), msg))
     };
@@ -296,7 +331,11 @@ fn distribution(
         }
         let list = v.get_ref();
         if list.is_empty() {
-            return Err(c.error(v.span(), &format!("{key}.values"), "needs at least one value, got none"));
+            return Err(c.error(
+                v.span(),
+                &format!("{key}.values"),
+                "needs at least one value, got none",
+            ));
         }
         for (i, x) in list.iter().enumerate() {
             let ok = match x.get_ref() {
@@ -305,11 +344,16 @@ fn distribution(
                 _ => false,
             };
             if !ok {
-                let msg = format!("must be a finite number, a string or a boolean, got {}", x.get_ref());
+                let msg = format!(
+                    "must be a finite number, a string or a boolean, got {}",
+                    x.get_ref()
+                );
                 return Err(c.error(x.span(), &format!("{key}.values[{}]", i + 1), msg));
             }
         }
-        return Ok(Distribution::Values(list.iter().map(|x| x.get_ref().clone()).collect()));
+        return Ok(Distribution::Values(
+            list.iter().map(|x| x.get_ref().clone()).collect(),
+        ));
     }
     if let Some(r) = &p.range {
         if !grid {
@@ -320,7 +364,11 @@ fn distribution(
         let number = |v: &Spanned<Value>, name: &str| match v.get_ref() {
             Value::Integer(n) => Ok((*n as f64, true)),
             Value::Float(x) if x.is_finite() => Ok((*x, false)),
-            other => Err(c.error(v.span(), &format!("{rk}.{name}"), format!("must be a finite number, got {other}"))),
+            other => Err(c.error(
+                v.span(),
+                &format!("{rk}.{name}"),
+                format!("must be a finite number, got {other}"),
+            )),
         };
         let (from, int_from) = number(&g.from, "from")?;
         let (to, int_to) = number(&g.to, "to")?;
@@ -330,8 +378,16 @@ fn distribution(
         let integers = int_from && int_to && ((to - from) / last).fract() == 0.0;
         let values = (0..steps)
             .map(|k| {
-                let x = if k == steps - 1 { to } else { from + (to - from) * k as f64 / last };
-                if integers { Value::Integer(x.round() as i64) } else { Value::Float(x) }
+                let x = if k == steps - 1 {
+                    to
+                } else {
+                    from + (to - from) * k as f64 / last
+                };
+                if integers {
+                    Value::Integer(x.round() as i64)
+                } else {
+                    Value::Float(x)
+                }
             })
             .collect();
         return Ok(Distribution::Values(values));
@@ -347,7 +403,11 @@ fn distribution(
     let k = format!("{key}.{name}");
     let xs = c.reals(pair, &k, Allowed::Within(f64::MIN, f64::MAX))?;
     let [a, b] = xs[..] else {
-        let shape = if name == "uniform" { "[low, high]" } else { "[mean, sd]" };
+        let shape = if name == "uniform" {
+            "[low, high]"
+        } else {
+            "[mean, sd]"
+        };
         return Err(c.error(span, &k, format!("needs two numbers {shape}, got {}", xs.len())));
     };
     if name == "uniform" {
@@ -357,7 +417,11 @@ fn distribution(
         Ok(Distribution::Uniform { low: a, high: b })
     } else {
         if b <= 0.0 {
-            return Err(c.error(pair.get_ref()[1].span(), &format!("{k}[2]"), format!("the sd must be > 0, got {b}")));
+            return Err(c.error(
+                pair.get_ref()[1].span(),
+                &format!("{k}[2]"),
+                format!("the sd must be > 0, got {b}"),
+            ));
         }
         Ok(Distribution::Normal { mean: a, sd: b })
     }
@@ -377,7 +441,11 @@ fn names_a_key(schema: &serde_json::Value, segments: &[&str]) -> Result<(), Stri
             node.get("properties").and_then(|p| p.get(*seg))
         };
         let Some(next) = next else {
-            let here = if walked.is_empty() { "the problem file".to_string() } else { walked.clone() };
+            let here = if walked.is_empty() {
+                "the problem file".to_string()
+            } else {
+                walked.clone()
+            };
             let known: Vec<String> = node
                 .get("properties")
                 .and_then(|p| p.as_object())
@@ -406,11 +474,10 @@ fn resolve<'a>(defs: &'a serde_json::Value, mut node: &'a serde_json::Value) -> 
     loop {
         if let Some(r) = node.get("$ref").and_then(|r| r.as_str()) {
             node = &defs[r.trim_start_matches("#/$defs/")];
-        } else if let Some(a) = node
-            .get("anyOf")
-            .and_then(|a| a.as_array())
-            .and_then(|alts| alts.iter().find(|a| a.get("type").and_then(|t| t.as_str()) != Some("null")))
-        {
+        } else if let Some(a) = node.get("anyOf").and_then(|a| a.as_array()).and_then(|alts| {
+            alts.iter()
+                .find(|a| a.get("type").and_then(|t| t.as_str()) != Some("null"))
+        }) {
             node = a;
         } else {
             return node;

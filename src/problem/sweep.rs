@@ -90,8 +90,8 @@ pub fn sweep(c: &Checker, path: &Path, text: &str, raw: &Spanned<RawSweep>) -> R
             "needs at least one value, got none",
         ));
     }
-    let segments =
-        parse_path(&parameter, &["sweep"]).map_err(|msg| c.error(r.parameter.span(), "sweep.parameter", msg))?;
+    let segments = parse_path(&parameter, &["sweep"])
+        .map_err(|msg| c.error(r.parameter.span(), "sweep.parameter", msg))?;
     let mut values = Vec::new();
     let mut variants = Vec::new();
     for (i, v) in r.values.get_ref().iter().enumerate() {
@@ -141,7 +141,9 @@ pub(super) fn parse_path<'a>(path: &'a str, reserved: &[&str]) -> Result<Vec<&'a
     let segments: Vec<&str> = path.split('.').collect();
     let first = segments.first().copied().unwrap_or("");
     if segments.iter().any(|s| s.is_empty()) || reserved.contains(&first) {
-        return Err(format!("must be a dotted path to a key of the problem, got {path:?}"));
+        return Err(format!(
+            "must be a dotted path to a key of the problem, got {path:?}"
+        ));
     }
     Ok(segments)
 }

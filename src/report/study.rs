@@ -66,11 +66,21 @@ pub fn study_metrics(set: MetricSet, links: usize, tracked: &[usize], designed: 
     match set {
         MetricSet::Modes => {}
         MetricSet::Simulate => {
-            per(&mut m, &|k| format!("final_theta{k}_rad"), &|k| format!("/response/final_theta_rad/{k}"));
-            per(&mut m, &|k| format!("peak_theta{k}_rad"), &|k| format!("/response/peak_theta_rad/{k}"));
-            per(&mut m, &|k| format!("peak_tip{k}_m"), &|k| format!("/response/peak_tip_m/{k}"));
-            per(&mut m, &|k| format!("residual_peak_tip{k}_m"), &|k| format!("/response/residual/{k}/peak_m"));
-            per(&mut m, &|k| format!("residual_rms_tip{k}_m"), &|k| format!("/response/residual/{k}/rms_m"));
+            per(&mut m, &|k| format!("final_theta{k}_rad"), &|k| {
+                format!("/response/final_theta_rad/{k}")
+            });
+            per(&mut m, &|k| format!("peak_theta{k}_rad"), &|k| {
+                format!("/response/peak_theta_rad/{k}")
+            });
+            per(&mut m, &|k| format!("peak_tip{k}_m"), &|k| {
+                format!("/response/peak_tip_m/{k}")
+            });
+            per(&mut m, &|k| format!("residual_peak_tip{k}_m"), &|k| {
+                format!("/response/residual/{k}/peak_m")
+            });
+            per(&mut m, &|k| format!("residual_rms_tip{k}_m"), &|k| {
+                format!("/response/residual/{k}/rms_m")
+            });
             per(&mut m, &|k| format!("residual_dominant_tip{k}_hz"), &|k| {
                 format!("/response/residual/{k}/dominant_hz")
             });
@@ -85,14 +95,28 @@ pub fn study_metrics(set: MetricSet, links: usize, tracked: &[usize], designed: 
             }));
         }
         MetricSet::Static => {
-            per(&mut m, &|k| format!("static_tip_deflection{k}_m"), &|k| format!("/static/tip_deflection_m/{k}"));
-            per(&mut m, &|k| format!("static_theta{k}_rad"), &|k| format!("/static/theta_rad/{k}"));
-            per(&mut m, &|k| format!("peak_stress{k}_pa"), &|k| format!("/static/peak_stress/{k}/stress_pa"));
-            per(&mut m, &|k| format!("safety_factor{k}"), &|k| format!("/static/peak_stress/{k}/safety_factor"));
+            per(&mut m, &|k| format!("static_tip_deflection{k}_m"), &|k| {
+                format!("/static/tip_deflection_m/{k}")
+            });
+            per(&mut m, &|k| format!("static_theta{k}_rad"), &|k| {
+                format!("/static/theta_rad/{k}")
+            });
+            per(&mut m, &|k| format!("peak_stress{k}_pa"), &|k| {
+                format!("/static/peak_stress/{k}/stress_pa")
+            });
+            per(&mut m, &|k| format!("safety_factor{k}"), &|k| {
+                format!("/static/peak_stress/{k}/safety_factor")
+            });
         }
         MetricSet::Optimize => {
-            m.push(Metric::new("initial_fundamental_hz", "/optimization/initial_fundamental_hz"));
-            m.push(Metric::new("optimized_fundamental_hz", "/optimization/optimized_fundamental_hz"));
+            m.push(Metric::new(
+                "initial_fundamental_hz",
+                "/optimization/initial_fundamental_hz",
+            ));
+            m.push(Metric::new(
+                "optimized_fundamental_hz",
+                "/optimization/optimized_fundamental_hz",
+            ));
             m.push(Metric::new("gain", "/optimization/gain"));
             m.push(Metric::new("iterations", "/optimization/iterations"));
             m.extend(designed.iter().enumerate().map(|(j, link)| {
@@ -128,7 +152,12 @@ pub fn csv_line<S: AsRef<str>>(cells: &[S]) -> Vec<u8> {
 
 /// The row of `variant`: its parameter values, then the metrics of its
 /// summary, or empty metrics and the error (on one line).
-pub fn study_row(variant: u64, values: &[String], outcome: Result<&Value, &str>, metrics: &[Metric]) -> Vec<u8> {
+pub fn study_row(
+    variant: u64,
+    values: &[String],
+    outcome: Result<&Value, &str>,
+    metrics: &[Metric],
+) -> Vec<u8> {
     let mut cells = vec![variant.to_string()];
     cells.extend(values.iter().cloned());
     let mut number = zmij::Buffer::new();
@@ -180,13 +209,26 @@ pub struct StudyTotals {
 pub const FAILURES_LISTED: usize = 20;
 
 /// The quantiles reported, by name.
-const QUANTILES: [(&str, f64); 5] = [("p05", 0.05), ("p25", 0.25), ("p50", 0.5), ("p75", 0.75), ("p95", 0.95)];
+const QUANTILES: [(&str, f64); 5] = [
+    ("p05", 0.05),
+    ("p25", 0.25),
+    ("p50", 0.5),
+    ("p75", 0.75),
+    ("p95", 0.95),
+];
 
 /// Reads `study.csv` once per numeric metric, so memory holds one column
 /// (8 bytes per variant), never the table.
 pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Result<StudyTotals> {
-    let reader = || -> io::Result<csv::Reader<std::fs::File>> { Ok(csv::Reader::from_reader(std::fs::File::open(path)?)) };
-    let header: Vec<String> = reader()?.headers().map_err(io::Error::other)?.iter().map(String::from).collect();
+    let reader = || -> io::Result<csv::Reader<std::fs::File>> {
+        Ok(csv::Reader::from_reader(std::fs::File::open(path)?))
+    };
+    let header: Vec<String> = reader()?
+        .headers()
+        .map_err(io::Error::other)?
+        .iter()
+        .map(String::from)
+        .collect();
     let error_col = header.len() - 1;
     let (mut rows, mut failed, mut failures) = (0, 0, Vec::new());
     for rec in reader()?.records() {
@@ -251,11 +293,18 @@ pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Res
     })
 }
 
-/// The complete lines of a journal or table after its `skip` first lines:
-/// (variant, byte offset, length); a last line without its `\n` (a run
-/// killed mid-write) is not complete. Also returns where the complete part
-/// ends.
-pub fn complete_rows(path: &Path, skip: usize) -> io::Result<(Vec<(u64, u64, usize)>, u64)> {
+/// Where one row lies in a journal or table.
+#[derive(Debug, Clone, Copy)]
+pub struct RowSpan {
+    pub variant: u64,
+    pub offset: u64,
+    pub len: usize,
+}
+
+/// The complete lines of a journal or table after its `skip` first lines;
+/// a last line without its `\n` (a run killed mid-write) is not complete.
+/// Also returns where the complete part ends.
+pub fn complete_rows(path: &Path, skip: usize) -> io::Result<(Vec<RowSpan>, u64)> {
     let mut r = io::BufReader::new(std::fs::File::open(path)?);
     let (mut rows, mut offset, mut line) = (Vec::new(), 0u64, Vec::new());
     let mut index = 0;
@@ -266,9 +315,17 @@ pub fn complete_rows(path: &Path, skip: usize) -> io::Result<(Vec<(u64, u64, usi
             break;
         }
         if index >= skip {
-            let variant = row_variant(&line)
-                .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidData, format!("line {} has no variant number", index + 1)))?;
-            rows.push((variant, offset, n));
+            let variant = row_variant(&line).ok_or_else(|| {
+                io::Error::new(
+                    io::ErrorKind::InvalidData,
+                    format!("line {} has no variant number", index + 1),
+                )
+            })?;
+            rows.push(RowSpan {
+                variant,
+                offset,
+                len: n,
+            });
         }
         offset += n as u64;
         index += 1;
@@ -301,7 +358,7 @@ mod tests {
         assert_eq!(rec[1], "a,b");
         assert_eq!(rec[2].parse::<f64>().unwrap().to_bits(), x.to_bits());
         assert_eq!(rec[3], "");
-        assert_eq!(rec[4].parse::<f64>().unwrap(), 1.5e-300);
+        assert_eq!(rec[4].parse::<f64>().unwrap().to_bits(), 1.5e-300f64.to_bits());
         assert_eq!(rec[5], "");
         let line = study_row(8, &["1".into()], Err("bad\nthing  here"), &metrics);
         assert_eq!(String::from_utf8(line).unwrap(), "8,1,,,,bad thing here\n");

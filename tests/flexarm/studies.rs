@@ -9,7 +9,11 @@ use std::process::{Command, Output};
 fn flexarm_env(args: &[&str], env: &[(&str, &str)]) -> Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_flexarm"));
     c.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));
-    for var in ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_COUNT"] {
+    for var in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_COUNT",
+    ] {
         c.env_remove(var);
     }
     c.envs(env.iter().copied());
@@ -57,7 +61,10 @@ fn table(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
 }
 
 fn column(header: &[String], name: &str) -> usize {
-    header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"))
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
 }
 
 fn summary(dir: &Path) -> serde_json::Value {
@@ -100,7 +107,13 @@ fn grid_rows_equal_single_modes_runs() {
                 .collect::<Vec<_>>()
                 .join(&format!("length_m = {l2}"));
             let single = write(tmp.path(), &format!("v{k}.toml"), &text);
-            let run = flexarm(&["modes", s(&single), "--json", "--out", s(&tmp.path().join(format!("v{k}")))]);
+            let run = flexarm(&[
+                "modes",
+                s(&single),
+                "--json",
+                "--out",
+                s(&tmp.path().join(format!("v{k}"))),
+            ]);
             ok(&run);
             let json: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
             let expected = json["frequencies_hz"][0].as_f64().unwrap();
@@ -113,11 +126,24 @@ fn grid_rows_equal_single_modes_runs() {
         }
     }
     let sum = summary(&out);
-    assert_eq!((sum["variants"].as_u64(), sum["completed"].as_u64(), sum["failed"].as_u64()), (Some(9), Some(9), Some(0)));
+    assert_eq!(
+        (
+            sum["variants"].as_u64(),
+            sum["completed"].as_u64(),
+            sum["failed"].as_u64()
+        ),
+        (Some(9), Some(9), Some(0))
+    );
     let f: Vec<f64> = rows.iter().map(|r| r[f1].parse().unwrap()).collect();
     let stats = &sum["metrics"]["fundamental_hz"];
-    assert_eq!(stats["min"].as_f64().unwrap(), f.iter().copied().fold(f64::INFINITY, f64::min));
-    assert_eq!(stats["max"].as_f64().unwrap(), f.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    assert_eq!(
+        stats["min"].as_f64().unwrap(),
+        f.iter().copied().fold(f64::INFINITY, f64::min)
+    );
+    assert_eq!(
+        stats["max"].as_f64().unwrap(),
+        f.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    );
     let mean = f.iter().sum::<f64>() / 9.0;
     assert!((stats["mean"].as_f64().unwrap() - mean).abs() <= 1e-15 * mean);
 }
@@ -145,11 +171,26 @@ fn shards_and_slurm_arrays_merge_to_the_unsharded_study() {
     let mut slurm = Vec::new();
     for k in 1..=3 {
         let dir = tmp.path().join(format!("flag{k}"));
-        ok(&flexarm(&["study", s(&file), "--shard", &format!("{k}/3"), "--out", s(&dir), "--quiet"]));
+        ok(&flexarm(&[
+            "study",
+            s(&file),
+            "--shard",
+            &format!("{k}/3"),
+            "--out",
+            s(&dir),
+            "--quiet",
+        ]));
         let sdir = tmp.path().join(format!("slurm{k}"));
         let id = (k + 3).to_string();
-        let env = [("SLURM_ARRAY_TASK_ID", id.as_str()), ("SLURM_ARRAY_TASK_MIN", "4"), ("SLURM_ARRAY_TASK_COUNT", "3")];
-        ok(&flexarm_env(&["study", s(&file), "--out", s(&sdir), "--quiet"], &env));
+        let env = [
+            ("SLURM_ARRAY_TASK_ID", id.as_str()),
+            ("SLURM_ARRAY_TASK_MIN", "4"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ];
+        ok(&flexarm_env(
+            &["study", s(&file), "--out", s(&sdir), "--quiet"],
+            &env,
+        ));
         assert_eq!(
             std::fs::read(dir.join("study.csv")).unwrap(),
             std::fs::read(sdir.join("study.csv")).unwrap(),
@@ -165,14 +206,27 @@ fn shards_and_slurm_arrays_merge_to_the_unsharded_study() {
         args.extend(order.iter().map(|&i| s(&flags[i]).to_string()));
         args.extend(["--out".into(), s(&merged).into(), "--quiet".into()]);
         ok(&flexarm(&args.iter().map(String::as_str).collect::<Vec<_>>()));
-        assert!(std::fs::read(merged.join("study.csv")).unwrap() == expected, "{name}");
+        assert!(
+            std::fs::read(merged.join("study.csv")).unwrap() == expected,
+            "{name}"
+        );
         assert_eq!(summary(&merged)["metrics"], summary(&whole)["metrics"]);
     }
     // A missing shard, a non-contiguous array.
-    let out = flexarm(&["merge", s(&flags[0]), s(&flags[2]), "--out", s(&tmp.path().join("partial"))]);
+    let out = flexarm(&[
+        "merge",
+        s(&flags[0]),
+        s(&flags[2]),
+        "--out",
+        s(&tmp.path().join("partial")),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(!tmp.path().join("partial").exists());
-    let env = [("SLURM_ARRAY_TASK_ID", "9"), ("SLURM_ARRAY_TASK_MIN", "4"), ("SLURM_ARRAY_TASK_COUNT", "3")];
+    let env = [
+        ("SLURM_ARRAY_TASK_ID", "9"),
+        ("SLURM_ARRAY_TASK_MIN", "4"),
+        ("SLURM_ARRAY_TASK_COUNT", "3"),
+    ];
     let out = flexarm_env(&["study", s(&file), "--out", s(&tmp.path().join("gap"))], &env);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--shard"));
@@ -209,15 +263,24 @@ fn monte_carlo_is_deterministic_and_samples_its_distributions() {
     let (lo, hi) = (65.55e9, 72.45e9);
     let w: f64 = hi - lo;
     let (mean, var) = stats(e);
-    assert!((mean - (lo + hi) / 2.0).abs() < 4.0 * (w * w / 12.0 / nf).sqrt(), "mean {mean}");
+    assert!(
+        (mean - (lo + hi) / 2.0).abs() < 4.0 * (w * w / 12.0 / nf).sqrt(),
+        "mean {mean}"
+    );
     let se_var = (w.powi(4) * (1.0 / 80.0 - 1.0 / 144.0) / nf).sqrt();
     assert!((var - w * w / 12.0).abs() < 4.0 * se_var, "variance {var}");
-    assert!(rows.iter().all(|r| (lo..=hi).contains(&r[e].parse::<f64>().unwrap())));
+    assert!(
+        rows.iter()
+            .all(|r| (lo..=hi).contains(&r[e].parse::<f64>().unwrap()))
+    );
     // Normal(μ, σ): SE of the mean σ/√n, of the variance σ²√(2/(n−1)).
     let (mu, sd) = (0.02, 0.002);
     let (mean, var) = stats(column(&header, "payload.mass_ratio"));
     assert!((mean - mu).abs() < 4.0 * sd / nf.sqrt(), "mean {mean}");
-    assert!((var - sd * sd).abs() < 4.0 * sd * sd * (2.0 / (nf - 1.0)).sqrt(), "variance {var}");
+    assert!(
+        (var - sd * sd).abs() < 4.0 * sd * sd * (2.0 / (nf - 1.0)).sqrt(),
+        "variance {var}"
+    );
     let q = &summary(&a)["metrics"]["fundamental_hz"]["quantiles"];
     assert!(q["p05"].as_f64() < q["p50"].as_f64() && q["p50"].as_f64() < q["p95"].as_f64());
 }
@@ -262,9 +325,14 @@ fn latin_hypercube_strata_each_hold_one_sample() {
         }
         seen
     };
-    assert_eq!(strata(column(&header, "hub.mass_ratio"), &|x| (x - 4.5) / 1.0), vec![1; n]);
     assert_eq!(
-        strata(column(&header, "payload.mass_ratio"), &|x| normal_cdf((x - 0.02) / 0.002)),
+        strata(column(&header, "hub.mass_ratio"), &|x| (x - 4.5) / 1.0),
+        vec![1; n]
+    );
+    assert_eq!(
+        strata(column(&header, "payload.mass_ratio"), &|x| normal_cdf(
+            (x - 0.02) / 0.002
+        )),
         vec![1; n]
     );
 }
@@ -282,7 +350,12 @@ fn failing_variants_get_error_rows_and_exit_1() {
     let file = write(tmp.path(), "fail.toml", text);
     let out_dir = tmp.path().join("out");
     let out = flexarm(&["study", s(&file), "--out", s(&out_dir), "--quiet"]);
-    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(String::from_utf8_lossy(&out.stderr).contains("3 of 4 variants failed"));
     let (header, rows) = table(&out_dir);
     let (err, f1) = (column(&header, "error"), column(&header, "fundamental_hz"));
@@ -295,7 +368,10 @@ fn failing_variants_get_error_rows_and_exit_1() {
     }
     assert!(rows[2][err].contains("Newton"), "{}", rows[2][err]);
     let sum = summary(&out_dir);
-    assert_eq!((sum["completed"].as_u64(), sum["failed"].as_u64()), (Some(1), Some(3)));
+    assert_eq!(
+        (sum["completed"].as_u64(), sum["failed"].as_u64()),
+        (Some(1), Some(3))
+    );
     assert_eq!(sum["failures"][1]["variant"].as_u64(), Some(2));
 }
 
@@ -345,7 +421,10 @@ fn resume_after_a_kill_recomputes_only_what_was_missing() {
     let out = flexarm(&["study", s(&file), "--out", s(&dir), "--resume", "--json"]);
     ok(&out);
     let sum: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!((sum["skipped"].as_u64(), sum["ran"].as_u64()), (Some(300), Some(0)));
+    assert_eq!(
+        (sum["skipped"].as_u64(), sum["ran"].as_u64()),
+        (Some(300), Some(0))
+    );
     assert!(std::fs::read(dir.join("study.csv")).unwrap() == expected);
     // Another file, another layout: refused, nothing changed.
     let changed = write(tmp.path(), "r.toml", &seed_arm(&study.replace("0.03", "0.04")));
@@ -354,7 +433,12 @@ fn resume_after_a_kill_recomputes_only_what_was_missing() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("differs"));
     let file = write(tmp.path(), "r.toml", &seed_arm(study));
     let out = flexarm(&["study", s(&file), "--out", s(&dir), "--resume", "--shard", "1/2"]);
-    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(std::fs::read(dir.join("study.csv")).unwrap() == expected);
 }
 
@@ -363,46 +447,94 @@ fn resume_after_a_kill_recomputes_only_what_was_missing() {
 #[test]
 fn static_and_optimize_variants_match_the_single_commands() {
     let tmp = tempfile::tempdir().unwrap();
-    let base = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tube_arm_vertical.toml")).unwrap();
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tube_arm_vertical.toml"),
+    )
+    .unwrap();
     let base = base.split("[study]").next().unwrap().to_string();
     let file = write(
         tmp.path(),
         "st.toml",
-        &format!("{base}\n[study]\nrun = \"static\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [0.02, 0.2]\n"),
+        &format!(
+            "{base}\n[study]\nrun = \"static\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [0.02, 0.2]\n"
+        ),
     );
     let out = tmp.path().join("st");
-    ok(&flexarm(&["study", s(&file), "--out", s(&out), "--quiet", "--keep", "runs"]));
+    ok(&flexarm(&[
+        "study",
+        s(&file),
+        "--out",
+        s(&out),
+        "--quiet",
+        "--keep",
+        "runs",
+    ]));
     let (header, rows) = table(&out);
-    let single = flexarm(&["static", "problems/tube_arm_vertical.toml", "--json", "--out", s(&tmp.path().join("single"))]);
+    let single = flexarm(&[
+        "static",
+        "problems/tube_arm_vertical.toml",
+        "--json",
+        "--out",
+        s(&tmp.path().join("single")),
+    ]);
     ok(&single);
     let json: serde_json::Value = serde_json::from_slice(&single.stdout).unwrap();
     let col = column(&header, "static_tip_deflection2_m");
-    assert_eq!(rows[0][col].parse::<f64>().unwrap(), json["static"]["tip_deflection_m"][1].as_f64().unwrap());
+    assert_eq!(
+        rows[0][col].parse::<f64>().unwrap(),
+        json["static"]["tip_deflection_m"][1].as_f64().unwrap()
+    );
     let stress = column(&header, "peak_stress1_pa");
-    assert_eq!(rows[0][stress].parse::<f64>().unwrap(), json["static"]["peak_stress"][0]["stress_pa"].as_f64().unwrap());
+    assert_eq!(
+        rows[0][stress].parse::<f64>().unwrap(),
+        json["static"]["peak_stress"][0]["stress_pa"].as_f64().unwrap()
+    );
     // A heavier payload sags more.
     assert!(rows[1][col].parse::<f64>().unwrap() < rows[0][col].parse::<f64>().unwrap());
     let kept = summary(&out.join("runs/1"));
-    assert_eq!(kept["static"]["tip_deflection_m"][1].as_f64().unwrap(), rows[1][col].parse::<f64>().unwrap());
+    assert_eq!(
+        kept["static"]["tip_deflection_m"][1].as_f64().unwrap(),
+        rows[1][col].parse::<f64>().unwrap()
+    );
     assert!(out.join("runs/1.toml").is_file() && out.join("runs/1/deflection.csv").is_file());
 
-    let opt = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_optimize.toml")).unwrap();
+    let opt =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_optimize.toml"))
+            .unwrap();
     let file = write(
         tmp.path(),
         "opt.toml",
-        &format!("{opt}\n[study]\nrun = \"optimize\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [0.02]\n"),
+        &format!(
+            "{opt}\n[study]\nrun = \"optimize\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [0.02]\n"
+        ),
     );
     let out = tmp.path().join("opt");
     ok(&flexarm(&["study", s(&file), "--out", s(&out), "--quiet"]));
     let (header, rows) = table(&out);
-    let single = flexarm(&["optimize", "problems/paper_optimize.toml", "--json", "--out", s(&tmp.path().join("o1"))]);
+    let single = flexarm(&[
+        "optimize",
+        "problems/paper_optimize.toml",
+        "--json",
+        "--out",
+        s(&tmp.path().join("o1")),
+    ]);
     ok(&single);
     let json: serde_json::Value = serde_json::from_slice(&single.stdout).unwrap();
     let o = &json["optimization"];
-    for (name, key) in [("optimized_fundamental_hz", "optimized_fundamental_hz"), ("gain", "gain")] {
-        assert_eq!(rows[0][column(&header, name)].parse::<f64>().unwrap(), o[key].as_f64().unwrap(), "{name}");
+    for (name, key) in [
+        ("optimized_fundamental_hz", "optimized_fundamental_hz"),
+        ("gain", "gain"),
+    ] {
+        assert_eq!(
+            rows[0][column(&header, name)].parse::<f64>().unwrap(),
+            o[key].as_f64().unwrap(),
+            "{name}"
+        );
     }
-    assert_eq!(rows[0][column(&header, "termination")], o["termination"].as_str().unwrap());
+    assert_eq!(
+        rows[0][column(&header, "termination")],
+        o["termination"].as_str().unwrap()
+    );
 }
 
 /// Bad `[study]` input is exit 2 with the key and the reason, before any
@@ -411,13 +543,34 @@ fn static_and_optimize_variants_match_the_single_commands() {
 fn bad_studies_are_refused_before_any_run() {
     let tmp = tempfile::tempdir().unwrap();
     let cases = [
-        ("[study]\n[[study.parameters]]\npath = \"payload.mas_ratio\"\nvalues = [1.0]\n", "has no key \"mas_ratio\""),
-        ("[study]\n[[study.parameters]]\npath = \"links.1.length_m\"\nuniform = [1.0, 2.0]\n", "`uniform` is for latin-hypercube"),
-        ("[study]\ndesign = \"monte-carlo\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nuniform = [1.0, 2.0]\n", "needs `samples`"),
-        ("[study]\ndesign = \"monte-carlo\"\nsamples = 10\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nnormal = [1.0, -2.0]\n", "the sd must be > 0"),
-        ("[study]\nrun = \"static\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [1.0]\n", "needs a load"),
-        ("[study]\ndesign = \"grid\"\n[[study.parameters]]\npath = \"links.1.elements\"\nrange = { from = 1, to = 1000, steps = 1000 }\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nrange = { from = 0.0, to = 1.0, steps = 1000000 }\n", "combinations"),
-        ("[study]\nsamples = 3\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [1.0]\n", "a grid has one variant per combination"),
+        (
+            "[study]\n[[study.parameters]]\npath = \"payload.mas_ratio\"\nvalues = [1.0]\n",
+            "has no key \"mas_ratio\"",
+        ),
+        (
+            "[study]\n[[study.parameters]]\npath = \"links.1.length_m\"\nuniform = [1.0, 2.0]\n",
+            "`uniform` is for latin-hypercube",
+        ),
+        (
+            "[study]\ndesign = \"monte-carlo\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nuniform = [1.0, 2.0]\n",
+            "needs `samples`",
+        ),
+        (
+            "[study]\ndesign = \"monte-carlo\"\nsamples = 10\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nnormal = [1.0, -2.0]\n",
+            "the sd must be > 0",
+        ),
+        (
+            "[study]\nrun = \"static\"\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [1.0]\n",
+            "needs a load",
+        ),
+        (
+            "[study]\ndesign = \"grid\"\n[[study.parameters]]\npath = \"links.1.elements\"\nrange = { from = 1, to = 1000, steps = 1000 }\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nrange = { from = 0.0, to = 1.0, steps = 1000000 }\n",
+            "combinations",
+        ),
+        (
+            "[study]\nsamples = 3\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [1.0]\n",
+            "a grid has one variant per combination",
+        ),
     ];
     for (k, (study, message)) in cases.iter().enumerate() {
         let file = write(tmp.path(), &format!("bad{k}.toml"), &seed_arm(study));
