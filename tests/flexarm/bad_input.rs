@@ -30,7 +30,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "unknown section",
             format!("{LINK}[wind]\nspeed_m_s = 3.0\n"),
-            "bad.toml:7:2: wind: unknown field `wind`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `drives`, `pose_rad`, `metrics`, `gravity`, `simulation`, `sweep`, `optimization`",
+            "bad.toml:7:2: wind: unknown field `wind`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `drives`, `pose_rad`, `metrics`, `gravity`, `simulation`, `sweep`, `optimization`, `study`",
         ),
         (
             "wrong type",
