@@ -63,7 +63,8 @@ pub(crate) struct Optimized {
     problem: Problem,
     optimized: Problem,
     initial: Run,
-    final_: Run,
+    /// The optimized design's run.
+    pub final_: Run,
 }
 
 /// Runs `problem`'s `[optimization]` (it must have one); `verbose` shows

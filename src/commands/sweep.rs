@@ -1,5 +1,6 @@
-//! `flexarm sweep FILE`: one run (modes + simulation) per swept value, in
-//! parallel; each run's results in a subfolder, `sweep.csv`, overlays.
+//! `flexarm sweep FILE`: one run (modes + simulation, or an optimization
+//! and the optimized design's simulation) per swept value, in parallel;
+//! each run's results in a subfolder, `sweep.csv`, overlays.
 
 use std::path::Path;
 use std::time::Instant;
@@ -7,13 +8,15 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::optimize::{Optimized, compute, write_results};
 use super::progress::bar;
 use super::simulate::{Run, run, write_run};
 use super::{CommandError, Options, commit, prepare, stdout, write};
 use crate::analysis::ResponseMetrics;
-use crate::problem::{Problem, SweepValue, sweep_folder};
+use crate::problem::{Problem, SweepRun, SweepValue, sweep_folder};
 use crate::report::{
-    OutputDir, ResponseTraces, SweepRow, metrics_figure, response_figure, sweep_table, unit_of,
+    OutputDir, ResponseTraces, Summary, SweepRow, SweptOptimization, metrics_figure, response_figure,
+    sweep_table, unit_of,
 };
 
 /// Runs every variant in parallel (rayon's pool), in order of the values;
@@ -52,7 +55,57 @@ struct RunSummary<'a> {
     value: &'a SweepValue,
     folder: String,
     frequencies_hz: &'a [f64],
+    /// The optimized design's for a sweep of optimizations.
     response: &'a ResponseMetrics,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    optimization: Option<SweptOptimization>,
+}
+
+/// One finished run of a sweep.
+enum Outcome {
+    Simulated(Run),
+    Optimized(Box<Optimized>),
+}
+
+impl Outcome {
+    fn summary(&self) -> &Summary {
+        match self {
+            Self::Simulated(r) => &r.analyzed.summary,
+            Self::Optimized(o) => &o.summary,
+        }
+    }
+
+    /// The response the row and the overlay show: the optimized design's
+    /// for an optimization.
+    fn response(&self) -> (Option<&ResponseMetrics>, &ResponseTraces) {
+        match self {
+            Self::Simulated(r) => (r.analyzed.summary.response.as_ref(), &r.traces),
+            Self::Optimized(o) => (
+                o.summary.optimization.as_ref().map(|s| &s.comparison.optimized),
+                &o.final_.traces,
+            ),
+        }
+    }
+
+    fn optimization(&self) -> Option<SweptOptimization> {
+        match self {
+            Self::Simulated(_) => None,
+            Self::Optimized(o) => Some(SweptOptimization {
+                initial_fundamental_hz: o.outcome.initial_fundamental_hz,
+                optimized_fundamental_hz: o.outcome.optimized_fundamental_hz,
+                gain: o.outcome.gain(),
+            }),
+        }
+    }
+
+    /// The run's own files in its folder (a simulation streamed its
+    /// `response.csv` there already).
+    fn write(&self, dir: &OutputDir) -> Result<(), CommandError> {
+        match self {
+            Self::Simulated(r) => write_run(dir, r).map(drop),
+            Self::Optimized(o) => write_results(dir, o).map(drop),
+        }
+    }
 }
 
 pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
@@ -82,15 +135,29 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
         .collect::<Result<Vec<_>, _>>()?;
     let progress = bar(sw.variants.len() as u64, opts.quiet || opts.json, "sweep");
     let t0 = Instant::now();
-    let runs = run_variants(&sw.variants, Some(&dirs), &|| progress.inc(1))?;
+    let outcomes: Vec<Outcome> = match sw.run {
+        SweepRun::Simulate => run_variants(&sw.variants, Some(&dirs), &|| progress.inc(1))?
+            .into_iter()
+            .map(Outcome::Simulated)
+            .collect(),
+        SweepRun::Optimize => sw
+            .variants
+            .par_iter()
+            .map(|v| {
+                let o = compute(v, false);
+                progress.inc(1);
+                o.map(|o| Outcome::Optimized(Box::new(o)))
+            })
+            .collect::<Result<_, _>>()?,
+    };
     let elapsed = t0.elapsed().as_secs_f64();
     progress.finish_and_clear();
-    let mut rows = Vec::with_capacity(runs.len());
-    let mut summaries = Vec::with_capacity(runs.len());
-    for ((r, value), (name, sub)) in runs.iter().zip(&sw.values).zip(names.iter().zip(&dirs)) {
-        write_run(sub, r)?;
-        let s = &r.analyzed.summary;
-        let Some(metrics) = s.response.as_ref() else {
+    let mut rows = Vec::with_capacity(outcomes.len());
+    let mut summaries = Vec::with_capacity(outcomes.len());
+    for ((o, value), (name, sub)) in outcomes.iter().zip(&sw.values).zip(names.iter().zip(&dirs)) {
+        o.write(sub)?;
+        let s = o.summary();
+        let Some(metrics) = o.response().0 else {
             continue;
         };
         rows.push(SweepRow {
@@ -102,29 +169,35 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
             fundamental_hz: s.frequencies_hz.first().copied().unwrap_or(f64::NAN),
             second_hz: s.frequencies_hz.get(1).copied(),
             metrics: metrics.clone(),
+            optimization: o.optimization(),
         });
         summaries.push(RunSummary {
             value,
             folder: name.clone(),
             frequencies_hz: &s.frequencies_hz,
             response: metrics,
+            optimization: o.optimization(),
         });
     }
     let table = sweep_table(&rows);
     write(&dir, "sweep.csv", &table)?;
     let unit = unit_of(&sw.parameter);
-    let labelled: Vec<(String, &ResponseTraces)> = runs
+    let labelled: Vec<(String, &ResponseTraces)> = outcomes
         .iter()
         .zip(&sw.values)
-        .map(|(r, v)| {
+        .map(|(o, v)| {
             let label = match (v, unit) {
                 (SweepValue::Number(x), u) if u != "-" => format!("{} = {x} {u}", sw.parameter),
                 _ => format!("{} = {v}", sw.parameter),
             };
-            (label, &r.traces)
+            (label, o.response().1)
         })
         .collect();
-    let title = format!("{}: {} swept", problem.name, sw.parameter);
+    let what = match sw.run {
+        SweepRun::Simulate => "",
+        SweepRun::Optimize => " (optimized designs)",
+    };
+    let title = format!("{}: {} swept{what}", problem.name, sw.parameter);
     write(&dir, "sweep.svg", response_figure(&title, &labelled).to_svg())?;
     if sw.is_numeric() {
         write(
@@ -147,8 +220,27 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let json = crate::report::to_json(&summary);
     write(&dir, "summary.json", &json)?;
     let folder = commit(staging)?;
-    for (r, name) in runs.iter().zip(&names) {
-        super::warn(opts, &format!("{name}: "), &r.analyzed.summary.warnings);
+    for (o, name) in outcomes.iter().zip(&names) {
+        super::warn(opts, &format!("{name}: "), &o.summary().warnings);
+    }
+    let failed: Vec<String> = outcomes
+        .iter()
+        .zip(&names)
+        .filter_map(|(o, name)| match o {
+            Outcome::Optimized(o) => o
+                .outcome
+                .solver_failure
+                .as_ref()
+                .map(|why| format!("{name}: {why}")),
+            Outcome::Simulated(_) => None,
+        })
+        .collect();
+    if !failed.is_empty() {
+        return Err(CommandError::Gate(format!(
+            "optimization failed in {} (results in {})",
+            failed.join("; "),
+            folder.display()
+        )));
     }
     Ok(stdout(opts, json, || {
         let mut s = format!(
@@ -159,12 +251,23 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
             elapsed
         );
         let n = rows.first().map_or(0, |r| r.metrics.final_theta_rad.len());
-        let mut header = vec![sw.parameter.clone(), "f1_hz".to_string()];
+        let mut header = vec![sw.parameter.clone()];
+        if sw.run == SweepRun::Optimize {
+            header.extend(["f1_initial_hz", "gain"].map(String::from));
+        }
+        header.push("f1_hz".to_string());
         header.extend((1..=n).map(|k| format!("final_theta{k}_rad")));
         header.extend((1..=n).map(|k| format!("residual_peak_tip{k}")));
         let mut t = super::text::TextTable::new(&header);
         for row in &rows {
-            let mut cells = vec![row.value.clone(), super::text::plain(row.fundamental_hz, 6)];
+            let mut cells = vec![row.value.clone()];
+            if let Some(o) = &row.optimization {
+                cells.extend([
+                    super::text::plain(o.initial_fundamental_hz, 6),
+                    super::text::plain(o.gain, 5),
+                ]);
+            }
+            cells.push(super::text::plain(row.fundamental_hz, 6));
             cells.extend(
                 row.metrics
                     .final_theta_rad

@@ -20,7 +20,7 @@ pub use error::{InputError, ProblemError, SourceMap};
 pub use raw::json_schema;
 pub use simulation::MAX_STEPS;
 pub use study::{Design, Distribution, MAX_VARIANTS, Study, StudyParameter, StudyRun, display};
-pub use sweep::{Sweep, SweepValue, sweep_folder};
+pub use sweep::{Sweep, SweepRun, SweepValue, sweep_folder};
 pub use validate::{MAX_ELEMENTS, MAX_MODE_COUNT};
 pub use write::to_toml;
 

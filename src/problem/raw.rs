@@ -289,6 +289,9 @@ pub struct RawPareto {
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawSweep {
+    /// simulate (default) | optimize
+    #[schemars(with = "Option<String>")]
+    pub run: Option<Spanned<String>>,
     #[schemars(with = "String")]
     pub parameter: Spanned<String>,
     #[schemars(with = "Vec<serde_json::Value>")]

@@ -60,9 +60,19 @@ impl std::fmt::Display for SweepValue {
     }
 }
 
+/// What each run of a sweep does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepRun {
+    /// Modes and the response (the default).
+    Simulate,
+    /// The `[optimization]`, then the optimized design's response.
+    Optimize,
+}
+
 /// A validated sweep: the parameter, its values and one problem per value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
+    pub run: SweepRun,
     pub parameter: String,
     pub values: Vec<SweepValue>,
     pub variants: Vec<Problem>,
@@ -75,9 +85,31 @@ impl Sweep {
     }
 }
 
-/// Builds and validates every variant of `raw` over the file's `text`.
-pub fn sweep(c: &Checker, path: &Path, text: &str, raw: &Spanned<RawSweep>) -> Result<Sweep, InputError> {
+/// Builds and validates every variant of `raw` over the file's `text`;
+/// `optimizes` is whether the file has an `[optimization]`.
+pub fn sweep(
+    c: &Checker,
+    path: &Path,
+    text: &str,
+    raw: &Spanned<RawSweep>,
+    optimizes: bool,
+) -> Result<Sweep, InputError> {
     let r = raw.get_ref();
+    let run = match r.run.as_ref() {
+        None => SweepRun::Simulate,
+        Some(s) => match s.get_ref().as_str() {
+            "simulate" => SweepRun::Simulate,
+            "optimize" if optimizes => SweepRun::Optimize,
+            "optimize" => {
+                let msg = "is \"optimize\", which needs an [optimization] section";
+                return Err(c.error(s.span(), "sweep.run", msg));
+            }
+            other => {
+                let msg = format!("must be \"simulate\" or \"optimize\", got {other:?}");
+                return Err(c.error(s.span(), "sweep.run", msg));
+            }
+        },
+    };
     let parameter = r.parameter.get_ref().clone();
     let mut document: Table = text
         .parse()
@@ -129,6 +161,7 @@ pub fn sweep(c: &Checker, path: &Path, text: &str, raw: &Spanned<RawSweep>) -> R
         variants.push(variant);
     }
     Ok(Sweep {
+        run,
         parameter,
         values,
         variants,

@@ -150,7 +150,7 @@ pub fn problem(
     };
     let sweep = match &raw.sweep {
         None => None,
-        Some(sw) => Some(super::sweep::sweep(c, path, text, sw)?),
+        Some(sw) => Some(super::sweep::sweep(c, path, text, sw, optimization.is_some())?),
     };
     let settle_band_m = c.real_or(
         &raw.metrics.as_ref().and_then(|m| m.settle_band_m.clone()),

@@ -25,5 +25,5 @@ pub use study::{
     study_header, study_metrics, study_row, study_totals,
 };
 pub use summary::{Inputs, LinkSummary, SCHEMA_VERSION, Summary, to_json};
-pub use sweep::{SweepRow, metrics_figure, sweep_table, unit_of};
+pub use sweep::{SweepRow, SweptOptimization, metrics_figure, sweep_table, unit_of};
 pub use table::{CsvStream, Table};

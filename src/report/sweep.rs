@@ -17,18 +17,33 @@ pub struct SweepRow {
     /// The second natural frequency, if the model has one.
     pub second_hz: Option<f64>,
     pub metrics: ResponseMetrics,
+    /// For sweeps of optimizations: the design's fundamental frequency
+    /// before and after, and their ratio (the metrics are the optimized
+    /// design's response).
+    pub optimization: Option<SweptOptimization>,
+}
+
+/// One optimization of a sweep.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct SweptOptimization {
+    pub initial_fundamental_hz: f64,
+    pub optimized_fundamental_hz: f64,
+    pub gain: f64,
 }
 
 /// `value, fundamental_hz, second_hz, final_theta1_rad, …, peak_theta1_rad, …,
 /// residual_peak_tip1_m, …, residual_rms_tip1_m, …, settling_time_tip1_s,
-/// …`, then `tracking_error_maxK_rad` of each actuator with a move.
+/// …`, then `tracking_error_maxK_rad` of each actuator with a move; a
+/// sweep of optimizations has `initial_fundamental_hz,
+/// optimized_fundamental_hz, gain` after `value`.
 pub fn sweep_table(rows: &[SweepRow]) -> String {
     let n = rows.first().map_or(0, |r| r.metrics.final_theta_rad.len());
-    let mut header = vec![
-        "value".to_string(),
-        "fundamental_hz".to_string(),
-        "second_hz".to_string(),
-    ];
+    let optimized = rows.first().is_some_and(|r| r.optimization.is_some());
+    let mut header = vec!["value".to_string()];
+    if optimized {
+        header.extend(["initial_fundamental_hz", "optimized_fundamental_hz", "gain"].map(String::from));
+    }
+    header.extend(["fundamental_hz".to_string(), "second_hz".to_string()]);
     header.extend((1..=n).map(|k| format!("final_theta{k}_rad")));
     header.extend((1..=n).map(|k| format!("peak_theta{k}_rad")));
     header.extend((1..=n).map(|k| format!("residual_peak_tip{k}_m")));
@@ -46,11 +61,14 @@ pub fn sweep_table(rows: &[SweepRow]) -> String {
     let mut t = Table::new(&header);
     for r in rows {
         let m = &r.metrics;
-        let mut row = vec![
-            r.value.clone(),
+        let mut row = vec![r.value.clone()];
+        if let Some(o) = &r.optimization {
+            row.extend([o.initial_fundamental_hz, o.optimized_fundamental_hz, o.gain].map(|x| x.to_string()));
+        }
+        row.extend([
             r.fundamental_hz.to_string(),
             r.second_hz.map_or(String::new(), |f| f.to_string()),
-        ];
+        ]);
         row.extend(m.final_theta_rad.iter().map(f64::to_string));
         row.extend(m.peak_theta_rad.iter().map(f64::to_string));
         row.extend(m.residual.iter().map(|x| x.peak_m.to_string()));

@@ -102,6 +102,7 @@ fn every_figure_kind_is_well_formed_and_its_text_fits() {
             fundamental_hz: 20.0 + i as f64,
             second_hz: Some(60.0 + i as f64),
             metrics: metrics.clone(),
+            optimization: None,
         })
         .collect();
     assert_figure(

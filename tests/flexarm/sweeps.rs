@@ -202,3 +202,74 @@ fn fig5_with_the_nonlinear_model_turns_the_shortest_link_most() {
     assert!(t2.iter().all(|&x| x < 0.0), "θ2 {t2:?}");
     assert!((t2[2] + 1.0456).abs() < 1e-3, "θ2 at α = 1: {}", t2[2]);
 }
+
+/// `problems/paper_optimize_payload_sweep.toml`: a sweep of optimizations.
+/// The row at the main study's payload equals `flexarm optimize` on
+/// paper_optimize.toml bit for bit, its folder holds what optimize
+/// writes, and the optimal shape buys less as the payload grows (a
+/// heavier tip mass pins the fundamental mode's shape; measured gain
+/// 1.165 at no payload to 1.066 at μ = 0.5).
+#[test]
+fn a_sweep_of_optimizations_equals_optimize_per_value() {
+    let (values, c) = sweep_csv("problems/paper_optimize_payload_sweep.toml");
+    assert_eq!(values, ["0", "0.02", "0.1", "0.5"]);
+    assert!(decreasing(&c["gain"]), "{:?}", c["gain"]);
+    assert!(c["gain"].iter().all(|&g| g > 1.0));
+    let tmp = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_flexarm"))
+        .args([
+            "optimize",
+            "problems/paper_optimize.toml",
+            "--json",
+            "--out",
+            tmp.path().to_str().unwrap(),
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let o = &json["optimization"];
+    for (col, key) in [
+        ("optimized_fundamental_hz", "optimized_fundamental_hz"),
+        ("initial_fundamental_hz", "initial_fundamental_hz"),
+        ("gain", "gain"),
+    ] {
+        assert_eq!(c[col][1].to_bits(), o[key].as_f64().unwrap().to_bits(), "{col}");
+    }
+    let response = &o["comparison"]["optimized"]["final_theta_rad"];
+    assert_eq!(
+        c["final_theta1_rad"][1].to_bits(),
+        response[0].as_f64().unwrap().to_bits()
+    );
+}
+
+/// `[sweep] run = "optimize"` needs an `[optimization]`.
+#[test]
+fn a_sweep_of_optimizations_needs_an_optimization() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_sine.toml"))
+            .unwrap();
+    let file = tmp.path().join("s.toml");
+    std::fs::write(
+        &file,
+        format!("{base}\n[sweep]\nrun = \"optimize\"\nparameter = \"payload.mass_ratio\"\nvalues = [0.02]\n"),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_flexarm"))
+        .args([
+            "sweep",
+            file.to_str().unwrap(),
+            "--out",
+            tmp.path().join("o").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("sweep.run") && err.contains("needs an [optimization]"),
+        "{err}"
+    );
+}
