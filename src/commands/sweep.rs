@@ -63,7 +63,7 @@ struct RunSummary<'a> {
 
 /// One finished run of a sweep.
 enum Outcome {
-    Simulated(Run),
+    Simulated(Box<Run>),
     Optimized(Box<Optimized>),
 }
 
@@ -138,7 +138,7 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let outcomes: Vec<Outcome> = match sw.run {
         SweepRun::Simulate => run_variants(&sw.variants, Some(&dirs), &|| progress.inc(1))?
             .into_iter()
-            .map(Outcome::Simulated)
+            .map(|r| Outcome::Simulated(Box::new(r)))
             .collect(),
         SweepRun::Optimize => sw
             .variants
