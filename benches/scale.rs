@@ -5,7 +5,9 @@
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use flexarm::analysis::{ModalBasis, Simulation, TorqueProfile, simulate};
 use flexarm::model::Model;
-use flexarm::optimize::{Design, MassTarget, OptimizationSettings, Parametrization, solve_subproblem};
+use flexarm::optimize::{
+    Design, MassTarget, Objective, OptimizationSettings, Parametrization, solve_subproblem,
+};
 
 mod common;
 use common::paper_arm;
@@ -63,6 +65,8 @@ fn optimization_iteration(c: &mut Criterion) {
     g.sample_size(10);
     for n in SIZES {
         let settings = OptimizationSettings {
+            objective: Objective::MaxFundamental,
+            static_limit: None,
             links: vec![0, 1],
             parametrization: Parametrization::Nodal,
             diameter_min_m: 0.005,

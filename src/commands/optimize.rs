@@ -37,7 +37,7 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
     let json = write_results(&dir, &o)?;
     let folder = commit(staging)?;
     super::warn(opts, "", &o.summary.warnings);
-    if let Some(why) = &o.outcome.solver_failure {
+    if let Some(why) = o.outcome.failure() {
         return Err(CommandError::Gate(format!(
             "optimization failed: {why} (results in {})",
             folder.display()
@@ -144,7 +144,7 @@ pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, Com
         ));
     }
     summary.warnings.extend(out.start_note.clone());
-    summary.optimization = Some(OptimizationSummary::new(&out, comparison));
+    summary.optimization = Some(OptimizationSummary::new(&out, &settings, comparison));
     if let Some(levels) = &problem.pareto {
         // One optimization per mass level, each from its neighbour's optimum.
         let t3 = Instant::now();

@@ -330,7 +330,7 @@ fn compute(run: StudyRun, problem: Problem) -> Result<Value, CommandError> {
         }
         StudyRun::Optimize => {
             let o = super::optimize::compute(&problem, false)?;
-            if let Some(why) = &o.outcome.solver_failure {
+            if let Some(why) = o.outcome.failure() {
                 return Err(CommandError::Gate(format!("optimization failed: {why}")));
             }
             o.summary

@@ -227,11 +227,7 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
         .iter()
         .zip(&names)
         .filter_map(|(o, name)| match o {
-            Outcome::Optimized(o) => o
-                .outcome
-                .solver_failure
-                .as_ref()
-                .map(|why| format!("{name}: {why}")),
+            Outcome::Optimized(o) => o.outcome.failure().map(|why| format!("{name}: {why}")),
             Outcome::Simulated(_) => None,
         })
         .collect();

@@ -29,4 +29,4 @@ pub use motion::{Frame, Inertia, Motion, MotionState};
 pub use profile::{ProfileCholesky, ProfileMatrix};
 pub use quadrature::GAUSS6;
 pub use section::Section;
-pub use sensitivity::eigenvalue_gradient;
+pub use sensitivity::{eigenvalue_gradient, static_deflection_gradient};

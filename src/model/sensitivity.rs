@@ -59,3 +59,59 @@ pub fn eigenvalue_gradient(model: &Model, phi: &[f64], lambda: f64) -> Vec<Vec<f
         })
         .collect()
 }
+
+/// The derivatives of the static deflection `cᵀq` (K q = F_g) with respect
+/// to the nodal diameters, by the adjoint a = K⁻¹ c (K is symmetric):
+///
+/// ```text
+/// d(cᵀq)/dd_j = aᵀ (∂F_g/∂d_j − ∂K/∂d_j q)
+///             = Σ_e Σ_g w_g h [ −g ∂m/∂d_j δY_a(x_g) − ∂EI/∂d_j a''(x_g) q''(x_g) ]
+/// ```
+///
+/// with δY_a = Y_k(a) + cos ψ_k (x A_k(a) + w_k(x; a)) the vertical
+/// displacement field of a (the same field F_g is the work of, see
+/// [`super::gravity_load`]). Servo springs and lumped bodies do not depend
+/// on the diameters. `result[k][j]` per link and node.
+pub fn static_deflection_gradient(model: &Model, g_m_s2: f64, q: &[f64], a: &[f64]) -> Vec<Vec<f64>> {
+    let kin = &model.kinematics;
+    model
+        .arm
+        .links
+        .iter()
+        .enumerate()
+        .map(|(k, link)| {
+            let h = link.element_length_m();
+            let (rho, e_mod, section) = (link.density_kg_m3, link.youngs_modulus_pa, link.section);
+            let (y0, angle, cos) = (
+                evaluate(&kin.base_y[k], a),
+                evaluate(&kin.base_angle[k], a),
+                kin.cos_psi[k],
+            );
+            let mut grad = vec![0.0; link.diameters_m.len()];
+            for e in 0..link.elements() {
+                let dofs = model.dofs.element_dofs(k, e);
+                let at = |v: &[f64]| dofs.map(|i| i.map_or(0.0, |i| v[i]));
+                let (ae, qe) = (at(a), at(q));
+                let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
+                for &(s, w) in &GAUSS6 {
+                    let d = da + (db - da) * s;
+                    let c = hermite::curvatures(s, h);
+                    let n = hermite::values(s, h);
+                    let (curv_a, curv_q): (f64, f64) = (
+                        (0..4).map(|j| c[j] * ae[j]).sum(),
+                        (0..4).map(|j| c[j] * qe[j]).sum(),
+                    );
+                    let x = (e as f64 + s) * h;
+                    let dy = y0 + cos * (x * angle + (0..4).map(|j| n[j] * ae[j]).sum::<f64>());
+                    let dd = w
+                        * h
+                        * (-g_m_s2 * rho * section.area_derivative_m(d) * dy
+                            - e_mod * section.second_moment_derivative_m3(d) * curv_a * curv_q);
+                    grad[e] += dd * (1.0 - s);
+                    grad[e + 1] += dd * s;
+                }
+            }
+            grad
+        })
+        .collect()
+}

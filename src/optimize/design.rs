@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::parametrization::Parametrization;
 use crate::analysis::{ModalBasis, ModalError};
-use crate::model::{Arm, Model, eigenvalue_gradient};
+use crate::model::{Arm, Model, eigenvalue_gradient, gravity_load, static_deflection_gradient};
 
 /// The mass requirement of each designed link.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,14 +20,38 @@ pub enum MassTarget {
     Equal(Vec<f64>),
 }
 
+/// What the optimization seeks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Objective {
+    /// The largest lowest fundamental frequency at the mass targets.
+    MaxFundamental,
+    /// The least total mass of the designed links whose lowest fundamental
+    /// frequency (over the poses) reaches `fundamental_min_hz`; the mass
+    /// split between the links is free.
+    MinMass { fundamental_min_hz: f64 },
+}
+
+/// `static_tip_deflection_max_m`: a bound on the last tip's static
+/// deflection under gravity, at the arm's own pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticLimit {
+    pub tip_deflection_max_m: f64,
+    pub gravity_m_s2: f64,
+}
+
 /// `[optimization]` (docs/problem-file.md), validated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptimizationSettings {
+    pub objective: Objective,
+    /// An optional bound on the last tip's static deflection under gravity.
+    pub static_limit: Option<StaticLimit>,
     /// Designed links, 0-based, ascending, unique.
     pub links: Vec<usize>,
     pub parametrization: Parametrization,
     pub diameter_min_m: f64,
     pub diameter_max_m: f64,
+    /// The mass requirement of [`Objective::MaxFundamental`] (ignored by
+    /// [`Objective::MinMass`], which chooses the masses).
     pub mass: MassTarget,
     /// Lowest elastic modes in the bound formulation. Default 3.
     pub modes_in_bound: usize,
@@ -88,9 +112,17 @@ pub struct Evaluation {
     pub masses: Vec<f64>,
     /// ∇ₓ of each designed link's mass.
     pub mass_gradients: Vec<Vec<f64>>,
+    /// With a [`StaticLimit`]: the last tip's static deflection (m) and
+    /// its gradient (the adjoint).
+    pub static_deflection: Option<(f64, Vec<f64>)>,
 }
 
 impl Evaluation {
+    /// The designed links' total mass, kg.
+    pub fn total_mass_kg(&self) -> f64 {
+        self.masses.iter().sum()
+    }
+
     pub fn fundamental_hz(&self) -> f64 {
         self.eigenvalues[0].max(0.0).sqrt() / std::f64::consts::TAU
     }
@@ -215,6 +247,7 @@ impl Design {
             })
             .collect();
         let mass_targets = match &settings.mass {
+            _ if matches!(settings.objective, Objective::MinMass { .. }) => Vec::new(),
             MassTarget::Initial => settings
                 .links
                 .iter()
@@ -260,6 +293,120 @@ impl Design {
         self.blocks.iter().map(|b| arm.links[b.link].mass_kg()).collect()
     }
 
+    /// The relative violation of the soft requirements at `eval` (0 when
+    /// met): the frequency target of min-mass, 1 − λ₁/λ*, and the static
+    /// deflection limit, |w|/w_max − 1; the larger of the two.
+    pub fn soft_violation(&self, eval: &Evaluation) -> f64 {
+        let frequency = match self.settings.objective {
+            Objective::MinMass { fundamental_min_hz } => {
+                let target = (std::f64::consts::TAU * fundamental_min_hz).powi(2);
+                1.0 - eval.eigenvalues[0] / target
+            }
+            Objective::MaxFundamental => 0.0,
+        };
+        let deflection = match (self.settings.static_limit, &eval.static_deflection) {
+            (Some(limit), Some((w, _))) => w.abs() / limit.tip_deflection_max_m - 1.0,
+            _ => 0.0,
+        };
+        frequency.max(deflection).max(0.0)
+    }
+
+    /// Brings a design that misses a soft requirement (the frequency
+    /// target, the deflection limit) by a little back onto it: Newton
+    /// corrections along the requirement's gradient, with the variables
+    /// that move a node out through a bound held and, under mass
+    /// equalities, each link's mass gradient projected out (then the masses
+    /// restored exactly). The subproblem's linearization leaves a step
+    /// short of a curved requirement by O(step²); without this the iterates
+    /// creep along it on the wrong side. Returns the design's evaluation.
+    pub fn restore_requirements(
+        &self,
+        x: &mut [f64],
+        mut eval: Evaluation,
+    ) -> Result<Evaluation, ModalError> {
+        let (lo, hi) = (self.settings.diameter_min_m, self.settings.diameter_max_m);
+        for _ in 0..REQUIREMENT_PASSES {
+            let Some((r, g)) = self.worst_requirement(&eval) else {
+                break;
+            };
+            if r <= 0.1 * FEASIBILITY_TOLERANCE {
+                break;
+            }
+            // v = −g without the variables that push a node at a bound
+            // outwards and, with mass equalities, without the mass gradient.
+            let mut v: Vec<f64> = g.iter().map(|gj| -gj).collect();
+            for (i, b) in self.blocks.iter().enumerate() {
+                let d = b.diameters(x);
+                let range = b.offset..b.offset + b.basis.ncols();
+                for (node, &dn) in d.iter().enumerate() {
+                    for c in 0..b.basis.ncols() {
+                        let out = (dn >= hi * (1.0 - 1e-12) && v[b.offset + c] > 0.0)
+                            || (dn <= lo * (1.0 + 1e-12) && v[b.offset + c] < 0.0);
+                        if out && b.basis[(node, c)] > 0.0 {
+                            v[b.offset + c] = 0.0;
+                        }
+                    }
+                }
+                if self.mass_targets.get(i).is_some_and(|t| t.1) {
+                    let gm = &eval.mass_gradients[i][range.clone()];
+                    let (dot, norm): (f64, f64) = (
+                        gm.iter().zip(&v[range.clone()]).map(|(a, b)| a * b).sum(),
+                        gm.iter().map(|a| a * a).sum(),
+                    );
+                    for (vj, gj) in v[range].iter_mut().zip(gm) {
+                        *vj -= dot / norm * gj;
+                    }
+                }
+            }
+            let slope: f64 = g.iter().zip(&v).map(|(a, b)| a * b).sum();
+            if slope >= 0.0 {
+                break;
+            }
+            // r + slope t = −FEASIBILITY_TOLERANCE / 10: just inside.
+            let mut t = -(r + 0.1 * FEASIBILITY_TOLERANCE) / slope;
+            for b in &self.blocks {
+                let d = b.diameters(x);
+                let u = &b.basis * DVector::from_column_slice(&v[b.offset..b.offset + b.basis.ncols()]);
+                for (node, &un) in u.iter().enumerate() {
+                    let rate = t * un;
+                    if rate > 0.0 {
+                        t *= ((hi - d[node]) / rate).clamp(0.0, 1.0);
+                    } else if rate < 0.0 {
+                        t *= ((lo - d[node]) / rate).clamp(0.0, 1.0);
+                    }
+                }
+            }
+            let mut trial = x.to_vec();
+            for (xj, vj) in trial.iter_mut().zip(&v) {
+                *xj += t * vj;
+            }
+            if self.restore_masses(&mut trial).is_err() {
+                break;
+            }
+            x.copy_from_slice(&trial);
+            eval = self.evaluate(x)?;
+        }
+        Ok(eval)
+    }
+
+    /// The most violated soft requirement as (relative violation r, ∇ₓr).
+    fn worst_requirement(&self, eval: &Evaluation) -> Option<(f64, Vec<f64>)> {
+        let mut worst: Option<(f64, Vec<f64>)> = None;
+        if let Objective::MinMass { fundamental_min_hz } = self.settings.objective {
+            let target = (std::f64::consts::TAU * fundamental_min_hz).powi(2);
+            let g = eval.eigenvalue_gradients[0].iter().map(|v| -v / target).collect();
+            worst = Some((1.0 - eval.eigenvalues[0] / target, g));
+        }
+        if let (Some(limit), Some((w, gw))) = (self.settings.static_limit, &eval.static_deflection) {
+            let w_max = limit.tip_deflection_max_m;
+            let r = w.abs() / w_max - 1.0;
+            if worst.as_ref().is_none_or(|(rf, _)| r > *rf) {
+                worst = Some((r, gw.iter().map(|v| w.signum() * v / w_max).collect()));
+            }
+        }
+        worst
+    }
+
     /// Largest violation of the nodal bounds, m (0 when inside).
     pub fn bound_violation_m(&self, x: &[f64]) -> f64 {
         let (lo, hi) = (self.settings.diameter_min_m, self.settings.diameter_max_m);
@@ -297,6 +444,10 @@ impl Design {
             shapes.push(phi);
         }
         let model = Model::new(arm);
+        let static_deflection = match self.settings.static_limit {
+            None => None,
+            Some(limit) => Some(self.static_deflection(&model, limit.gravity_m_s2)?),
+        };
         let masses = self
             .blocks
             .iter()
@@ -322,7 +473,23 @@ impl Design {
             shapes,
             masses,
             mass_gradients,
+            static_deflection,
         })
+    }
+
+    /// The last tip's deflection under gravity `g` and its gradient: one
+    /// factorization of K, the state and the adjoint solve.
+    fn static_deflection(&self, model: &Model, g: f64) -> Result<(f64, Vec<f64>), ModalError> {
+        let factor = model.stiffness.cholesky().ok_or(ModalError::NonFinite {
+            what: "static deflection (the stiffness matrix is singular: every drive must hold the arm)",
+        })?;
+        let q = factor.solve(&gravity_load(model, g));
+        let tip = model.dofs.tip_deflection(model.arm.links.len() - 1);
+        let mut c = vec![0.0; model.len()];
+        c[tip] = 1.0;
+        let a = factor.solve(&c);
+        let by_node = static_deflection_gradient(model, g, &q, &a);
+        Ok((q[tip], self.chain(|b| by_node[b.link].clone())))
     }
 
     /// ∇ₓ = Bᵀ ∇_d, block by block, from a nodal gradient per block.
@@ -347,8 +514,7 @@ impl Design {
     pub fn restore_masses(&self, x: &mut [f64]) -> Result<(), usize> {
         let (lo, hi) = (self.settings.diameter_min_m, self.settings.diameter_max_m);
         let at_bound = BOUND_TOLERANCE * hi;
-        for (i, b) in self.blocks.iter().enumerate() {
-            let (target, equality) = self.mass_targets[i];
+        for (b, &(target, equality)) in self.blocks.iter().zip(&self.mass_targets) {
             let link = || self.base.links[b.link].clone();
             let mass = |x: &[f64]| link().with_diameters(b.diameters(x)).mass_kg();
             for _ in 0..MASS_RESTORE_PASSES {
@@ -408,6 +574,14 @@ impl Design {
     }
 }
 
+/// Relative violation of a soft requirement (frequency target, deflection
+/// limit) accepted at an optimum; the solver does not stop on a small step
+/// while the design violates one by more.
+pub const FEASIBILITY_TOLERANCE: f64 = 1e-6;
+
+/// Newton corrections of [`Design::restore_requirements`] per step.
+const REQUIREMENT_PASSES: usize = 4;
+
 /// Relative distance to a diameter bound at which a node counts as on it.
 const BOUND_TOLERANCE: f64 = 1e-14;
 /// Relative mass error accepted after restoration (the issue asks 1e-9;
@@ -443,6 +617,8 @@ mod tests {
             pose_rad: Vec::new(),
         };
         let settings = OptimizationSettings {
+            objective: Objective::MaxFundamental,
+            static_limit: None,
             links: vec![0],
             parametrization,
             diameter_min_m: 0.005,

@@ -11,7 +11,7 @@ mod run;
 mod solver;
 mod subproblem;
 
-pub use design::{Block, Design, Evaluation, MassTarget, OptimizationSettings};
+pub use design::{Block, Design, Evaluation, MassTarget, Objective, OptimizationSettings, StaticLimit};
 pub use history::{IterationRecord, OnIteration};
 pub use parametrization::Parametrization;
 pub use pareto::{ParetoLevels, ParetoPoint, pareto};

@@ -4,7 +4,7 @@
 use argmin::core::observers::ObserverMode;
 use argmin::core::{Executor, State as _, TerminationReason};
 
-use super::design::{Design, OptimizationSettings};
+use super::design::{Design, FEASIBILITY_TOLERANCE, Objective, OptimizationSettings};
 use super::history::{self, IterationRecord, OnIteration, Progress};
 use super::solver::{BoundScp, Stop};
 use crate::analysis::{ModalBasis, ModalError};
@@ -49,12 +49,51 @@ pub struct OptimizationOutcome {
     /// Set when the start design lay outside the bounds and was projected.
     pub start_note: Option<String>,
     pub history: Vec<IterationRecord>,
+    pub objective: Objective,
+    /// With a static deflection limit: the last tip's deflection under
+    /// gravity at the start and at the optimum, m.
+    pub static_tip_deflection_m: Option<(f64, f64)>,
+    /// A requirement the returned design misses (the frequency target of
+    /// min-mass, the deflection limit): no design within the bounds met it
+    /// nearby; exit 1.
+    pub unmet: Option<String>,
 }
 
 impl OptimizationOutcome {
+    /// Why the run counts as failed (exit 1): the subproblem solver failed,
+    /// or the design misses a requirement.
+    pub fn failure(&self) -> Option<&String> {
+        self.solver_failure.as_ref().or(self.unmet.as_ref())
+    }
+
     pub fn gain(&self) -> f64 {
         self.optimized_fundamental_hz / self.initial_fundamental_hz
     }
+}
+
+/// What the optimum misses, in words.
+fn unmet(settings: &OptimizationSettings, end: &super::design::Evaluation) -> String {
+    let mut missed = Vec::new();
+    if let Objective::MinMass { fundamental_min_hz } = settings.objective
+        && end.fundamental_hz() < fundamental_min_hz * (1.0 - FEASIBILITY_TOLERANCE)
+    {
+        missed.push(format!(
+            "fundamental_min_hz = {fundamental_min_hz} Hz is not reached (best {:.6} Hz)",
+            end.fundamental_hz()
+        ));
+    }
+    if let (Some(limit), Some((w, _))) = (settings.static_limit, &end.static_deflection)
+        && w.abs() > limit.tip_deflection_max_m * (1.0 + FEASIBILITY_TOLERANCE)
+    {
+        missed.push(format!(
+            "static_tip_deflection_max_m = {} m is exceeded ({w:.6e} m)",
+            limit.tip_deflection_max_m
+        ));
+    }
+    format!(
+        "{} within the diameter bounds: the returned design is the closest the optimizer found",
+        missed.join(" and ")
+    )
 }
 
 /// The lowest fundamental frequency (Hz) of `arm` over the poses of
@@ -75,8 +114,9 @@ pub fn fundamental_hz(arm: &Arm) -> Result<f64, ModalError> {
     })
 }
 
-/// Maximizes the fundamental frequency of `arm` under `settings`;
-/// `on_iteration` sees each iteration as it completes.
+/// Optimizes `arm` under `settings` (the largest fundamental frequency, or
+/// the least mass that reaches a frequency); `on_iteration` sees each
+/// iteration as it completes.
 pub fn optimize(
     arm: &Arm,
     settings: &OptimizationSettings,
@@ -97,6 +137,7 @@ pub fn optimize(
         .restore_masses(&mut x0)
         .map_err(|link| OptimizeError::StartInfeasible { link: link + 1 })?;
     let initial_fundamental_hz = worst_fundamental_hz(arm, settings)?;
+    let x0_start = x0.clone();
     let initial_mass_kg = settings.links.iter().map(|&k| arm.links[k].mass_kg()).collect();
     let solver = BoundScp::new(settings.move_limit, settings.tolerance);
     let records = solver.records.clone();
@@ -132,7 +173,16 @@ pub fn optimize(
         _ => None,
     };
     let optimized_arm = design.arm(&x);
+    let (start, end) = (design.evaluate(&x0_start)?, design.evaluate(&x)?);
+    let static_tip_deflection_m = match (&start.static_deflection, &end.static_deflection) {
+        (Some((a, _)), Some((b, _))) => Some((*a, *b)),
+        _ => None,
+    };
+    let unmet = (design.soft_violation(&end) > FEASIBILITY_TOLERANCE).then(|| unmet(settings, &end));
     Ok(OptimizationOutcome {
+        objective: settings.objective,
+        static_tip_deflection_m,
+        unmet,
         initial_arm: arm.clone(),
         optimized_fundamental_hz: worst_fundamental_hz(&optimized_arm, settings)?,
         optimized_mass_kg: design.masses(&x),

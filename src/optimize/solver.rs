@@ -1,26 +1,30 @@
 //! The optimizer as an argmin [`Solver`] (the only file that implements
 //! it): sequential convex programming with a bound formulation.
 //!
-//! Each iteration linearizes the lowest eigenvalues and the link masses at
-//! the current design, solves the subproblem of [`super::subproblem`]
-//! within a move limit, restores the mass constraints exactly, and
-//! evaluates the trial design. The step is accepted only if the true
-//! fundamental frequency rises and the design is feasible; the move limit
+//! Each iteration linearizes the lowest eigenvalues, the link masses and
+//! the static deflection at the current design, solves the subproblem of
+//! [`super::subproblem`] within a move limit, restores the mass
+//! constraints exactly (max-fundamental), and evaluates the trial design.
+//! The step is accepted only if it lowers the merit, the objective plus
+//! [`PENALTY`] times the violation of the soft requirements (a frequency
+//! target, a deflection limit): for max-fundamental without a deflection
+//! limit, only if the true fundamental frequency rises. The move limit
 //! grows after an accepted step whose gain matches the prediction and
 //! shrinks after a rejected one. It stops when the accepted step or the
-//! relative objective change falls below the tolerance, when the move
-//! limit does, or at `max_iterations`.
+//! relative merit change falls below the tolerance, when the move limit
+//! does, or at `max_iterations`.
 
 use argmin::core::{
     CostFunction, Error, IterState, KV, Problem, Solver, State as _, TerminationReason, TerminationStatus,
 };
 
-use super::design::{Design, Evaluation};
+use super::design::{Design, Evaluation, FEASIBILITY_TOLERANCE, Objective};
 use super::history::{self, IterationRecord, Records};
-use super::subproblem::{self, ClarabelStatus};
+use super::subproblem::{self, ClarabelStatus, PENALTY, Step};
 
 /// argmin's state: design variables as `Vec<f64>` (argmin-math does not
-/// follow nalgebra 0.35), cost = −f₁ in Hz.
+/// follow nalgebra 0.35), cost = −f₁ in Hz for [`CostFunction`]; the
+/// solver's own cost is its merit.
 pub type State = IterState<Vec<f64>, (), (), (), (), f64>;
 
 impl CostFunction for Design {
@@ -55,6 +59,9 @@ pub struct BoundScp {
     last_failure: Option<String>,
     /// Every iteration, typed.
     pub records: Records,
+    /// The start's fundamental frequency (Hz) and designed mass (kg): the
+    /// merit's scales.
+    scale: (f64, f64),
 }
 
 /// Why the solver stops.
@@ -78,7 +85,29 @@ impl BoundScp {
             failures_in_a_row: 0,
             last_failure: None,
             records: Records::default(),
+            scale: (1.0, 1.0),
         }
+    }
+
+    /// The objective in units of the start's plus [`PENALTY`] times the
+    /// violation of the soft requirements: lower is better.
+    fn merit(&self, design: &Design, eval: &Evaluation) -> f64 {
+        let objective = match design.settings.objective {
+            Objective::MaxFundamental => -eval.fundamental_hz() / self.scale.0,
+            Objective::MinMass { .. } => eval.total_mass_kg() / self.scale.1,
+        };
+        objective + PENALTY * design.soft_violation(eval)
+    }
+
+    /// The merit the subproblem predicts after `step` from `eval`.
+    fn predicted_merit(&self, design: &Design, eval: &Evaluation, step: &Step) -> f64 {
+        let objective = match design.settings.objective {
+            Objective::MaxFundamental => {
+                -(step.bound * eval.eigenvalues[0]).max(0.0).sqrt() / std::f64::consts::TAU / self.scale.0
+            }
+            Objective::MinMass { .. } => eval.total_mass_kg() * (1.0 + step.bound) / self.scale.1,
+        };
+        objective + PENALTY * step.slack
     }
 
     /// The evaluation at the current design.
@@ -136,7 +165,7 @@ impl BoundScp {
                     ((m - t) / t).max(0.0)
                 }
             })
-            .fold(0.0, f64::max);
+            .fold(design.soft_violation(o.eval), f64::max);
         history::push(
             &self.records,
             IterationRecord {
@@ -166,7 +195,11 @@ impl Solver<Design, State> for BoundScp {
                 text: "the initial design".into(),
             })?;
         let eval = problem.problem("evaluate", |d| Ok(d.evaluate(x)?))?;
-        let cost = -eval.fundamental_hz();
+        self.scale = (eval.fundamental_hz(), eval.total_mass_kg());
+        let cost = problem
+            .problem
+            .as_ref()
+            .map_or(-eval.fundamental_hz(), |d| self.merit(d, &eval));
         let order = (1..=eval.eigenvalues.len())
             .map(|i| i.to_string())
             .collect::<Vec<_>>()
@@ -207,7 +240,7 @@ impl Solver<Design, State> for BoundScp {
             }
             .into());
         };
-        let f0 = current.fundamental_hz();
+        let m0 = self.merit(&design, &current);
         let rejected = |solver: &mut Self, step: f64, status: Option<ClarabelStatus>| {
             solver.move_limit *= SHRINK;
             solver.record(
@@ -236,7 +269,7 @@ impl Solver<Design, State> for BoundScp {
                 self.failures_in_a_row += 1;
                 self.last_failure = Some(e.to_string());
                 rejected(self, 0.0, e.status());
-                return Ok((state.param(x).cost(-f0), None));
+                return Ok((state.param(x).cost(m0), None));
             }
         };
         let mut trial: Vec<f64> = x.iter().zip(&step.delta).map(|(a, b)| a + b).collect();
@@ -247,17 +280,22 @@ impl Solver<Design, State> for BoundScp {
             .fold(0.0f64, |m, (d, v)| m.max((d / v).abs()));
         let restored = design.restore_masses(&mut trial).is_ok();
         let evaluated = if restored && design.bound_violation_m(&trial) <= BOUND_SLACK_M {
-            Some(problem.problem("evaluate", |d| Ok(d.evaluate(&trial)?))?)
+            let eval = problem.problem("evaluate", |d| Ok(d.evaluate(&trial)?))?;
+            Some(if design.soft_violation(&eval) > FEASIBILITY_TOLERANCE {
+                problem.problem("restore", |d| Ok(d.restore_requirements(&mut trial, eval)?))?
+            } else {
+                eval
+            })
         } else {
             None
         };
-        let Some(eval) = evaluated.filter(|e| e.fundamental_hz() > f0) else {
+        let Some(eval) = evaluated.filter(|e| self.merit(&design, e) < m0) else {
             rejected(self, rel_step, Some(step.status));
-            return Ok((state.param(x).cost(-f0), None));
+            return Ok((state.param(x).cost(m0), None));
         };
-        let f1 = eval.fundamental_hz();
-        let predicted = (step.bound * current.eigenvalues[0]).max(0.0).sqrt() / std::f64::consts::TAU - f0;
-        if f1 - f0 >= GOOD_RATIO * predicted {
+        let m1 = self.merit(&design, &eval);
+        let predicted = m0 - self.predicted_merit(&design, &current, &step);
+        if m0 - m1 >= GOOD_RATIO * predicted {
             self.move_limit = (self.move_limit * GROW).min(self.max_move);
         }
         let order = tracked_order(&current, &eval);
@@ -272,8 +310,10 @@ impl Solver<Design, State> for BoundScp {
                 order,
             },
         );
-        let change = (f1 - f0) / f0;
-        if rel_step < self.tolerance {
+        let change = (m0 - m1) / m0.abs();
+        if design.soft_violation(&eval) > FEASIBILITY_TOLERANCE {
+            // Small steps towards a requirement not yet met are progress.
+        } else if rel_step < self.tolerance {
             self.stop = Some(Stop::Converged(format!(
                 "relative step {rel_step:.3e} < tolerance {:e}",
                 self.tolerance
@@ -285,7 +325,7 @@ impl Solver<Design, State> for BoundScp {
             )));
         }
         self.current = Some(eval);
-        Ok((state.param(trial).cost(-f1), None))
+        Ok((state.param(trial).cost(m1), None))
     }
 
     fn terminate(&mut self, _state: &State) -> TerminationStatus {

@@ -1,34 +1,50 @@
-//! The bound-formulation subproblem of one sequential-convex iteration,
-//! solved by Clarabel (the only file that talks to it). In relative steps
-//! δ_j = Δ_j / x_j and a bound β on the scaled eigenvalues:
+//! The linearized subproblem of one sequential-convex iteration, solved by
+//! Clarabel (the only file that talks to it). In relative steps
+//! δ_j = Δ_j / x_j, with a slack s ≥ 0 on the soft rows at a penalty P:
 //!
 //! ```text
-//! maximize β
-//!   s.t.  (λ_i + ∇λ_iᵀ Δ) / λ_ref ≥ β          i = 1..m
+//! max-fundamental:  maximize β − P s
+//!   s.t.  (λ_i + ∇λ_iᵀ Δ) / λ_ref ≥ β          i = 1..m (every pose)
 //!         m_k + ∇m_kᵀ Δ = m_k*  (or ≤ m_k*)     each designed link
+//! min-mass:         minimize Σ_k ∇m_kᵀ Δ / M_ref + P s
+//!   s.t.  (λ_i + ∇λ_iᵀ Δ) / λ* ≥ 1 − s          i = 1..m (every pose)
+//! both:   |w + ∇wᵀ Δ| / w_max ≤ 1 + s           with a static deflection limit
 //!         d_min ≤ B (x + Δ) ≤ d_max             at every node
 //!         |δ_j| ≤ move limit
 //! ```
 //!
-//! Maximizing the least of the linearized eigenvalues rather than λ₁ alone
+//! Bounding the least of the linearized eigenvalues rather than λ₁ alone
 //! keeps the step from driving a crossing or repeated pair apart
-//! (Olhoff 1989, bound formulation). Every row is scaled to O(1).
+//! (Olhoff 1989, bound formulation). The slack keeps the subproblem
+//! feasible from a design that violates a soft row (a start below the
+//! frequency target, or sagging too much); P is an exact penalty, larger
+//! than any multiplier of these scaled rows. Every row is scaled to O(1).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
-use super::design::{Design, Evaluation};
+use super::design::{Design, Evaluation, Objective};
 
 /// A solved subproblem.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Step {
     /// Δ in design variables.
     pub delta: Vec<f64>,
-    /// β: the predicted least eigenvalue after the step, over λ_ref.
+    /// max-fundamental: β, the predicted least eigenvalue after the step
+    /// over λ_ref; min-mass: the predicted mass change over M_ref.
     pub bound: f64,
+    /// The slack of the soft rows (0 when the linearized rows all hold).
+    pub slack: f64,
     /// Clarabel's status (`Solved` or `AlmostSolved`).
     pub status: SolverStatus,
 }
+
+/// The exact penalty on the slack of the soft rows (frequency target,
+/// deflection limit), and in the solver's merit function on their
+/// violation. Their multipliers are O(1) in these scalings: for a solid
+/// section λ ∝ d² and m ∝ d², so a relative unit of frequency costs about
+/// a relative unit of mass.
+pub const PENALTY: f64 = 10.0;
 
 /// Clarabel's status, re-exported: the typed value the history keeps.
 pub use clarabel::solver::SolverStatus as ClarabelStatus;
@@ -62,8 +78,15 @@ pub fn solve(
     move_limit: f64,
 ) -> Result<Step, SubproblemError> {
     let n = design.len;
-    let beta = n; // column of β
-    let lambda_ref = eval.eigenvalues[0];
+    let min_mass = match design.settings.objective {
+        Objective::MinMass { fundamental_min_hz } => Some(fundamental_min_hz),
+        Objective::MaxFundamental => None,
+    };
+    // Columns: Δ/x, then β (max-fundamental), then the slack (soft rows only).
+    let beta = n;
+    let soft = min_mass.is_some() || design.settings.static_limit.is_some();
+    let slack = if min_mass.is_some() { n } else { n + 1 };
+    let columns = slack + usize::from(soft);
     let d_ref = design.settings.diameter_max_m;
     let mut rows = Rows::default();
     // Equality rows first (Clarabel's ZeroCone), then inequalities.
@@ -83,11 +106,25 @@ pub fn solve(
             (target - eval.masses[k]) / target,
         );
     }
+    let lambda_ref = match min_mass {
+        Some(hz) => (std::f64::consts::TAU * hz).powi(2),
+        None => eval.eigenvalues[0],
+    };
     for (lambda, g) in eval.eigenvalues.iter().zip(&eval.eigenvalue_gradients) {
-        let coeffs = (0..n)
-            .map(|j| (j, -g[j] * x[j] / lambda_ref))
-            .chain(std::iter::once((beta, 1.0)));
-        rows.push(coeffs, lambda / lambda_ref);
+        let coeffs = (0..n).map(|j| (j, -g[j] * x[j] / lambda_ref));
+        match min_mass {
+            // −∇λᵀΔ/λ* − s ≤ λ/λ* − 1
+            Some(_) => rows.push(coeffs.chain([(slack, -1.0)]), lambda / lambda_ref - 1.0),
+            // −∇λᵀΔ/λ_ref + β ≤ λ/λ_ref
+            None => rows.push(coeffs.chain([(beta, 1.0)]), lambda / lambda_ref),
+        }
+    }
+    if let (Some(limit), Some((w, g))) = (design.settings.static_limit, &eval.static_deflection) {
+        let w_max = limit.tip_deflection_max_m;
+        for sign in [1.0, -1.0] {
+            let coeffs = (0..n).map(|j| (j, sign * g[j] * x[j] / w_max));
+            rows.push(coeffs.chain([(slack, -1.0)]), 1.0 - sign * w / w_max);
+        }
     }
     let (lo, hi) = (design.settings.diameter_min_m, design.settings.diameter_max_m);
     for b in &design.blocks {
@@ -106,11 +143,27 @@ pub fn solve(
         rows.push(std::iter::once((j, 1.0)), move_limit);
         rows.push(std::iter::once((j, -1.0)), move_limit);
     }
+    if soft {
+        rows.push(std::iter::once((slack, -1.0)), 0.0);
+    }
     let m = rows.len();
-    let a = CscMatrix::new_from_triplets(m, n + 1, rows.i, rows.j, rows.v);
-    let p = CscMatrix::zeros((n + 1, n + 1));
-    let mut q = vec![0.0; n + 1];
-    q[beta] = -1.0;
+    let a = CscMatrix::new_from_triplets(m, columns, rows.i, rows.j, rows.v);
+    let p = CscMatrix::zeros((columns, columns));
+    let mut q = vec![0.0; columns];
+    if soft {
+        q[slack] = PENALTY;
+    }
+    let mass_ref = eval.total_mass_kg();
+    match min_mass {
+        Some(_) => {
+            for g in &eval.mass_gradients {
+                for j in 0..n {
+                    q[j] += g[j] * x[j] / mass_ref;
+                }
+            }
+        }
+        None => q[beta] = -1.0,
+    }
     let mut cones = Vec::new();
     if zero_rows > 0 {
         cones.push(SupportedConeT::ZeroConeT(zero_rows));
@@ -128,7 +181,11 @@ pub fn solve(
     match status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Step {
             delta: (0..n).map(|j| sol.x[j] * x[j]).collect(),
-            bound: sol.x[beta],
+            bound: match min_mass {
+                Some(_) => (0..n).map(|j| (q[j]) * sol.x[j]).sum(),
+                None => sol.x[beta],
+            },
+            slack: if soft { sol.x[slack].max(0.0) } else { 0.0 },
             status,
         }),
         SolverStatus::PrimalInfeasible

@@ -8,15 +8,20 @@ use super::error::InputError;
 use super::raw::RawOptimization;
 use super::validate::POSE_LIMIT_RAD;
 use crate::model::{Arm, Link};
-use crate::optimize::{MassTarget, OptimizationSettings, Parametrization, ParetoLevels};
+use crate::optimize::{
+    MassTarget, Objective, OptimizationSettings, Parametrization, ParetoLevels, StaticLimit,
+};
 
 pub fn settings(
     c: &Checker,
     o: &Spanned<RawOptimization>,
     arm: &Arm,
+    gravity_m_s2: f64,
 ) -> Result<OptimizationSettings, InputError> {
     let span = o.span();
     let o = o.get_ref();
+    let objective = objective(c, o, span.clone())?;
+    let static_limit = static_limit(c, o, arm, gravity_m_s2)?;
     let n = arm.links.len();
     let links = match &o.links {
         None => (0..n).collect(),
@@ -104,16 +109,18 @@ pub fn settings(
         }
         _ => MassTarget::Initial,
     };
-    feasible(
-        c,
-        o,
-        span.clone(),
-        arm,
-        &links,
-        &mass,
-        diameter_min_m,
-        diameter_max_m,
-    )?;
+    if objective == Objective::MaxFundamental {
+        feasible(
+            c,
+            o,
+            span.clone(),
+            arm,
+            &links,
+            &mass,
+            diameter_min_m,
+            diameter_max_m,
+        )?;
+    }
     let elastic = 2 * arm.links.iter().map(Link::elements).sum::<usize>() + n - arm.rigid_modes();
     let modes_in_bound = match &o.modes_in_bound {
         Some(m) => c.count(
@@ -162,6 +169,8 @@ pub fn settings(
         }
     };
     Ok(OptimizationSettings {
+        objective,
+        static_limit,
         links,
         parametrization,
         diameter_min_m,
@@ -173,6 +182,78 @@ pub fn settings(
         tolerance,
         poses_rad,
     })
+}
+
+/// `objective` and `fundamental_min_hz`: min-mass needs the frequency and
+/// chooses the masses itself (no `mass`, `mass_max_kg` or `pareto`).
+fn objective(
+    c: &Checker,
+    o: &RawOptimization,
+    span: std::ops::Range<usize>,
+) -> Result<Objective, InputError> {
+    let min_mass = match &o.objective {
+        None => false,
+        Some(s) => match s.get_ref().as_str() {
+            "max-fundamental" => false,
+            "min-mass" => true,
+            other => {
+                let msg = format!("must be \"max-fundamental\" or \"min-mass\", got {other:?}");
+                return Err(c.error(s.span(), "optimization.objective", msg));
+            }
+        },
+    };
+    if !min_mass {
+        if let Some(f) = &o.fundamental_min_hz {
+            let msg = "is the target of objective = \"min-mass\"; add that objective or remove the key";
+            return Err(c.error(f.span(), "optimization.fundamental_min_hz", msg));
+        }
+        return Ok(Objective::MaxFundamental);
+    }
+    let Some(f) = &o.fundamental_min_hz else {
+        let msg = "objective = \"min-mass\" needs fundamental_min_hz, the frequency to reach";
+        return Err(c.error(span, "optimization.fundamental_min_hz", msg));
+    };
+    let fundamental_min_hz = c.real(f, "optimization.fundamental_min_hz", Allowed::Positive)?;
+    let chosen = [
+        ("mass", o.mass.as_ref().map(|m| m.span())),
+        ("mass_max_kg", o.mass_max_kg.as_ref().map(|m| m.span())),
+        ("pareto", o.pareto.as_ref().map(|m| m.span())),
+    ];
+    if let Some((key, Some(at))) = chosen.into_iter().find(|(_, s)| s.is_some()) {
+        let msg = "does not apply to objective = \"min-mass\", which chooses the designed links' masses";
+        return Err(c.error(at, &format!("optimization.{key}"), msg));
+    }
+    Ok(Objective::MinMass { fundamental_min_hz })
+}
+
+/// `static_tip_deflection_max_m`: needs `[gravity]` and every moving
+/// actuator held (the static equilibrium must exist).
+fn static_limit(
+    c: &Checker,
+    o: &RawOptimization,
+    arm: &Arm,
+    gravity_m_s2: f64,
+) -> Result<Option<StaticLimit>, InputError> {
+    let Some(v) = &o.static_tip_deflection_max_m else {
+        return Ok(None);
+    };
+    let key = "optimization.static_tip_deflection_max_m";
+    let tip_deflection_max_m = c.real(v, key, Allowed::Positive)?;
+    if gravity_m_s2 == 0.0 {
+        return Err(c.error(v.span(), key, "needs a load: give [gravity] acceleration_m_s2"));
+    }
+    if let Some(k) = (0..arm.links.len()).find(|&k| arm.moves(k) && arm.drive(k) == crate::model::Drive::Free)
+    {
+        let msg = format!(
+            "needs the static equilibrium, but actuator {} is free: give it a [[drives]] entry of kind \"servo\" or \"locked\"",
+            k + 1
+        );
+        return Err(c.error(v.span(), key, msg));
+    }
+    Ok(Some(StaticLimit {
+        tip_deflection_max_m,
+        gravity_m_s2,
+    }))
 }
 
 fn parametrization(

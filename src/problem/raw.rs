@@ -271,6 +271,24 @@ pub struct RawOptimization {
     pub poses_rad: Option<Spanned<Vec<SpannedReals>>>,
     #[schemars(with = "Option<RawPareto>")]
     pub pareto: Option<Spanned<RawPareto>>,
+    /// `"max-fundamental"` (default) or `"min-mass"`.
+    #[schemars(with = "Option<ObjectiveName>")]
+    pub objective: Option<Spanned<String>>,
+    /// min-mass: the frequency the lowest fundamental must reach, Hz.
+    #[schemars(with = "Option<f64>")]
+    pub fundamental_min_hz: Option<Spanned<f64>>,
+    /// A bound on the last tip's static deflection under `[gravity]`, m.
+    #[schemars(with = "Option<f64>")]
+    pub static_tip_deflection_max_m: Option<Spanned<f64>>,
+}
+
+/// The optimization objectives, for the JSON Schema only.
+#[derive(JsonSchema)]
+#[schemars(rename_all = "kebab-case")]
+#[allow(dead_code)]
+enum ObjectiveName {
+    MaxFundamental,
+    MinMass,
 }
 
 /// `pareto = { mass_from, mass_to, points }`.

@@ -140,9 +140,14 @@ pub fn problem(
         Some(ts) => torques(c, ts, &arm)?,
     };
     let simulation = super::simulation::simulation(c, raw.simulation.as_ref(), arm.links.len())?;
+    let nonlinear = simulation.model == Equations::Nonlinear;
+    let gravity_m_s2 = match &raw.gravity {
+        None => 0.0,
+        Some(g) => gravity(c, g, &arm, nonlinear)?,
+    };
     let optimization = match &raw.optimization {
         None => None,
-        Some(o) => Some(super::optimization::settings(c, o, &arm)?),
+        Some(o) => Some(super::optimization::settings(c, o, &arm, gravity_m_s2)?),
     };
     let pareto = match &raw.optimization {
         None => None,
@@ -158,11 +163,6 @@ pub fn problem(
         Allowed::Positive,
         crate::analysis::DEFAULT_SETTLE_BAND_M,
     )?;
-    let nonlinear = simulation.model == Equations::Nonlinear;
-    let gravity_m_s2 = match &raw.gravity {
-        None => 0.0,
-        Some(g) => gravity(c, g, &arm, nonlinear)?,
-    };
     if nonlinear {
         nonlinear_feedforward(c, &raw, &arm, &actuation)?;
     }

@@ -6,7 +6,9 @@ use serde::Serialize;
 use super::plot::{Axis, Curve, Figure, Guide, Panel, Series};
 use super::table::Table;
 use crate::analysis::ResponseMetrics;
-use crate::optimize::{IterationRecord, OptimizationOutcome, ParetoPoint, status_name};
+use crate::optimize::{
+    IterationRecord, Objective, OptimizationOutcome, OptimizationSettings, ParetoPoint, status_name,
+};
 
 /// Responses of the initial and the optimized design.
 #[derive(Debug, Clone, Serialize)]
@@ -18,6 +20,18 @@ pub struct Comparison {
 /// `summary.json` → `optimization`.
 #[derive(Debug, Clone, Serialize)]
 pub struct OptimizationSummary {
+    /// `max-fundamental` or `min-mass`.
+    pub objective: &'static str,
+    /// min-mass: the frequency the lowest fundamental must reach.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fundamental_min_hz: Option<f64>,
+    /// With `static_tip_deflection_max_m`: the last tip's static deflection
+    /// under gravity, initial and optimized, and the limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub static_tip_deflection_m: Option<StaticDeflection>,
+    /// A requirement the optimized design misses (the run exits 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unmet: Option<String>,
     /// Designed links, 1-based.
     pub links: Vec<usize>,
     pub initial_fundamental_hz: f64,
@@ -38,8 +52,16 @@ pub struct OptimizationSummary {
     pub comparison: Comparison,
 }
 
+/// The deflection block of a constrained optimization.
+#[derive(Debug, Clone, Serialize)]
+pub struct StaticDeflection {
+    pub initial: f64,
+    pub optimized: f64,
+    pub max: f64,
+}
+
 impl OptimizationSummary {
-    pub fn new(out: &OptimizationOutcome, comparison: Comparison) -> Self {
+    pub fn new(out: &OptimizationOutcome, settings: &OptimizationSettings, comparison: Comparison) -> Self {
         let mut warnings = Vec::new();
         if out.hit_max_iterations {
             warnings.push(format!(
@@ -49,6 +71,22 @@ impl OptimizationSummary {
         }
         warnings.extend(out.start_note.clone());
         Self {
+            objective: match out.objective {
+                Objective::MaxFundamental => "max-fundamental",
+                Objective::MinMass { .. } => "min-mass",
+            },
+            fundamental_min_hz: match out.objective {
+                Objective::MinMass { fundamental_min_hz } => Some(fundamental_min_hz),
+                Objective::MaxFundamental => None,
+            },
+            static_tip_deflection_m: out.static_tip_deflection_m.zip(settings.static_limit).map(
+                |((initial, optimized), limit)| StaticDeflection {
+                    initial,
+                    optimized,
+                    max: limit.tip_deflection_max_m,
+                },
+            ),
+            unmet: out.unmet.clone(),
             links: out.links.iter().map(|k| k + 1).collect(),
             initial_fundamental_hz: out.initial_fundamental_hz,
             optimized_fundamental_hz: out.optimized_fundamental_hz,

@@ -2,11 +2,13 @@
 
 use flexarm::model::{Arm, Hub, Link, LumpedBody};
 use flexarm::optimize::{
-    Design, MassTarget, OptimizationSettings, Parametrization, optimize, solve_subproblem,
+    Design, MassTarget, Objective, OptimizationSettings, Parametrization, optimize, solve_subproblem,
 };
 
 pub fn settings(links: Vec<usize>, p: Parametrization, lo: f64, hi: f64) -> OptimizationSettings {
     OptimizationSettings {
+        objective: Objective::MaxFundamental,
+        static_limit: None,
         links,
         parametrization: p,
         diameter_min_m: lo,
@@ -268,4 +270,172 @@ fn pareto_front_continues_the_max_fundamental_optimum() {
         })
         .sum();
     assert!(warm < cold, "warm starts took {warm} iterations, cold {cold}");
+}
+
+/// The two-link arm held by servos in a vertical plane (its static
+/// equilibrium exists), for the deflection constraint.
+fn held_vertical(tapered: bool) -> Arm {
+    use flexarm::model::Drive;
+    let servo = |k_p: f64| Drive::Servo {
+        stiffness_nm_rad: k_p,
+        damping_nms_rad: 1.0,
+    };
+    Arm {
+        drives: vec![servo(400.0), servo(60.0)],
+        ..two_link(tapered)
+    }
+}
+
+fn with_static_limit(mut s: OptimizationSettings, max_m: f64) -> OptimizationSettings {
+    s.static_limit = Some(flexarm::optimize::StaticLimit {
+        tip_deflection_max_m: max_m,
+        gravity_m_s2: 9.81,
+    });
+    s
+}
+
+/// The adjoint gradient of the last tip's static deflection under gravity
+/// against central differences (step 1e-6 x_j: truncation ~1e-12, roundoff
+/// of w ~1e-15 relative over h ~1e-9; 1e-6 of the largest entry), for every
+/// parametrization, uniform and tapered links; and the deflection itself
+/// equals `flexarm static`'s solution of the same arm.
+#[test]
+fn static_deflection_sensitivities_match_central_differences() {
+    for tapered in [false, true] {
+        for p in [
+            Parametrization::Nodal,
+            Parametrization::Linear,
+            Parametrization::Bspline(4),
+        ] {
+            let s = with_static_limit(settings(vec![0, 1], p, 0.004, 0.02), 1e-3);
+            let design = Design::new(held_vertical(tapered), s);
+            let x = design.initial_variables();
+            let (w, g) = design.evaluate(&x).unwrap().static_deflection.unwrap();
+            let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(scale > 0.0);
+            for j in 0..design.len {
+                let h = 1e-6 * x[j];
+                let (mut up, mut down) = (x.clone(), x.clone());
+                up[j] += h;
+                down[j] -= h;
+                let at = |v: &[f64]| design.evaluate(v).unwrap().static_deflection.unwrap().0;
+                let fd = (at(&up) - at(&down)) / (2.0 * h);
+                assert!(
+                    (fd - g[j]).abs() < 1e-6 * scale,
+                    "{p:?} tapered={tapered} x{j}: {fd} vs {}",
+                    g[j]
+                );
+            }
+            if p == Parametrization::Nodal {
+                let model = flexarm::model::Model::new(design.arm(&x));
+                let statics = flexarm::analysis::solve_statics(&model, 9.81).unwrap();
+                assert!((statics.tip_deflection_m[1] - w).abs() <= 1e-14 * w.abs(), "{w}");
+            }
+        }
+    }
+}
+
+fn min_mass(mut s: OptimizationSettings, hz: f64) -> OptimizationSettings {
+    s.objective = Objective::MinMass {
+        fundamental_min_hz: hz,
+    };
+    s
+}
+
+/// Duality on one designed link: the max-fundamental cantilever at mass m
+/// reaches f*; the min-mass cantilever for f* weighs m again. Both are
+/// solved to the tolerance 1e-6 of the objective's relative change, so
+/// the masses agree to 1e-4 (the optimum is flat to first order: a
+/// max-fundamental design short of its optimum by ε in f needs ~2ε less
+/// mass at that f).
+#[test]
+fn min_mass_at_the_max_fundamental_frequency_returns_the_mass() {
+    let arm = cantilever(20);
+    let s = settings(vec![0], Parametrization::Nodal, 0.0025, 0.03);
+    let best = optimize(&arm, &s, None).unwrap();
+    let f_star = best.optimized_fundamental_hz;
+    let light = optimize(&arm, &min_mass(s, f_star), None).unwrap();
+    assert!(light.unmet.is_none(), "{:?}", light.unmet);
+    assert!(light.optimized_fundamental_hz >= f_star * (1.0 - 1e-6));
+    let (m, m_star) = (light.optimized_mass_kg[0], best.optimized_mass_kg[0]);
+    assert!((m / m_star - 1.0).abs() < 1e-4, "min-mass {m} kg vs {m_star} kg");
+}
+
+/// The scaling law of the solid circular cantilever (EI ∝ d⁴, m ∝ d²,
+/// so scaling every diameter and both bounds by c scales λ by c² and the
+/// mass by c²): the min-mass cantilever for c·f* with bounds c·[lo, hi] is
+/// the max-fundamental optimum at mass m scaled by c, weighing c²·m. With
+/// c = 1.3 from the 3.6×-gain cantilever above: the mass to 1e-4 and the
+/// shape to 1e-3 of the root diameter.
+#[test]
+fn min_mass_cantilever_is_the_max_frequency_cantilever_scaled() {
+    let arm = cantilever(20);
+    let (lo, hi, c) = (0.0025, 0.03, 1.3);
+    let best = optimize(&arm, &settings(vec![0], Parametrization::Nodal, lo, hi), None).unwrap();
+    let s = min_mass(
+        settings(vec![0], Parametrization::Nodal, c * lo, c * hi),
+        c * best.optimized_fundamental_hz,
+    );
+    let light = optimize(&arm, &s, None).unwrap();
+    assert!(light.unmet.is_none(), "{:?}", light.unmet);
+    let ratio = light.optimized_mass_kg[0] / (c * c * best.optimized_mass_kg[0]);
+    assert!((ratio - 1.0).abs() < 1e-4, "mass ratio {ratio}");
+    let (d, d_star) = (
+        &light.optimized_arm.links[0].diameters_m,
+        &best.optimized_arm.links[0].diameters_m,
+    );
+    let root = c * d_star[0];
+    for (a, b) in d.iter().zip(d_star) {
+        assert!((a - c * b).abs() < 1e-3 * root, "{a} vs {}", c * b);
+    }
+}
+
+/// min-mass on the seed's two links, split free: the lightest arm that
+/// reaches 25 Hz, and a target beyond the bounds' reach reported as unmet
+/// (the closest design returned, exit 1 in the command).
+#[test]
+fn min_mass_reaches_the_target_or_says_it_cannot() {
+    let arm = two_link(false);
+    let s = settings(vec![0, 1], Parametrization::Nodal, 0.004, 0.02);
+    let f0 = flexarm::optimize::fundamental_hz(&arm).unwrap();
+    let light = optimize(&arm, &min_mass(s.clone(), 1.2 * f0), None).unwrap();
+
+    assert!(light.unmet.is_none(), "{:?}", light.unmet);
+    assert!(light.optimized_fundamental_hz >= 1.2 * f0 * (1.0 - 1e-6));
+    // Its mass is the least: max-fundamental at that mass cannot beat the
+    // target by more than the solver's tolerance.
+    let mut at_mass = s.clone();
+    at_mass.mass = MassTarget::Equal(light.optimized_mass_kg.clone());
+    let best = optimize(&arm, &at_mass, None).unwrap();
+    assert!(
+        best.optimized_fundamental_hz <= 1.2 * f0 * (1.0 + 1e-3),
+        "{}",
+        best.optimized_fundamental_hz
+    );
+    let impossible = optimize(&arm, &min_mass(s, 100.0 * f0), None).unwrap();
+    let why = impossible.unmet.expect("a target out of reach is unmet");
+    assert!(why.contains("is not reached"), "{why}");
+}
+
+/// A max-fundamental design under a static deflection limit: the limit
+/// holds at the optimum (1e-6), binds (the unconstrained optimum sags
+/// more), and costs frequency.
+#[test]
+fn deflection_limit_binds_and_holds() {
+    let arm = held_vertical(false);
+    let s = settings(vec![0, 1], Parametrization::Nodal, 0.004, 0.02);
+    let free = optimize(&arm, &s, None).unwrap();
+    let model = flexarm::model::Model::new(free.optimized_arm.clone());
+    let sag = flexarm::analysis::solve_statics(&model, 9.81)
+        .unwrap()
+        .tip_deflection_m[1]
+        .abs();
+    let limit = 0.7 * sag;
+    let held = optimize(&arm, &with_static_limit(s, limit), None).unwrap();
+    assert!(held.unmet.is_none(), "{:?}", held.unmet);
+    let (_, w) = held.static_tip_deflection_m.unwrap();
+    assert!(w.abs() <= limit * (1.0 + 1e-6), "{w} vs {limit}");
+    assert!(w.abs() >= limit * (1.0 - 1e-3), "the limit binds: {w} vs {limit}");
+    assert!(held.optimized_fundamental_hz < free.optimized_fundamental_hz);
+    assert!(held.optimized_fundamental_hz > held.initial_fundamental_hz);
 }
