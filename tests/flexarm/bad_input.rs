@@ -228,6 +228,41 @@ fn fixtures_give_their_exact_messages() {
             "bad.toml:8:10: optimization.links[1]: must be in 1..=1, got 2",
         ),
         (
+            "min-mass without its target",
+            format!(
+                "{LINK}[optimization]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\nobjective = \"min-mass\"\n"
+            ),
+            "bad.toml:7:1: optimization.fundamental_min_hz: objective = \"min-mass\" needs fundamental_min_hz, the frequency to reach",
+        ),
+        (
+            "min-mass with mass targets",
+            format!(
+                "{LINK}[optimization]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\nobjective = \"min-mass\"\nfundamental_min_hz = 25.0\nmass_max_kg = [0.1]\n"
+            ),
+            "bad.toml:12:15: optimization.mass_max_kg: does not apply to objective = \"min-mass\", which chooses the designed links' masses",
+        ),
+        (
+            "a frequency target without min-mass",
+            format!(
+                "{LINK}[optimization]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\nfundamental_min_hz = 25.0\n"
+            ),
+            "bad.toml:10:22: optimization.fundamental_min_hz: is the target of objective = \"min-mass\"; add that objective or remove the key",
+        ),
+        (
+            "a deflection limit without gravity",
+            format!(
+                "{LINK}[optimization]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\nstatic_tip_deflection_max_m = 0.001\n"
+            ),
+            "bad.toml:10:31: optimization.static_tip_deflection_max_m: needs a load: give [gravity] acceleration_m_s2",
+        ),
+        (
+            "unknown objective",
+            format!(
+                "{LINK}[optimization]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\nobjective = \"lightest\"\n"
+            ),
+            "bad.toml:10:13: optimization.objective: must be \"max-fundamental\" or \"min-mass\", got \"lightest\"",
+        ),
+        (
             "optimization bounds reversed",
             format!("{LINK}[optimization]\ndiameter_min_m = 0.02\ndiameter_max_m = 0.005\n"),
             "bad.toml:9:18: optimization.diameter_max_m: must be > diameter_min_m = 0.02, got 0.005",

@@ -716,3 +716,72 @@ fn optimize_writes_the_pareto_front() {
     assert!(rows.windows(2).all(|w| num(&w[1], 2) > num(&w[0], 2)));
     assert_eq!(s["pareto"].as_array().unwrap().len(), 9);
 }
+
+/// `objective = "min-mass"` end to end: the seed arm reaches 25 Hz at less
+/// mass than it has (the mass split free); the tube arm in a vertical
+/// plane meets both its frequency target and its sag limit, and
+/// `flexarm static` on its `optimized.toml` (an independent path: the
+/// written design, the static command) finds the same sag; a target out
+/// of reach is exit 1 with its reason and the closest design written.
+#[test]
+fn min_mass_designs_meet_their_requirements_end_to_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_in(
+        &["optimize", "problems/min_mass_25hz.toml", "--json"],
+        &tmp.path().join("a"),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let o = &s["optimization"];
+    assert_eq!(o["objective"], "min-mass");
+    assert_eq!(o["fundamental_min_hz"].as_f64(), Some(25.0));
+    assert!(o["optimized_fundamental_hz"].as_f64().unwrap() >= 25.0 * (1.0 - 1e-6));
+    let total = |o: &serde_json::Value, k: &str| {
+        o[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .sum::<f64>()
+    };
+    assert!(total(o, "optimized_mass_kg") < total(o, "initial_mass_kg"));
+
+    let dir = tmp.path().join("b");
+    let out = run_in(&["optimize", "problems/tube_arm_min_mass.toml", "--json"], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let o = &s["optimization"];
+    let w = o["static_tip_deflection_m"]["optimized"].as_f64().unwrap();
+    assert!(w.abs() <= 4e-4 * (1.0 + 1e-6), "{w}");
+    assert!(o["optimized_fundamental_hz"].as_f64().unwrap() >= 3.0 * (1.0 - 1e-6));
+    assert!(total(o, "optimized_mass_kg") < 0.7 * total(o, "initial_mass_kg"));
+    let check = run_in(
+        &["static", dir.join("optimized.toml").to_str().unwrap(), "--json"],
+        &tmp.path().join("c"),
+    );
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    let st: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
+    let w_static = st["static"]["tip_deflection_m"][1].as_f64().unwrap();
+    assert!((w_static - w).abs() <= 1e-9 * w.abs(), "{w_static} vs {w}");
+
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/min_mass_25hz.toml"))
+            .unwrap()
+            .replace("fundamental_min_hz = 25.0", "fundamental_min_hz = 100.0");
+    let file = tmp.path().join("far.toml");
+    std::fs::write(&file, text).unwrap();
+    let dir = tmp.path().join("d");
+    let out = run_in(&["optimize", file.to_str().unwrap()], &dir);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("fundamental_min_hz = 100 Hz is not reached"));
+    let s = summary(&dir);
+    assert!(
+        s["optimization"]["unmet"]
+            .as_str()
+            .unwrap()
+            .contains("is not reached")
+    );
+}
