@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::response::{Response, Sample};
 use super::spectrum::dominant_frequency_hz;
+use crate::model::StressPoint;
 
 /// Residual vibration of one tip over t > end of excitation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -60,6 +61,24 @@ pub struct ResponseMetrics {
     /// Per actuator with a move: the largest |θ_ref − θ| and its final value.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub tracking_error_rad: Vec<Option<TrackingError>>,
+    /// Per link: the largest outer-fibre bending stress over the run.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub peak_stress: Vec<StressPeak>,
+}
+
+/// The largest |σ| of one link over a run: where and when.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StressPeak {
+    /// 1-based.
+    pub link: usize,
+    /// σ = M c / I at the outer fibre, signed (positive: the +w side is in
+    /// compression), Pa.
+    pub stress_pa: f64,
+    pub x_m: f64,
+    pub time_s: f64,
+    /// yield strength / |σ|, where `yield_strength_pa` is given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub safety_factor: Option<f64>,
 }
 
 /// How well a servo followed its move.
@@ -122,6 +141,11 @@ pub struct MetricsRecorder {
     /// The tips' deflections the residual vibration is measured about
     /// (the static equilibrium under gravity; zeros without).
     equilibrium_m: Vec<f64>,
+    /// Where a sample's stresses are, each link's yield strength, and per
+    /// link the peak so far (σ, t, point).
+    stress_points: Vec<StressPoint>,
+    yield_pa: Vec<Option<f64>>,
+    peak_stress: Vec<Option<(f64, f64, usize)>>,
 }
 
 impl MetricsRecorder {
@@ -149,7 +173,20 @@ impl MetricsRecorder {
                 })
                 .collect(),
             equilibrium_m: vec![0.0; links],
+            stress_points: Vec::new(),
+            yield_pa: Vec::new(),
+            peak_stress: Vec::new(),
         }
+    }
+
+    /// Also records each link's peak bending stress, from samples whose
+    /// `stress_pa` are at `points` ([`crate::model::stress_rows`]);
+    /// `yield_pa` per link gives the safety factors.
+    pub fn with_stress(mut self, points: Vec<StressPoint>, yield_pa: Vec<Option<f64>>) -> Self {
+        self.peak_stress = vec![None; yield_pa.len()];
+        self.stress_points = points;
+        self.yield_pa = yield_pa;
+        self
     }
 
     /// Measures the residual vibration and settling about these tip
@@ -191,6 +228,14 @@ impl MetricsRecorder {
                 *peak = tip;
             }
         }
+        if s.stress_pa.len() == self.stress_points.len() {
+            for (i, (p, &sigma)) in self.stress_points.iter().zip(s.stress_pa).enumerate() {
+                let peak = &mut self.peak_stress[p.link];
+                if peak.is_none_or(|(v, _, _)| sigma.abs() > v.abs()) {
+                    *peak = Some((sigma, s.time_s, i));
+                }
+            }
+        }
         self.count += 1;
         // Samples after the window, with a margin for the roundoff of t = kΔt.
         if s.time_s > self.excitation_end_s + 1e-12 {
@@ -229,6 +274,20 @@ impl MetricsRecorder {
                 })
                 .collect(),
             excitation_end_s: self.excitation_end_s,
+            peak_stress: self
+                .peak_stress
+                .iter()
+                .enumerate()
+                .filter_map(|(k, p)| {
+                    p.map(|(stress_pa, time_s, i)| StressPeak {
+                        link: k + 1,
+                        stress_pa,
+                        x_m: self.stress_points[i].x_m,
+                        time_s,
+                        safety_factor: self.yield_pa[k].map(|y| y / stress_pa.abs()),
+                    })
+                })
+                .collect(),
             tracking_error_rad: if self.tracking.iter().any(Option::is_some) {
                 self.tracking
             } else {
@@ -285,6 +344,7 @@ mod settling_tests {
                 x_tip_m: None,
                 tau_nm: &[0.0, 0.0],
                 theta_ref_rad: &[0.0, 0.0],
+                stress_pa: &[],
             });
         }
         let rates = m.finish().peak_rate_rad_s;
@@ -325,6 +385,7 @@ mod settling_tests {
                 x_tip_m: None,
                 tau_nm: &[0.0],
                 theta_ref_rad: &[0.0],
+                stress_pa: &[],
             });
         }
         let r = &m.finish().residual[0];
@@ -355,6 +416,7 @@ mod settling_tests {
                     x_tip_m: None,
                     tau_nm: &[0.0],
                     theta_ref_rad: &[0.0],
+                    stress_pa: &[],
                 });
             }
             let r = &m.finish().residual[0];

@@ -23,7 +23,9 @@ pub use damped::{
     DampedMode, PROJECTED_MIN_MODES, PROJECTED_MODES_PER_MODE, PROJECTED_TOLERANCE, damped_modes,
     damping_matrix, is_damped, state_space_modes,
 };
-pub use metrics::{DEFAULT_SETTLE_BAND_M, MetricsRecorder, Residual, ResponseMetrics, TrackingError};
+pub use metrics::{
+    DEFAULT_SETTLE_BAND_M, MetricsRecorder, Residual, ResponseMetrics, StressPeak, TrackingError,
+};
 pub use modal::{DENSE_MAX_DOFS, MAX_RESOLVED_ELEMENTS, MODAL_NEWMARK_MAX_DOFS, ModalBasis, ModalError};
 pub use moves::{Move, MoveShape};
 pub use newmark::ModalNewmark;

@@ -120,6 +120,7 @@ mod tests {
             residual: vec![],
             excitation_end_s: 0.0,
             tracking_error_rad: vec![],
+            peak_stress: vec![],
         }
     }
 

@@ -15,7 +15,7 @@ use super::newmark::ModalNewmark;
 use super::newmark_direct::DirectNewmark;
 use super::settings::{Equations, Simulation};
 use super::torque::TorqueProfile;
-use crate::model::{Drive, Model, SparseRow};
+use crate::model::{Drive, Model, SparseRow, stress_rows};
 
 /// Why a simulation stopped.
 #[derive(Debug, thiserror::Error)]
@@ -64,6 +64,9 @@ pub struct Sample<'a> {
     pub tau_nm: &'a [f64],
     /// θ_ref of each actuator (0: a hold, or no servo).
     pub theta_ref_rad: &'a [f64],
+    /// The outer-fibre bending stress at the points of
+    /// [`crate::model::stress_rows`], Pa (empty when not computed).
+    pub stress_pa: &'a [f64],
 }
 
 /// Time histories of the outputs of interest.
@@ -126,6 +129,7 @@ impl OwnedSample {
             x_tip_m: self.x_tip_m,
             tau_nm: &self.tau_nm,
             theta_ref_rad: &self.theta_ref_rad,
+            stress_pa: &[],
         }
     }
 }
@@ -210,14 +214,26 @@ fn brake_rows(model: &Model, g_m_s2: f64) -> (Vec<SparseRow>, Vec<f64>) {
 }
 
 /// Rows over q in the stepper's coordinates: as they are for physical
-/// Newmark, times Φ (dense, row-major) for modal Newmark.
+/// Newmark, times Φ (dense) for modal Newmark: row-major, one dot product
+/// per row, or for many rows (the stresses) column-major, one axpy per
+/// mode, which vectorizes across the rows.
 struct Rows {
-    dense: Option<(Vec<f64>, usize)>,
+    dense: Option<(DMatrix<f64>, usize)>,
+    by_columns: bool,
     sparse: Vec<SparseRow>,
 }
 
 impl Rows {
     fn new(rows: Vec<SparseRow>, basis: Option<&ModalBasis>) -> Self {
+        Self::build(rows, basis, false)
+    }
+
+    /// Rows applied column by column (many rows).
+    fn many(rows: Vec<SparseRow>, basis: Option<&ModalBasis>) -> Self {
+        Self::build(rows, basis, true)
+    }
+
+    fn build(rows: Vec<SparseRow>, basis: Option<&ModalBasis>, by_columns: bool) -> Self {
         let dense = basis.map(|b| {
             let n = b.eigenvalues.len();
             let mut o = DMatrix::zeros(rows.len(), n);
@@ -228,15 +244,28 @@ impl Rows {
                     }
                 }
             }
-            (o.transpose().iter().copied().collect(), n)
+            // nalgebra stores by columns; the row-major form is its transpose.
+            (if by_columns { o } else { o.transpose() }, n)
         });
-        Self { dense, sparse: rows }
+        Self {
+            dense,
+            by_columns,
+            sparse: rows,
+        }
     }
 
     fn apply(&self, x: &[f64], out: &mut [f64]) {
         match &self.dense {
+            Some((dense, _)) if self.by_columns => {
+                out.fill(0.0);
+                for (column, &xj) in dense.as_slice().chunks_exact(out.len()).zip(x) {
+                    for (v, c) in out.iter_mut().zip(column) {
+                        *v += c * xj;
+                    }
+                }
+            }
             Some((dense, n)) => {
-                for (v, row) in out.iter_mut().zip(dense.chunks_exact(*n)) {
+                for (v, row) in out.iter_mut().zip(dense.as_slice().chunks_exact(*n)) {
                     *v = dot(row, x);
                 }
             }
@@ -362,6 +391,8 @@ fn record(
 ) -> Result<(), SimulationError> {
     let links = model.arm.links.len();
     let outputs = Rows::new(output_rows(model), basis);
+    let stresses = Rows::many(stress_rows(model).1, basis);
+    let mut stress_pa = vec![0.0; stresses.sparse.len()];
     let thetas = Rows::new(theta_rows(model), basis);
     let locked = (0..links).any(|k| model.arm.drive(k) == Drive::Locked);
     let g_m_s2 = loads.gravity().map_or(0.0, |(g, _)| g);
@@ -384,6 +415,7 @@ fn record(
         }
         let time_s = stepper.time_s();
         outputs.apply(stepper.state(), &mut values);
+        stresses.apply(stepper.state(), &mut stress_pa);
         if servo {
             thetas.apply(stepper.velocity(), &mut theta_dot);
         }
@@ -415,6 +447,7 @@ fn record(
             x_tip_m: None,
             tau_nm: &tau,
             theta_ref_rad: &reference,
+            stress_pa: &stress_pa,
         })?;
     }
     Ok(())

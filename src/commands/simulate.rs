@@ -9,6 +9,7 @@ use crate::analysis::{
     Equations, Loads, MetricsRecorder, SimulationError, deflection_warnings, integrate,
     linear_range_warnings, resolution_warnings,
 };
+use crate::model::stress_rows;
 use crate::problem::Problem;
 use crate::report::{BackgroundCsv, OutputDir, ResponseCsv, ResponseTraces, modes_table, response_figure};
 
@@ -40,7 +41,9 @@ pub(crate) fn run(
         .collect();
     let loads = Loads::new(&a.model, &a.problem.torques, &a.problem.actuation)
         .with_gravity(&a.model, a.problem.gravity_m_s2);
-    let mut metrics = MetricsRecorder::new(links, end_s, sim.time_step_s, a.problem.settle_band_m, &tracked);
+    let yield_pa = a.problem.arm.links.iter().map(|l| l.yield_strength_pa).collect();
+    let mut metrics = MetricsRecorder::new(links, end_s, sim.time_step_s, a.problem.settle_band_m, &tracked)
+        .with_stress(stress_rows(&a.model).0, yield_pa);
     // Under gravity the run starts in the static equilibrium (the
     // linear model's, or the nonlinear one's at t = 0); vibration is about it.
     let nonlinear = sim.model == Equations::Nonlinear;

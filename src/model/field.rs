@@ -3,7 +3,7 @@
 //! (absolute lateral, linearized).
 
 use super::assembly::Model;
-use super::dofs::evaluate;
+use super::dofs::{SparseRow, evaluate};
 use super::hermite;
 
 /// Deflection at one point.
@@ -36,4 +36,41 @@ pub fn curvature(model: &Model, q: &[f64], k: usize, e: usize, s: f64) -> f64 {
     let c = hermite::curvatures(s, model.arm.links[k].element_length_m());
     let dofs = model.dofs.element_dofs(k, e);
     (0..4).map(|j| dofs[j].map_or(0.0, |i| c[j] * q[i])).sum()
+}
+
+/// A point where the bending stress is sampled: one end of one element
+/// (interior nodes twice: w'' jumps between elements).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StressPoint {
+    /// 0-based link.
+    pub link: usize,
+    pub x_m: f64,
+}
+
+/// The outer-fibre bending stress σ = M c / I = E c w'' (c = d/2, the
+/// outer radius, for solid rods and tubes alike) at both ends of every
+/// element, as rows over q, with where each row is.
+pub fn stress_rows(model: &Model) -> (Vec<StressPoint>, Vec<SparseRow>) {
+    let mut points = Vec::new();
+    let mut rows = Vec::new();
+    for (k, link) in model.arm.links.iter().enumerate() {
+        let h = link.element_length_m();
+        for e in 0..link.elements() {
+            let dofs = model.dofs.element_dofs(k, e);
+            for (s, node) in [(0.0, e), (1.0, e + 1)] {
+                let scale = link.youngs_modulus_pa * 0.5 * link.diameters_m[node];
+                let c = hermite::curvatures(s, h);
+                rows.push(
+                    (0..4)
+                        .filter_map(|j| dofs[j].map(|i| (i, scale * c[j])))
+                        .collect(),
+                );
+                points.push(StressPoint {
+                    link: k,
+                    x_m: node as f64 * h,
+                });
+            }
+        }
+    }
+    (points, rows)
 }

@@ -23,7 +23,7 @@ pub use dofs::{DofMap, Kinematics, SparseRow, evaluate};
 pub use drives::Drive;
 pub use element::{ElementMatrices, element_matrices};
 pub use energy::{energy_matrices, kinetic_energy, rayleigh_quotient, strain_energy};
-pub use field::{Deflection, curvature, deflection};
+pub use field::{Deflection, StressPoint, curvature, deflection, stress_rows};
 pub use gravity::gravity_load;
 pub use motion::{Frame, Inertia, Motion, MotionState};
 pub use profile::{ProfileCholesky, ProfileMatrix};

@@ -494,6 +494,7 @@ mod tests {
                 x_tip_m: None,
                 tau_nm: &[0.0],
                 theta_ref_rad: &[0.0],
+                stress_pa: &[],
             });
         }
         for trace in traces.theta.iter().chain(&traces.tip) {

@@ -218,6 +218,111 @@ mod dynamics_under_gravity {
         assert!((brake - weight).abs() < 1e-9 * weight, "{brake} vs {weight}");
     }
 
+    /// Each link's peak stress over a run, recorded from the samples.
+    fn peak_stress(
+        model: &Model,
+        basis: &ModalBasis,
+        loads: &Loads<'_>,
+        sim: &Simulation,
+    ) -> Vec<flexarm::analysis::StressPeak> {
+        use flexarm::analysis::{MetricsRecorder, integrate};
+        let links = model.arm.links.len();
+        let yields = model.arm.links.iter().map(|l| l.yield_strength_pa).collect();
+        let mut m = MetricsRecorder::new(links, 0.0, sim.time_step_s, 1e-4, &[])
+            .with_stress(flexarm::model::stress_rows(model).0, yields);
+        integrate(model, basis, loads, sim, &mut |s| {
+            m.push(s);
+            Ok(())
+        })
+        .unwrap();
+        m.finish().peak_stress
+    }
+
+    /// At rest in its static equilibrium the run's peak stress of each
+    /// link is the static peak stress (checked against the beam closed
+    /// forms above), at the same point, with the safety factor against the
+    /// yield strength. Tolerance 1e-8: the stress is a second derivative,
+    /// summed over the complete modal basis, where the stiff modes' terms
+    /// cancel (measured 2e-9; the tip deflections agree to 1e-10).
+    #[test]
+    fn at_rest_the_peak_stress_is_the_static_stress() {
+        let mut a = vertical(Drive::Locked);
+        a.links[0].yield_strength_pa = Some(2.4e8);
+        let model = Model::new(a);
+        let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
+        let none = vec![TorqueProfile::None; 2];
+        let actuation = Actuation::default();
+        let loads = Loads::new(&model, &none, &actuation).with_gravity(&model, G);
+        let peaks = peak_stress(&model, &basis, &loads, &sim());
+        let st = solve_statics(&model, G).unwrap();
+        for (k, p) in peaks.iter().enumerate() {
+            let s = st.peak_stress(k).unwrap();
+            assert_eq!(p.link, k + 1);
+            assert!(
+                (p.stress_pa - s.stress_pa).abs() < 1e-8 * s.stress_pa.abs(),
+                "{} vs {}",
+                p.stress_pa,
+                s.stress_pa
+            );
+            assert_eq!(p.x_m, s.x_m);
+        }
+        let f = peaks[0].safety_factor.unwrap();
+        assert!((f - 2.4e8 / peaks[0].stress_pa.abs()).abs() < 1e-12 * f);
+        assert!(peaks[1].safety_factor.is_none());
+    }
+
+    /// Under a torque, the peak stresses from modal Newmark (complete
+    /// basis), physical Newmark on the profile factor (a truncated basis
+    /// sends the run there) and the nonlinear model at a small amplitude
+    /// agree: the first two are the same scheme (1e-8, as the responses),
+    /// the nonlinear one differs by the neglected terms, of the squared
+    /// amplitude (1e-4 here).
+    #[test]
+    fn peak_stresses_agree_across_the_integrators() {
+        let model = Model::new(vertical(Drive::Servo {
+            stiffness_nm_rad: 12.0,
+            damping_nms_rad: 0.1,
+        }));
+        let torques = vec![
+            TorqueProfile::BangBang {
+                amplitude_nm: 0.01,
+                duration_s: 0.2,
+            },
+            TorqueProfile::None,
+        ];
+        let actuation = Actuation::default();
+        let loads = Loads::new(&model, &torques, &actuation);
+        let complete = ModalBasis::for_dynamics(&model, 6).unwrap();
+        let truncated = ModalBasis::solve(&model, 6).unwrap();
+        assert!(complete.is_complete() && !truncated.is_complete());
+        let modal = peak_stress(&model, &complete, &loads, &sim());
+        let direct = peak_stress(&model, &truncated, &loads, &sim());
+        let nonlinear = peak_stress(
+            &model,
+            &complete,
+            &loads,
+            &Simulation {
+                model: flexarm::analysis::Equations::Nonlinear,
+                ..sim()
+            },
+        );
+        for k in 0..2 {
+            let s = modal[k].stress_pa;
+            assert!(s.abs() > 0.0);
+            assert!(
+                (direct[k].stress_pa - s).abs() < 1e-8 * s.abs(),
+                "{} vs {s}",
+                direct[k].stress_pa
+            );
+            assert_eq!((direct[k].x_m, direct[k].time_s), (modal[k].x_m, modal[k].time_s));
+            assert!(
+                (nonlinear[k].stress_pa - s).abs() < 1e-4 * s.abs(),
+                "{} vs {s}",
+                nonlinear[k].stress_pa
+            );
+        }
+    }
+
     /// Linear superposition: under gravity plus a torque the response is
     /// the static equilibrium plus the response to the torque alone.
     #[test]
