@@ -257,12 +257,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
             summary.rows,
             pending.len(),
             skipped,
-            match study.run {
-                StudyRun::Modes => "modes",
-                StudyRun::Simulate => "simulate",
-                StudyRun::Static => "static",
-                StudyRun::Optimize => "optimize",
-            },
+            study.run.name(),
             (t2 - t1).as_secs_f64(),
             dir.display()
         )

@@ -30,6 +30,18 @@ pub enum StudyRun {
     Optimize,
 }
 
+impl StudyRun {
+    /// The command each variant runs, as written in the file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Modes => "modes",
+            Self::Simulate => "simulate",
+            Self::Static => "static",
+            Self::Optimize => "optimize",
+        }
+    }
+}
+
 /// How the variants are chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]

@@ -87,7 +87,9 @@ pub fn study_metrics(set: MetricSet, links: usize, tracked: &[usize], designed: 
             per(&mut m, &|k| format!("settling_time_tip{k}_s"), &|k| {
                 format!("/response/residual/{k}/settling_time_s")
             });
-            per(&mut m, &|k| format!("peak_stress{k}_pa"), &|k| format!("/response/peak_stress/{k}/stress_pa"));
+            per(&mut m, &|k| format!("peak_stress{k}_pa"), &|k| {
+                format!("/response/peak_stress/{k}/stress_pa")
+            });
             m.extend(tracked.iter().map(|k| {
                 Metric::new(
                     format!("tracking_error_max{}_rad", k + 1),
