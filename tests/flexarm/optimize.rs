@@ -439,3 +439,24 @@ fn deflection_limit_binds_and_holds() {
     assert!(held.optimized_fundamental_hz < free.optimized_fundamental_hz);
     assert!(held.optimized_fundamental_hz > held.initial_fundamental_hz);
 }
+
+/// min-mass at several poses: the target holds at every pose, each pose's
+/// fundamental computed afresh from the optimized arm.
+#[test]
+fn min_mass_holds_its_target_at_every_pose() {
+    let arm = two_link(false);
+    let mut s = settings(vec![0, 1], Parametrization::Nodal, 0.004, 0.02);
+    s.poses_rad = vec![vec![0.0, 0.0], vec![0.0, std::f64::consts::FRAC_PI_2]];
+    let worst = flexarm::optimize::worst_fundamental_hz(&arm, &s).unwrap();
+    let target = 1.1 * worst;
+    let out = optimize(&arm, &min_mass(s.clone(), target), None).unwrap();
+    assert!(out.unmet.is_none(), "{:?}", out.unmet);
+    for posed in s.posed(&out.optimized_arm) {
+        let f = flexarm::optimize::fundamental_hz(&posed).unwrap();
+        assert!(
+            f >= target * (1.0 - 1e-6),
+            "pose {:?}: {f} < {target}",
+            posed.pose_rad
+        );
+    }
+}
