@@ -43,14 +43,19 @@ NodeName=$host CPUs=$cpus RealMemory=$mem State=UNKNOWN
 PartitionName=local Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
 export SLURM_CONF=$dir/slurm.conf
+started_munge=
 stop() {
   for p in slurmd slurmctld; do
     [ -f "$dir/$p.pid" ] && kill "$(cat "$dir/$p.pid")" 2>/dev/null || true
   done
+  [ -n "$started_munge" ] && pkill -x munged || true
 }
 trap stop EXIT
 mkdir -p /run/munge && chown munge:munge /run/munge /var/lib/munge /var/log/munge /etc/munge
-pgrep -x munged >/dev/null || runuser -u munge -- /usr/sbin/munged --force
+if ! pgrep -x munged >/dev/null; then
+  runuser -u munge -- /usr/sbin/munged --force
+  started_munge=1
+fi
 slurmctld -f "$SLURM_CONF"
 slurmd -f "$SLURM_CONF"
 for _ in $(seq 60); do sinfo -h -o %t 2>/dev/null | grep -q idle && break; sleep 1; done
