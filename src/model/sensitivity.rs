@@ -14,50 +14,97 @@
 //! do not depend on the diameters.
 
 use super::assembly::Model;
-use super::dofs::evaluate;
+use super::dofs::{SparseRow, evaluate};
 use super::energy::kinetic_energy;
 use super::hermite;
 use super::quadrature::GAUSS6;
 
-/// dλ/dd for every node of every link: `result[k][j]`.
-pub fn eigenvalue_gradient(model: &Model, phi: &[f64], lambda: f64) -> Vec<Vec<f64>> {
-    let norm = 2.0 * kinetic_energy(model, phi);
-    let kin = &model.kinematics;
+/// A Gauss point of one element, where a gradient's integrand is taken.
+struct GaussPoint {
+    link: usize,
+    element: usize,
+    /// Local coordinate in [0, 1] and the element length.
+    s: f64,
+    h: f64,
+    /// Along the link from its root, m.
+    x_m: f64,
+    /// The diameter there (linear inside the element).
+    d: f64,
+}
+
+impl GaussPoint {
+    /// The deflection w and curvature w'' of the coordinates `v` here.
+    fn field(&self, model: &Model, v: &[f64]) -> (f64, f64) {
+        let ve = model
+            .dofs
+            .element_dofs(self.link, self.element)
+            .map(|i| i.map_or(0.0, |i| v[i]));
+        let (n, c) = (
+            hermite::values(self.s, self.h),
+            hermite::curvatures(self.s, self.h),
+        );
+        (
+            (0..4).map(|j| n[j] * ve[j]).sum(),
+            (0..4).map(|j| c[j] * ve[j]).sum(),
+        )
+    }
+}
+
+/// Σ_e Σ_g w_g h ∂f/∂d at every Gauss point, given by `dfdd`, distributed
+/// to the element's nodes by the chain rule of d = d_a (1 − s) + d_b s:
+/// `result[k][j]` per link and node.
+fn by_node(model: &Model, dfdd: impl Fn(&GaussPoint) -> f64) -> Vec<Vec<f64>> {
     model
         .arm
         .links
         .iter()
         .enumerate()
-        .map(|(k, link)| {
-            let h = link.element_length_m();
-            let (rho, e_mod, section) = (link.density_kg_m3, link.youngs_modulus_pa, link.section);
-            let p = evaluate(&kin.base_position[k], phi);
-            let a = evaluate(&kin.base_angle[k], phi);
-            let axial = evaluate(&kin.base_axial[k], phi);
-            let mut g = vec![0.0; link.diameters_m.len()];
-            for e in 0..link.elements() {
-                let we = model.dofs.element_dofs(k, e).map(|i| i.map_or(0.0, |i| phi[i]));
-                let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
+        .map(|(link, l)| {
+            let h = l.element_length_m();
+            let mut g = vec![0.0; l.diameters_m.len()];
+            for element in 0..l.elements() {
+                let (da, db) = (l.diameters_m[element], l.diameters_m[element + 1]);
                 for &(s, w) in &GAUSS6 {
-                    let d = da + (db - da) * s;
-                    let c = hermite::curvatures(s, h);
-                    let n = hermite::values(s, h);
-                    let curv: f64 = (0..4).map(|j| c[j] * we[j]).sum();
-                    let x = (e as f64 + s) * h;
-                    let y = p + x * a + (0..4).map(|j| n[j] * we[j]).sum::<f64>();
-                    // ∂(integrand)/∂d at this point, times ∂d/∂d_a = 1 − s, ∂d/∂d_b = s.
-                    let dd = w
-                        * h
-                        * (e_mod * section.second_moment_derivative_m3(d) * curv * curv
-                            - lambda * rho * section.area_derivative_m(d) * (y * y + axial * axial));
-                    g[e] += dd * (1.0 - s);
-                    g[e + 1] += dd * s;
+                    let point = GaussPoint {
+                        link,
+                        element,
+                        s,
+                        h,
+                        x_m: (element as f64 + s) * h,
+                        d: da + (db - da) * s,
+                    };
+                    let dd = w * h * dfdd(&point);
+                    g[element] += dd * (1.0 - s);
+                    g[element + 1] += dd * s;
                 }
             }
-            g.iter_mut().for_each(|v| *v /= norm);
             g
         })
         .collect()
+}
+
+/// dλ/dd for every node of every link: `result[k][j]`.
+pub fn eigenvalue_gradient(model: &Model, phi: &[f64], lambda: f64) -> Vec<Vec<f64>> {
+    let norm = 2.0 * kinetic_energy(model, phi);
+    let kin = &model.kinematics;
+    let rows = |r: &[SparseRow]| -> Vec<f64> { r.iter().map(|row| evaluate(row, phi)).collect() };
+    let (p, a, axial) = (
+        rows(&kin.base_position),
+        rows(&kin.base_angle),
+        rows(&kin.base_axial),
+    );
+    let mut g = by_node(model, |pt| {
+        let link = &model.arm.links[pt.link];
+        let (w, curv) = pt.field(model, phi);
+        let y = p[pt.link] + pt.x_m * a[pt.link] + w;
+        link.youngs_modulus_pa * link.section.second_moment_derivative_m3(pt.d) * curv * curv
+            - lambda
+                * link.density_kg_m3
+                * link.section.area_derivative_m(pt.d)
+                * (y * y + axial[pt.link] * axial[pt.link])
+    });
+    g.iter_mut().flatten().for_each(|v| *v /= norm);
+    g
 }
 
 /// The derivatives of the static deflection `cᵀq` (K q = F_g) with respect
@@ -74,44 +121,13 @@ pub fn eigenvalue_gradient(model: &Model, phi: &[f64], lambda: f64) -> Vec<Vec<f
 /// on the diameters. `result[k][j]` per link and node.
 pub fn static_deflection_gradient(model: &Model, g_m_s2: f64, q: &[f64], a: &[f64]) -> Vec<Vec<f64>> {
     let kin = &model.kinematics;
-    model
-        .arm
-        .links
-        .iter()
-        .enumerate()
-        .map(|(k, link)| {
-            let h = link.element_length_m();
-            let (rho, e_mod, section) = (link.density_kg_m3, link.youngs_modulus_pa, link.section);
-            let (y0, angle, cos) = (
-                evaluate(&kin.base_y[k], a),
-                evaluate(&kin.base_angle[k], a),
-                kin.cos_psi[k],
-            );
-            let mut grad = vec![0.0; link.diameters_m.len()];
-            for e in 0..link.elements() {
-                let dofs = model.dofs.element_dofs(k, e);
-                let at = |v: &[f64]| dofs.map(|i| i.map_or(0.0, |i| v[i]));
-                let (ae, qe) = (at(a), at(q));
-                let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
-                for &(s, w) in &GAUSS6 {
-                    let d = da + (db - da) * s;
-                    let c = hermite::curvatures(s, h);
-                    let n = hermite::values(s, h);
-                    let (curv_a, curv_q): (f64, f64) = (
-                        (0..4).map(|j| c[j] * ae[j]).sum(),
-                        (0..4).map(|j| c[j] * qe[j]).sum(),
-                    );
-                    let x = (e as f64 + s) * h;
-                    let dy = y0 + cos * (x * angle + (0..4).map(|j| n[j] * ae[j]).sum::<f64>());
-                    let dd = w
-                        * h
-                        * (-g_m_s2 * rho * section.area_derivative_m(d) * dy
-                            - e_mod * section.second_moment_derivative_m3(d) * curv_a * curv_q);
-                    grad[e] += dd * (1.0 - s);
-                    grad[e + 1] += dd * s;
-                }
-            }
-            grad
-        })
-        .collect()
+    let rows = |r: &[SparseRow]| -> Vec<f64> { r.iter().map(|row| evaluate(row, a)).collect() };
+    let (y0, angle) = (rows(&kin.base_y), rows(&kin.base_angle));
+    by_node(model, |pt| {
+        let link = &model.arm.links[pt.link];
+        let ((wa, curv_a), (_, curv_q)) = (pt.field(model, a), pt.field(model, q));
+        let dy = y0[pt.link] + kin.cos_psi[pt.link] * (pt.x_m * angle[pt.link] + wa);
+        -g_m_s2 * link.density_kg_m3 * link.section.area_derivative_m(pt.d) * dy
+            - link.youngs_modulus_pa * link.section.second_moment_derivative_m3(pt.d) * curv_a * curv_q
+    })
 }

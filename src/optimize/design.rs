@@ -365,16 +365,7 @@ impl Design {
             // r + slope t = −FEASIBILITY_TOLERANCE / 10: just inside.
             let mut t = -(r + 0.1 * FEASIBILITY_TOLERANCE) / slope;
             for b in &self.blocks {
-                let d = b.diameters(x);
-                let u = &b.basis * DVector::from_column_slice(&v[b.offset..b.offset + b.basis.ncols()]);
-                for (node, &un) in u.iter().enumerate() {
-                    let rate = t * un;
-                    if rate > 0.0 {
-                        t *= ((hi - d[node]) / rate).clamp(0.0, 1.0);
-                    } else if rate < 0.0 {
-                        t *= ((lo - d[node]) / rate).clamp(0.0, 1.0);
-                    }
-                }
+                t = self.within_bounds(b, x, &v[b.offset..b.offset + b.basis.ncols()], t);
             }
             let mut trial = x.to_vec();
             for (xj, vj) in trial.iter_mut().zip(&v) {
@@ -387,6 +378,24 @@ impl Design {
             eval = self.evaluate(x)?;
         }
         Ok(eval)
+    }
+
+    /// The step `t` along the direction `v` of block `b`'s variables,
+    /// shortened to the largest |t| that keeps every node of `b` within the
+    /// diameter bounds.
+    fn within_bounds(&self, b: &Block, x: &[f64], v: &[f64], mut t: f64) -> f64 {
+        let (lo, hi) = (self.settings.diameter_min_m, self.settings.diameter_max_m);
+        let d = b.diameters(x);
+        let u = &b.basis * DVector::from_column_slice(v);
+        for (node, &un) in u.iter().enumerate() {
+            let rate = t * un;
+            if rate > 0.0 {
+                t *= ((hi - d[node]) / rate).clamp(0.0, 1.0);
+            } else if rate < 0.0 {
+                t *= ((lo - d[node]) / rate).clamp(0.0, 1.0);
+            }
+        }
+        t
     }
 
     /// The most violated soft requirement as (relative violation r, ∇ₓr).
@@ -550,17 +559,7 @@ impl Design {
                     shifted[b.offset + c] += vc;
                 }
                 let curvature = mass(&shifted) - m - slope;
-                let mut t = smallest_root(curvature, slope, m - target);
-                // The largest |t| that keeps every node within the bounds.
-                let u = &b.basis * DVector::from_column_slice(&v);
-                for (node, &un) in u.iter().enumerate() {
-                    let rate = t * un;
-                    if rate > 0.0 {
-                        t *= ((hi - d[node]) / rate).clamp(0.0, 1.0);
-                    } else if rate < 0.0 {
-                        t *= ((lo - d[node]) / rate).clamp(0.0, 1.0);
-                    }
-                }
+                let t = self.within_bounds(b, x, &v, smallest_root(curvature, slope, m - target));
                 for (c, vc) in v.iter().enumerate() {
                     x[b.offset + c] += t * vc;
                 }
