@@ -51,6 +51,29 @@ pub enum MetricSet {
     Optimize,
 }
 
+/// The per-link metrics of a simulation: column name, summary pointer.
+const SIMULATE_PER_LINK: [(&str, &str); 8] = [
+    ("final_theta{k}_rad", "/response/final_theta_rad/{i}"),
+    ("peak_theta{k}_rad", "/response/peak_theta_rad/{i}"),
+    ("peak_tip{k}_m", "/response/peak_tip_m/{i}"),
+    ("residual_peak_tip{k}_m", "/response/residual/{i}/peak_m"),
+    ("residual_rms_tip{k}_m", "/response/residual/{i}/rms_m"),
+    (
+        "residual_dominant_tip{k}_hz",
+        "/response/residual/{i}/dominant_hz",
+    ),
+    ("settling_time_tip{k}_s", "/response/residual/{i}/settling_time_s"),
+    ("peak_stress{k}_pa", "/response/peak_stress/{i}/stress_pa"),
+];
+
+/// The per-link metrics of a static equilibrium.
+const STATIC_PER_LINK: [(&str, &str); 4] = [
+    ("static_tip_deflection{k}_m", "/static/tip_deflection_m/{i}"),
+    ("static_theta{k}_rad", "/static/theta_rad/{i}"),
+    ("peak_stress{k}_pa", "/static/peak_stress/{i}/stress_pa"),
+    ("safety_factor{k}", "/static/peak_stress/{i}/safety_factor"),
+];
+
 /// The metric columns of a study of an arm with `links` links; `tracked`
 /// are the actuators (0-based) with a servo move, `designed` the designed
 /// links (1-based) of an optimization. Names as in `sweep.csv`.
@@ -60,36 +83,21 @@ pub fn study_metrics(set: MetricSet, links: usize, tracked: &[usize], designed: 
         Metric::new("second_hz", "/frequencies_hz/1"),
         Metric::new("total_link_mass_kg", "/total_link_mass_kg"),
     ];
-    let per = |m: &mut Vec<Metric>, name: &dyn Fn(usize) -> String, ptr: &dyn Fn(usize) -> String| {
-        m.extend((0..links).map(|k| Metric::new(name(k + 1), ptr(k))));
+    // Per link: the name with {k} (1-based) and the pointer with {i} (0-based).
+    let per = |m: &mut Vec<Metric>, table: &[(&str, &str)]| {
+        for (name, pointer) in table {
+            m.extend((0..links).map(|i| {
+                Metric::new(
+                    name.replace("{k}", &(i + 1).to_string()),
+                    pointer.replace("{i}", &i.to_string()),
+                )
+            }));
+        }
     };
     match set {
         MetricSet::Modes => {}
         MetricSet::Simulate => {
-            per(&mut m, &|k| format!("final_theta{k}_rad"), &|k| {
-                format!("/response/final_theta_rad/{k}")
-            });
-            per(&mut m, &|k| format!("peak_theta{k}_rad"), &|k| {
-                format!("/response/peak_theta_rad/{k}")
-            });
-            per(&mut m, &|k| format!("peak_tip{k}_m"), &|k| {
-                format!("/response/peak_tip_m/{k}")
-            });
-            per(&mut m, &|k| format!("residual_peak_tip{k}_m"), &|k| {
-                format!("/response/residual/{k}/peak_m")
-            });
-            per(&mut m, &|k| format!("residual_rms_tip{k}_m"), &|k| {
-                format!("/response/residual/{k}/rms_m")
-            });
-            per(&mut m, &|k| format!("residual_dominant_tip{k}_hz"), &|k| {
-                format!("/response/residual/{k}/dominant_hz")
-            });
-            per(&mut m, &|k| format!("settling_time_tip{k}_s"), &|k| {
-                format!("/response/residual/{k}/settling_time_s")
-            });
-            per(&mut m, &|k| format!("peak_stress{k}_pa"), &|k| {
-                format!("/response/peak_stress/{k}/stress_pa")
-            });
+            per(&mut m, &SIMULATE_PER_LINK);
             m.extend(tracked.iter().map(|k| {
                 Metric::new(
                     format!("tracking_error_max{}_rad", k + 1),
@@ -97,20 +105,7 @@ pub fn study_metrics(set: MetricSet, links: usize, tracked: &[usize], designed: 
                 )
             }));
         }
-        MetricSet::Static => {
-            per(&mut m, &|k| format!("static_tip_deflection{k}_m"), &|k| {
-                format!("/static/tip_deflection_m/{k}")
-            });
-            per(&mut m, &|k| format!("static_theta{k}_rad"), &|k| {
-                format!("/static/theta_rad/{k}")
-            });
-            per(&mut m, &|k| format!("peak_stress{k}_pa"), &|k| {
-                format!("/static/peak_stress/{k}/stress_pa")
-            });
-            per(&mut m, &|k| format!("safety_factor{k}"), &|k| {
-                format!("/static/peak_stress/{k}/safety_factor")
-            });
-        }
+        MetricSet::Static => per(&mut m, &STATIC_PER_LINK),
         MetricSet::Optimize => {
             m.push(Metric::new(
                 "initial_fundamental_hz",
