@@ -44,13 +44,7 @@ fn nonlinear_mesh(c: &mut Criterion) {
     for elements in [10, 20, 40, 80] {
         let mut arm = p.arm.clone();
         for l in &mut arm.links {
-            *l = flexarm::model::Link::uniform(
-                l.length_m,
-                elements,
-                l.youngs_modulus_pa,
-                l.density_kg_m3,
-                l.diameters_m[0],
-            );
+            *l = l.uniform_on(elements);
         }
         let model = Model::new(arm);
         let basis = ModalBasis::solve(&model, 2).unwrap();

@@ -12,13 +12,12 @@ use std::sync::Mutex;
 
 use super::CommandError;
 use super::shard::Shard;
-use crate::report::{OutputError, complete_rows};
+use crate::report::{complete_rows, replaceable};
 
 pub const JOURNAL: &str = "study.journal";
 pub const TABLE: &str = "study.csv";
 pub const RECORD: &str = "problem.toml";
-/// The file that marks a folder as flexarm's results.
-const MARKER: &str = "summary.json";
+const SUMMARY: &str = "summary.json";
 
 /// A study's journal, open for appending rows.
 pub struct Journal {
@@ -54,7 +53,7 @@ impl Journal {
         let resumable = resume && dir.join(RECORD).is_file();
         if !resumable {
             fresh_folder(dir)?;
-            atomic_write(dir, RECORD, problem).map_err(io_at(dir))?;
+            atomic_write(dir, RECORD, problem)?;
             let mut f = File::create(&journal).map_err(io_at(&journal))?;
             f.write_all(&[preamble.as_slice(), &header].concat())
                 .map_err(io_at(&journal))?;
@@ -137,34 +136,29 @@ impl Journal {
         rows.sort_by_key(|r| r.variant);
         rows.dedup_by_key(|r| r.variant);
         let mut source = File::open(&path).map_err(io_at(&path))?;
-        let out = tempfile::NamedTempFile::new_in(&self.dir).map_err(io_at(&self.dir))?;
-        let mut w = BufWriter::new(out);
         let mut line = Vec::new();
-        let copied = (|| -> io::Result<()> {
-            w.write_all(&self.header)?;
-            for r in rows {
-                line.resize(r.len, 0);
-                source.seek(SeekFrom::Start(r.offset))?;
-                source.read_exact(&mut line)?;
-                w.write_all(&line)?;
-            }
-            Ok(())
-        })();
-        copied.map_err(io_at(&path))?;
-        let table = self.dir.join(TABLE);
-        w.into_inner()
-            .map_err(|e| io_at(&table)(e.into_error()))?
-            .persist(&table)
-            .map_err(|e| io_at(&table)(e.error))?;
+        atomic_write_with(&self.dir, TABLE, |w| {
+            let copied = (|| -> io::Result<()> {
+                w.write_all(&self.header)?;
+                for r in rows {
+                    line.resize(r.len, 0);
+                    source.seek(SeekFrom::Start(r.offset))?;
+                    source.read_exact(&mut line)?;
+                    w.write_all(&line)?;
+                }
+                Ok(())
+            })();
+            copied.map_err(io_at(&path))
+        })?;
         std::fs::remove_file(&path).map_err(io_at(&path))?;
-        Ok(table)
+        Ok(self.dir.join(TABLE))
     }
 }
 
 /// What a finished study's `summary.json` says it ran, in the words of
 /// the journal's first line.
 fn finished_identity(dir: &Path) -> Option<String> {
-    let text = std::fs::read(dir.join(MARKER)).ok()?;
+    let text = std::fs::read(dir.join(SUMMARY)).ok()?;
     let v: serde_json::Value = serde_json::from_slice(&text).ok()?;
     let (k, count) = match &v["shard"] {
         serde_json::Value::Null => (1, 1),
@@ -187,37 +181,36 @@ fn mismatch(dir: &Path, why: &str) -> CommandError {
 }
 
 /// Makes `dir` an empty folder: new, or replacing an earlier flexarm
-/// results folder; a folder of other files is refused.
+/// results folder (a study's, or any command's); a folder of other files
+/// is refused.
 pub fn fresh_folder(dir: &Path) -> Result<(), CommandError> {
-    match std::fs::symlink_metadata(dir) {
-        Ok(meta) if !meta.is_dir() => {
-            return Err(OutputError::NotAFolder {
-                path: dir.to_path_buf(),
-            }
-            .into());
-        }
-        Ok(_) => {
-            let mut entries = std::fs::read_dir(dir).map_err(io_at(dir))?;
-            let empty = entries.next().is_none();
-            let ours = [MARKER, JOURNAL, RECORD].iter().any(|f| dir.join(f).is_file());
-            if !empty && !ours {
-                return Err(OutputError::Foreign {
-                    path: dir.to_path_buf(),
-                }
-                .into());
-            }
-            std::fs::remove_dir_all(dir).map_err(io_at(dir))?;
-        }
-        Err(e) if e.kind() == io::ErrorKind::NotFound => {}
-        Err(e) => return Err(io_at(dir)(e)),
+    if replaceable(dir, &[JOURNAL, RECORD])? {
+        std::fs::remove_dir_all(dir).map_err(io_at(dir))?;
     }
     std::fs::create_dir_all(dir).map_err(io_at(dir))
 }
 
-/// Writes `name` in `dir` through a temporary file and a rename.
-pub fn atomic_write(dir: &Path, name: &str, contents: &[u8]) -> io::Result<()> {
-    let mut f = tempfile::NamedTempFile::new_in(dir)?;
-    f.write_all(contents)?;
-    f.persist(dir.join(name)).map_err(|e| e.error)?;
-    Ok(())
+/// Writes `name` in `dir` through a temporary file and a rename: `write`
+/// streams the contents, and `name` is replaced only when it succeeds.
+pub fn atomic_write_with<T>(
+    dir: &Path,
+    name: &str,
+    write: impl FnOnce(&mut dyn Write) -> Result<T, CommandError>,
+) -> Result<T, CommandError> {
+    let path = dir.join(name);
+    let tmp = tempfile::NamedTempFile::new_in(dir).map_err(io_at(&path))?;
+    let mut w = BufWriter::new(tmp);
+    let value = write(&mut w)?;
+    w.into_inner()
+        .map_err(|e| io_at(&path)(e.into_error()))?
+        .persist(&path)
+        .map_err(|e| io_at(&path)(e.error))?;
+    Ok(value)
+}
+
+/// [`atomic_write_with`] of bytes.
+pub fn atomic_write(dir: &Path, name: &str, contents: &[u8]) -> Result<(), CommandError> {
+    atomic_write_with(dir, name, |w| {
+        w.write_all(contents).map_err(io_at(&dir.join(name)))
+    })
 }

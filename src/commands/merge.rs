@@ -5,11 +5,11 @@
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::journal::{RECORD, TABLE, atomic_write, fresh_folder};
+use super::journal::{RECORD, TABLE, atomic_write, atomic_write_with, fresh_folder};
 use super::shard::Shard;
 use super::study::{StudySummary, columns, wants_quantiles};
 use super::{CommandError, Options, stdout};
@@ -145,37 +145,34 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
             heap.push(Reverse((v, k, line)));
         }
     }
-    let tmp = tempfile::NamedTempFile::new_in(&out).map_err(output)?;
-    let mut w = BufWriter::new(tmp);
-    w.write_all(&header).map_err(output)?;
-    let mut rows = 0u64;
-    while let Some(Reverse((_, k, line))) = heap.pop() {
-        w.write_all(&line).map_err(output)?;
-        rows += 1;
-        if let Some((v, line)) = next(&mut readers[k])? {
-            heap.push(Reverse((v, k, line)));
+    let rows = atomic_write_with(&out, TABLE, |w| {
+        w.write_all(&header).map_err(output)?;
+        let mut rows = 0u64;
+        while let Some(Reverse((_, k, line))) = heap.pop() {
+            w.write_all(&line).map_err(output)?;
+            rows += 1;
+            if let Some((v, line)) = next(&mut readers[k])? {
+                heap.push(Reverse((v, k, line)));
+            }
         }
-    }
-    if rows != study.variants {
-        return Err(CommandError::Usage(format!(
-            "the shards hold {rows} rows of a study of {} variants; finish every shard first (flexarm study --resume)",
-            study.variants
-        )));
-    }
+        if rows != study.variants() {
+            return Err(CommandError::Usage(format!(
+                "the shards hold {rows} rows of a study of {} variants; finish every shard first (flexarm study --resume)",
+                study.variants()
+            )));
+        }
+        Ok(rows)
+    })?;
     let table = out.join(TABLE);
-    w.into_inner()
-        .map_err(|e| output(e.into_error()))?
-        .persist(&table)
-        .map_err(|e| output(e.error))?;
-    atomic_write(&out, RECORD, &record).map_err(output)?;
-    let totals = study_totals(&table, &metrics, wants_quantiles(study.design)).map_err(output)?;
+    atomic_write(&out, RECORD, &record)?;
+    let totals = study_totals(&table, &metrics, wants_quantiles(study.design())).map_err(output)?;
     let failed = totals.failed;
     let mut summary = StudySummary::new(&problem, &study, Shard::WHOLE, totals);
     summary
         .timings_s
         .insert("merge".into(), t0.elapsed().as_secs_f64());
     let json = crate::report::to_json(&summary);
-    atomic_write(&out, "summary.json", json.as_bytes()).map_err(output)?;
+    atomic_write(&out, "summary.json", json.as_bytes())?;
     if failed > 0 {
         return Err(CommandError::Variants(format!(
             "{failed} of {rows} variants failed (the `error` column of {})",

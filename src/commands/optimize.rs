@@ -10,7 +10,8 @@ use super::simulate::{Run, run};
 use super::text::{TextTable, plain, si};
 use super::{CommandError, Options, commit, prepare, stdout, write};
 use crate::optimize::{
-    IterationRecord, OnIteration, OptimizationOutcome, optimize as run_optimizer, pareto, status_name,
+    IterationRecord, OnIteration, OptimizationOutcome, OptimizationSettings, optimize as run_optimizer,
+    pareto, status_name,
 };
 use crate::problem::{Problem, to_toml};
 use crate::report::{
@@ -60,6 +61,7 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
 pub(crate) struct Optimized {
     pub summary: Summary,
     pub outcome: OptimizationOutcome,
+    settings: OptimizationSettings,
     problem: Problem,
     optimized: Problem,
     initial: Run,
@@ -157,6 +159,7 @@ pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, Com
     Ok(Optimized {
         summary,
         outcome: out,
+        settings,
         problem: problem.clone(),
         optimized,
         initial,
@@ -166,11 +169,7 @@ pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, Com
 
 /// Writes an optimization's files; returns its summary's JSON.
 pub(crate) fn write_results(dir: &OutputDir, o: &Optimized) -> Result<String, CommandError> {
-    let (problem, out) = (&o.problem, &o.outcome);
-    let settings = problem
-        .optimization
-        .as_ref()
-        .expect("an optimized problem has settings");
+    let (problem, out, settings) = (&o.problem, &o.outcome, &o.settings);
     write(dir, "history.csv", history_table(&out.history))?;
     write(dir, "profile.csv", profile_table(out))?;
     write(

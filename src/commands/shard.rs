@@ -66,11 +66,6 @@ impl Shard {
         }
     }
 
-    /// Whether variant `i` belongs to this shard.
-    pub fn holds(&self, i: u64) -> bool {
-        i % self.count == self.k - 1
-    }
-
     /// This shard's variants of a study of `variants`, in order.
     pub fn variants(&self, variants: u64) -> impl Iterator<Item = u64> + use<> {
         (self.k - 1..variants).step_by(self.count as usize)

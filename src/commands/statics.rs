@@ -12,13 +12,8 @@ pub fn statics(path: &Path, opts: &Options) -> Result<String, CommandError> {
     let problem = Problem::load(path)?;
     held(&problem, path)?;
     let staging = prepare(opts, &problem.name)?;
-    let (a, s) = equilibrium("static", problem, path)?;
+    let (a, s, block) = equilibrium("static", problem, path)?;
     let g = a.problem.gravity_m_s2;
-    let block = a
-        .summary
-        .statics
-        .clone()
-        .expect("equilibrium sets the static block");
     let dir = staging.dir();
     write(&dir, "deflection.csv", deflection_table(&s))?;
     write(&dir, "static.svg", statics_figure(&a.problem.name, &s).to_svg())?;
@@ -62,20 +57,22 @@ pub fn statics(path: &Path, opts: &Options) -> Result<String, CommandError> {
 }
 
 /// The equilibrium under the problem's gravity with the drives holding:
-/// the analyzed problem (its summary with the `static` block) and the
-/// solution along the links. `file` names the problem in errors.
+/// the analyzed problem (its summary with the `static` block), the
+/// solution along the links and that block. `file` names the problem in
+/// errors.
 pub(crate) fn equilibrium(
     command: &str,
     problem: Problem,
     file: &Path,
-) -> Result<(Analyzed, Statics), CommandError> {
+) -> Result<(Analyzed, Statics, StaticSummary), CommandError> {
     held(&problem, file)?;
     let mut a = analyze(command, problem, false)?;
     let g = a.problem.gravity_m_s2;
     let s = solve_statics(&a.model, g)?;
     let yield_pa: Vec<Option<f64>> = a.problem.arm.links.iter().map(|l| l.yield_strength_pa).collect();
-    a.summary.statics = Some(StaticSummary::new(&s, g, &yield_pa));
-    Ok((a, s))
+    let block = StaticSummary::new(&s, g, &yield_pa);
+    a.summary.statics = Some(block.clone());
+    Ok((a, s, block))
 }
 
 /// Whether the problem has a load and every actuator holds against it.

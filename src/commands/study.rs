@@ -79,7 +79,7 @@ pub(crate) struct Failure {
 impl<'a> StudySummary<'a> {
     pub(crate) fn new(problem: &'a Problem, study: &'a Study, shard: Shard, totals: StudyTotals) -> Self {
         let parameters = study
-            .parameters
+            .parameters()
             .iter()
             .map(|p| {
                 let mut s = ParameterSummary {
@@ -102,10 +102,10 @@ impl<'a> StudySummary<'a> {
             tool_version: env!("CARGO_PKG_VERSION"),
             command: "study",
             run: study.run,
-            design: study.design,
+            design: study.design(),
             seed: study.seed,
             parameters,
-            variants: study.variants,
+            variants: study.variants(),
             shard: (!shard.is_whole()).then_some(shard),
             rows: totals.rows,
             completed: totals.completed,
@@ -140,7 +140,7 @@ pub(crate) fn columns(problem: &Problem, study: &Study) -> (Vec<u8>, Vec<Metric>
         .as_ref()
         .map_or(Vec::new(), |o| o.links.iter().map(|k| k + 1).collect());
     let metrics = study_metrics(set, links, &tracked, &designed);
-    let paths: Vec<String> = study.parameters.iter().map(|p| p.path.clone()).collect();
+    let paths: Vec<String> = study.parameters().iter().map(|p| p.path.clone()).collect();
     (csv_line(&study_header(&paths, &metrics)), metrics)
 }
 
@@ -178,9 +178,9 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
         .clone()
         .unwrap_or_else(|| default_folder(&problem.name, shard));
     let (header, metrics) = columns(&problem, &study);
-    let (journal, done) = Journal::open(&dir, &bytes, study.variants, shard, header, flags.resume)?;
+    let (journal, done) = Journal::open(&dir, &bytes, study.variants(), shard, header, flags.resume)?;
     let pending: Vec<u64> = shard
-        .variants(study.variants)
+        .variants(study.variants())
         .filter(|i| done.binary_search(i).is_err())
         .collect();
     let skipped = done.len();
@@ -199,7 +199,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
             source,
         })?;
     }
-    let width = study.variants.saturating_sub(1).to_string().len();
+    let width = study.variants().saturating_sub(1).to_string().len();
     pending.par_iter().try_for_each(|&i| {
         let values: Vec<String> = study.values(i).iter().map(display).collect();
         let outcome = match invalid.get(&i) {
@@ -221,7 +221,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     progress.finish_and_clear();
     let t2 = Instant::now();
     let table = journal.finish()?;
-    let totals = study_totals(&table, &metrics, wants_quantiles(study.design)).map_err(|source| {
+    let totals = study_totals(&table, &metrics, wants_quantiles(study.design())).map_err(|source| {
         CommandError::Output {
             path: table.clone(),
             source,
@@ -239,10 +239,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
         .timings_s
         .insert("total".into(), t0.elapsed().as_secs_f64());
     let json = crate::report::to_json(&summary);
-    atomic_write(&dir, "summary.json", json.as_bytes()).map_err(|source| CommandError::Output {
-        path: dir.join("summary.json"),
-        source,
-    })?;
+    atomic_write(&dir, "summary.json", json.as_bytes())?;
     if failed > 0 {
         return Err(CommandError::Variants(format!(
             "{failed} of {} variants failed (the `error` column of {}); the others ran",
@@ -271,7 +268,7 @@ fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, Stri
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match keep {
         None => {
             let problem = study.variant(i).map_err(CommandError::Usage)?;
-            compute(study.run, problem)
+            compute(study.run, problem, study.file())
         }
         Some(dir) => {
             let text = study.variant_text(i).map_err(CommandError::Usage)?;
@@ -310,7 +307,7 @@ fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, Stri
 
 /// The summary of one variant computed in memory, as the single command
 /// computes it.
-fn compute(run: StudyRun, problem: Problem) -> Result<Value, CommandError> {
+fn compute(run: StudyRun, problem: Problem, file: &Path) -> Result<Value, CommandError> {
     let summary = match run {
         StudyRun::Modes => analyze("modes", problem, false)?.summary,
         StudyRun::Simulate => {
@@ -318,11 +315,7 @@ fn compute(run: StudyRun, problem: Problem) -> Result<Value, CommandError> {
                 .analyzed
                 .summary
         }
-        StudyRun::Static => {
-            super::statics::equilibrium("static", problem, Path::new("variant"))?
-                .0
-                .summary
-        }
+        StudyRun::Static => super::statics::equilibrium("static", problem, file)?.0.summary,
         StudyRun::Optimize => {
             let o = super::optimize::compute(&problem, false)?;
             if let Some(why) = o.outcome.failure() {
@@ -331,5 +324,5 @@ fn compute(run: StudyRun, problem: Problem) -> Result<Value, CommandError> {
             o.summary
         }
     };
-    Ok(serde_json::to_value(&summary).expect("a summary serializes"))
+    serde_json::to_value(&summary).map_err(|e| CommandError::Usage(format!("summary.json: {e}")))
 }

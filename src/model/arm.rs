@@ -47,6 +47,15 @@ impl Link {
     }
 
     /// The same link with other nodal diameters (as many as before).
+    /// This link (material, section, length) made uniform at its root
+    /// diameter on `elements` elements: a mesh study's refinement.
+    pub fn uniform_on(&self, elements: usize) -> Self {
+        Self {
+            diameters_m: vec![self.diameters_m[0]; elements + 1],
+            ..self.clone()
+        }
+    }
+
     pub fn with_diameters(mut self, diameters_m: Vec<f64>) -> Self {
         debug_assert_eq!(diameters_m.len(), self.diameters_m.len());
         self.diameters_m = diameters_m;

@@ -5,8 +5,8 @@
 //! nearest r = 1, which starts from the arm itself (so at r = 1 it is the
 //! plain `optimize` result).
 
-use super::design::OptimizationSettings;
 use super::run::{OptimizeError, optimize};
+use super::settings::OptimizationSettings;
 use crate::model::Arm;
 
 /// `pareto = { mass_from, mass_to, points }`: the levels r, evenly spaced.

@@ -4,8 +4,9 @@
 use argmin::core::observers::ObserverMode;
 use argmin::core::{Executor, State as _, TerminationReason};
 
-use super::design::{Design, FEASIBILITY_TOLERANCE, Objective, OptimizationSettings};
+use super::design::{Design, FEASIBILITY_TOLERANCE};
 use super::history::{self, IterationRecord, OnIteration, Progress};
+use super::settings::{Objective, OptimizationSettings};
 use super::solver::{BoundScp, Stop};
 use crate::analysis::{ModalBasis, ModalError};
 use crate::model::{Arm, Model};

@@ -14,27 +14,16 @@
 //! relative merit change falls below the tolerance, when the move limit
 //! does, or at `max_iterations`.
 
-use argmin::core::{
-    CostFunction, Error, IterState, KV, Problem, Solver, State as _, TerminationReason, TerminationStatus,
-};
+use argmin::core::{Error, IterState, KV, Problem, Solver, State as _, TerminationReason, TerminationStatus};
 
-use super::design::{Design, Evaluation, FEASIBILITY_TOLERANCE, Objective};
+use super::design::{Design, Evaluation, FEASIBILITY_TOLERANCE};
 use super::history::{self, IterationRecord, Records};
+use super::settings::Objective;
 use super::subproblem::{self, ClarabelStatus, PENALTY, Step};
 
 /// argmin's state: design variables as `Vec<f64>` (argmin-math does not
-/// follow nalgebra 0.35), cost = −f₁ in Hz for [`CostFunction`]; the
-/// solver's own cost is its merit.
+/// follow nalgebra 0.35); the cost is the solver's merit.
 pub type State = IterState<Vec<f64>, (), (), (), (), f64>;
-
-impl CostFunction for Design {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, x: &Self::Param) -> Result<f64, Error> {
-        Ok(-self.evaluate(x)?.fundamental_hz())
-    }
-}
 
 /// Move limit growth after a good step and shrink after a rejected one.
 const GROW: f64 = 1.5;

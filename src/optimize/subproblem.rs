@@ -23,7 +23,8 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
-use super::design::{Design, Evaluation, Objective};
+use super::design::{Design, Evaluation};
+use super::settings::Objective;
 
 /// A solved subproblem.
 #[derive(Debug, Clone, PartialEq)]

@@ -89,15 +89,18 @@ pub struct StudyParameter {
     pub distribution: Distribution,
 }
 
-/// A validated study; its variants are built from their numbers.
+/// A validated study; its variants are built from their numbers. The
+/// design, its parameters and the variant count are read-only: validation
+/// made them agree (a grid lists values, a sampled design has
+/// distributions).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Study {
     pub run: StudyRun,
-    pub design: Design,
     pub seed: u64,
-    pub parameters: Vec<StudyParameter>,
+    design: Design,
+    parameters: Vec<StudyParameter>,
     /// How many variants: the grid's combinations or `samples`.
-    pub variants: u64,
+    variants: u64,
     /// The problem without `[study]` and `[sweep]`: every variant's base.
     document: Table,
     /// The problem file, named in a variant's errors.
@@ -105,6 +108,23 @@ pub struct Study {
 }
 
 impl Study {
+    pub fn design(&self) -> Design {
+        self.design
+    }
+
+    pub fn parameters(&self) -> &[StudyParameter] {
+        &self.parameters
+    }
+
+    pub fn variants(&self) -> u64 {
+        self.variants
+    }
+
+    /// The problem file, named in a variant's errors.
+    pub fn file(&self) -> &Path {
+        &self.file
+    }
+
     /// The parameters' values of variant `i`, in parameter order.
     pub fn values(&self, i: u64) -> Vec<Value> {
         assert!(i < self.variants, "variant {i} of {}", self.variants);
@@ -148,7 +168,7 @@ impl Study {
             let segments: Vec<&str> = p.path.split('.').collect();
             set(&mut doc, &segments, &v).map_err(|e| format!("{}: {e}", p.path))?;
         }
-        Ok(toml::to_string(&doc).expect("a TOML table serializes"))
+        toml::to_string(&doc).map_err(|e| format!("the variant does not write as TOML: {e}"))
     }
 
     /// Variant `i` validated, or why it is not a valid problem (one line:

@@ -70,6 +70,38 @@ impl OutputDir {
     }
 }
 
+/// Whether `target` may be replaced by a run's results: `false` when it
+/// does not exist, `true` when it is an empty folder or an earlier flexarm
+/// results folder (one holding `summary.json` or one of `also`); a file,
+/// a link or a folder of other files is an error.
+pub fn replaceable(target: &Path, also: &[&str]) -> Result<bool, OutputError> {
+    let io_error = |source| OutputError::Io {
+        path: target.to_path_buf(),
+        source,
+    };
+    match std::fs::symlink_metadata(target) {
+        Ok(meta) if !meta.is_dir() => Err(OutputError::NotAFolder {
+            path: target.to_path_buf(),
+        }),
+        Ok(_) => {
+            let mut entries = std::fs::read_dir(target).map_err(io_error)?;
+            let empty = entries.next().is_none();
+            let ours = std::iter::once(&MARKER)
+                .chain(also)
+                .any(|f| target.join(f).is_file());
+            if empty || ours {
+                Ok(true)
+            } else {
+                Err(OutputError::Foreign {
+                    path: target.to_path_buf(),
+                })
+            }
+        }
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(false),
+        Err(e) => Err(io_error(e)),
+    }
+}
+
 /// A run's results before they replace the target folder.
 #[derive(Debug)]
 pub struct Staging {
@@ -86,24 +118,7 @@ impl Staging {
             path: target.to_path_buf(),
             source,
         };
-        match std::fs::symlink_metadata(target) {
-            Ok(meta) if !meta.is_dir() => {
-                return Err(OutputError::NotAFolder {
-                    path: target.to_path_buf(),
-                });
-            }
-            Ok(_) => {
-                let mut entries = std::fs::read_dir(target).map_err(io_error)?;
-                let empty = entries.next().is_none();
-                if !empty && !target.join(MARKER).is_file() {
-                    return Err(OutputError::Foreign {
-                        path: target.to_path_buf(),
-                    });
-                }
-            }
-            Err(e) if e.kind() == io::ErrorKind::NotFound => {}
-            Err(e) => return Err(io_error(e)),
-        }
+        replaceable(target, &[])?;
         let name = target
             .file_name()
             .and_then(|n| n.to_str())

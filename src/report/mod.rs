@@ -12,7 +12,7 @@ mod summary;
 mod sweep;
 mod table;
 
-pub use files::{NAME_MAX_BYTES, OutputDir, OutputError, Staging};
+pub use files::{NAME_MAX_BYTES, OutputDir, OutputError, Staging, replaceable};
 pub use modes::{mode_shape_table, modes_figure, modes_table};
 pub use optimization::{
     Comparison, OptimizationSummary, history_table, pareto_figure, pareto_table, profile_table, shape_figure,
@@ -21,8 +21,8 @@ pub use plot::{Axis, CHAR_W_11PX, Curve, Figure, Guide, Panel, SI_PREFIXES, Seri
 pub use response::{BackgroundCsv, ResponseCsv, ResponseTraces, Trace, response_figure, response_table};
 pub use statics::{PeakStress, StaticSummary, deflection_table, statics_figure};
 pub use study::{
-    FAILURES_LISTED, Metric, MetricSet, MetricStatistics, StudyTotals, complete_rows, csv_line, row_variant,
-    study_header, study_metrics, study_row, study_totals,
+    Metric, MetricSet, MetricStatistics, StudyTotals, complete_rows, csv_line, row_variant, study_header,
+    study_metrics, study_row, study_totals,
 };
 pub use summary::{Inputs, LinkSummary, SCHEMA_VERSION, Summary, to_json};
 pub use sweep::{SweepRow, SweptOptimization, metrics_figure, sweep_table, unit_of};

@@ -215,8 +215,7 @@ fn mirrored_and_turned_poses_have_the_same_frequencies() {
 fn sparse_path_and_sensitivities_at_a_bent_pose() {
     let mut arm = bent_arm(vec![0.0, 1.2, -0.8]);
     for link in &mut arm.links {
-        let d0 = link.diameters_m[0];
-        *link = Link::uniform(link.length_m, 14, link.youngs_modulus_pa, link.density_kg_m3, d0);
+        *link = link.uniform_on(14);
     }
     let model = Model::new(arm.clone());
     assert!(model.len() > flexarm::analysis::DENSE_MAX_DOFS);

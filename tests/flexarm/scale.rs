@@ -137,13 +137,7 @@ fn issue_direct_newmark_stays_stable_on_a_1000_element_mesh() {
     let run = |elements: usize| {
         let mut arm = p.arm.clone();
         for l in &mut arm.links {
-            *l = flexarm::model::Link::uniform(
-                l.length_m,
-                elements,
-                l.youngs_modulus_pa,
-                l.density_kg_m3,
-                l.diameters_m[0],
-            );
+            *l = l.uniform_on(elements);
         }
         let model = Model::new(arm);
         let basis = ModalBasis::for_dynamics(&model, 6).unwrap();

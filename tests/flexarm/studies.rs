@@ -401,15 +401,18 @@ fn resume_after_a_kill_recomputes_only_what_was_missing() {
     }
     child.kill().unwrap();
     child.wait().unwrap();
-    if journal.exists() {
-        // A row cut off mid-write, as a kill can leave it.
-        let mut f = std::fs::OpenOptions::new().append(true).open(&journal).unwrap();
-        std::io::Write::write_all(&mut f, b"299,0.0123").unwrap();
-    }
+    // Killed after ~10 of 300 rows (the whole study takes ~0.3 s): mid-run.
+    assert!(journal.exists(), "the study was killed before it finished");
+    // A row cut off mid-write, as a kill can leave it.
+    let mut f = std::fs::OpenOptions::new().append(true).open(&journal).unwrap();
+    std::io::Write::write_all(&mut f, b"299,0.0123").unwrap();
     let complete = std::fs::read(&journal)
-        .map(|b| b.iter().filter(|&&c| c == b'\n').count() - 2)
-        .unwrap_or(300);
-    eprintln!("killed with {complete} of 300 rows complete");
+        .unwrap()
+        .iter()
+        .filter(|&&c| c == b'\n')
+        .count()
+        - 2;
+    assert!(complete < 300);
     let out = flexarm(&["study", s(&file), "--out", s(&dir), "--resume", "--json"]);
     ok(&out);
     let sum: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
