@@ -56,7 +56,7 @@ pub struct Evaluation {
     pub masses: Vec<f64>,
     /// ∇ₓ of each designed link's mass.
     pub mass_gradients: Vec<Vec<f64>>,
-    /// With a [`StaticLimit`]: the last tip's static deflection (m) and
+    /// With a [`StaticLimit`](super::StaticLimit): the last tip's static deflection (m) and
     /// its gradient (the adjoint).
     pub static_deflection: Option<(f64, Vec<f64>)>,
 }

@@ -198,7 +198,7 @@ pub struct StudyTotals {
     pub rows: usize,
     pub completed: usize,
     pub failed: usize,
-    /// The first failures (variant and error), at most [`FAILURES_LISTED`].
+    /// The first failures (variant and error), at most `FAILURES_LISTED` (20).
     pub failures: Vec<(u64, String)>,
     pub metrics: BTreeMap<String, MetricStatistics>,
 }
