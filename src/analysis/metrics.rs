@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::response::{Response, Sample};
 use super::spectrum::dominant_frequency_hz;
+use super::stress::StressMax;
 use crate::model::StressPoint;
 
 /// Residual vibration of one tip over t > end of excitation.
@@ -141,11 +142,11 @@ pub struct MetricsRecorder {
     /// The tips' deflections the residual vibration is measured about
     /// (the static equilibrium under gravity; zeros without).
     equilibrium_m: Vec<f64>,
-    /// Where a sample's stresses are, each link's yield strength, and per
-    /// link the peak so far (σ, t, point).
+    /// Where the samples' stress maxima are, each link's yield strength,
+    /// and per link the latest sample's maximum.
     stress_points: Vec<StressPoint>,
     yield_pa: Vec<Option<f64>>,
-    peak_stress: Vec<Option<(f64, f64, usize)>>,
+    peak_stress: Vec<Option<StressMax>>,
 }
 
 impl MetricsRecorder {
@@ -180,7 +181,7 @@ impl MetricsRecorder {
     }
 
     /// Also records each link's peak bending stress, from samples whose
-    /// `stress_pa` are at `points` ([`crate::model::stress_rows`]);
+    /// `peak_stress` are at `points` ([`crate::model::stress_rows`]);
     /// `yield_pa` per link gives the safety factors.
     pub fn with_stress(mut self, points: Vec<StressPoint>, yield_pa: Vec<Option<f64>>) -> Self {
         self.peak_stress = vec![None; yield_pa.len()];
@@ -228,13 +229,8 @@ impl MetricsRecorder {
                 *peak = tip;
             }
         }
-        if s.stress_pa.len() == self.stress_points.len() {
-            for (i, (p, &sigma)) in self.stress_points.iter().zip(s.stress_pa).enumerate() {
-                let peak = &mut self.peak_stress[p.link];
-                if peak.is_none_or(|(v, _, _)| sigma.abs() > v.abs()) {
-                    *peak = Some((sigma, s.time_s, i));
-                }
-            }
+        if s.peak_stress.len() == self.peak_stress.len() {
+            self.peak_stress.copy_from_slice(s.peak_stress);
         }
         self.count += 1;
         // Samples after the window, with a margin for the roundoff of t = kΔt.
@@ -279,12 +275,12 @@ impl MetricsRecorder {
                 .iter()
                 .enumerate()
                 .filter_map(|(k, p)| {
-                    p.map(|(stress_pa, time_s, i)| StressPeak {
+                    p.map(|p| StressPeak {
                         link: k + 1,
-                        stress_pa,
-                        x_m: self.stress_points[i].x_m,
-                        time_s,
-                        safety_factor: self.yield_pa[k].map(|y| y / stress_pa.abs()),
+                        stress_pa: p.stress_pa,
+                        x_m: self.stress_points[p.point].x_m,
+                        time_s: p.time_s,
+                        safety_factor: self.yield_pa[k].map(|y| y / p.stress_pa.abs()),
                     })
                 })
                 .collect(),
@@ -344,7 +340,7 @@ mod settling_tests {
                 x_tip_m: None,
                 tau_nm: &[0.0, 0.0],
                 theta_ref_rad: &[0.0, 0.0],
-                stress_pa: &[],
+                peak_stress: &[],
             });
         }
         let rates = m.finish().peak_rate_rad_s;
@@ -385,7 +381,7 @@ mod settling_tests {
                 x_tip_m: None,
                 tau_nm: &[0.0],
                 theta_ref_rad: &[0.0],
-                stress_pa: &[],
+                peak_stress: &[],
             });
         }
         let r = &m.finish().residual[0];
@@ -416,7 +412,7 @@ mod settling_tests {
                     x_tip_m: None,
                     tau_nm: &[0.0],
                     theta_ref_rad: &[0.0],
-                    stress_pa: &[],
+                    peak_stress: &[],
                 });
             }
             let r = &m.finish().residual[0];

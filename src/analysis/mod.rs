@@ -12,9 +12,11 @@ mod newmark_direct;
 mod nonlinear;
 mod range;
 mod response;
+mod rows;
 mod settings;
 mod spectrum;
 mod statics;
+mod stress;
 mod subspace;
 mod torque;
 
@@ -44,4 +46,5 @@ pub use response::{
 pub use settings::{Equations, Newmark, Rayleigh, Simulation};
 pub use spectrum::dominant_frequency_hz;
 pub use statics::{StaticError, StaticPoint, Statics, solve_statics};
+pub use stress::{PeakStress, StressMax};
 pub use torque::TorqueProfile;

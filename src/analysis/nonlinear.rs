@@ -472,8 +472,7 @@ pub fn integrate_nonlinear(
     let mut stepper = NewtonNewmark::new(model, loads, sim, g_m_s2)?;
     let (mut theta, mut theta_dot, mut tips) = (vec![0.0; links], vec![0.0; links], vec![0.0; links]);
     let (mut tau, mut reference) = (vec![0.0; links], vec![0.0; links]);
-    let stress = crate::model::stress_rows(model).1;
-    let mut stress_pa = vec![0.0; stress.len()];
+    let mut stresses = super::stress::PeakStress::new(model, None);
     for step in 0..=sim.steps() {
         if step > 0 {
             stepper.advance()?;
@@ -501,9 +500,7 @@ pub fn integrate_nonlinear(
                 }
             };
         }
-        for (v, row) in stress_pa.iter_mut().zip(&stress) {
-            *v = crate::model::evaluate(row, &stepper.q);
-        }
+        stresses.update(&stepper.q, t);
         let [x, y] = stepper.state.tip_m();
         let finite = x.is_finite() && y.is_finite();
         if !(finite && theta.iter().chain(&tips).chain(&tau).all(|v| v.is_finite())) {
@@ -518,7 +515,7 @@ pub fn integrate_nonlinear(
             x_tip_m: Some(x),
             tau_nm: &tau,
             theta_ref_rad: &reference,
-            stress_pa: &stress_pa,
+            peak_stress: stresses.peaks(),
         })?;
     }
     Ok(())

@@ -7,15 +7,15 @@
 //! envelope) and memory does not grow with the number of steps;
 //! [`simulate`] is the sink that keeps everything, as a [`Response`].
 
-use nalgebra::DMatrix;
-
 use super::actuation::Loads;
 use super::modal::ModalBasis;
 use super::newmark::ModalNewmark;
 use super::newmark_direct::DirectNewmark;
+use super::rows::Rows;
 use super::settings::{Equations, Simulation};
+use super::stress::{PeakStress, StressMax};
 use super::torque::TorqueProfile;
-use crate::model::{Drive, Model, SparseRow, stress_rows};
+use crate::model::{Drive, Model, SparseRow};
 
 /// Why a simulation stopped.
 #[derive(Debug, thiserror::Error)]
@@ -64,9 +64,9 @@ pub struct Sample<'a> {
     pub tau_nm: &'a [f64],
     /// θ_ref of each actuator (0: a hold, or no servo).
     pub theta_ref_rad: &'a [f64],
-    /// The outer-fibre bending stress at the points of
-    /// [`crate::model::stress_rows`], Pa (empty when not computed).
-    pub stress_pa: &'a [f64],
+    /// Per link, the largest outer-fibre bending stress up to this sample
+    /// (empty when not computed).
+    pub peak_stress: &'a [Option<StressMax>],
 }
 
 /// Time histories of the outputs of interest.
@@ -129,7 +129,7 @@ impl OwnedSample {
             x_tip_m: self.x_tip_m,
             tau_nm: &self.tau_nm,
             theta_ref_rad: &self.theta_ref_rad,
-            stress_pa: &[],
+            peak_stress: &[],
         }
     }
 }
@@ -211,89 +211,6 @@ fn brake_rows(model: &Model, g_m_s2: f64) -> (Vec<SparseRow>, Vec<f64>) {
             .collect();
     }
     (rows, held)
-}
-
-/// Rows over q in the stepper's coordinates: as they are for physical
-/// Newmark, times Φ (dense) for modal Newmark: row-major, one dot product
-/// per row, or for many rows (the stresses) column-major, one axpy per
-/// mode, which vectorizes across the rows.
-struct Rows {
-    dense: Option<(DMatrix<f64>, usize)>,
-    by_columns: bool,
-    sparse: Vec<SparseRow>,
-}
-
-impl Rows {
-    fn new(rows: Vec<SparseRow>, basis: Option<&ModalBasis>) -> Self {
-        Self::build(rows, basis, false)
-    }
-
-    /// Rows applied column by column (many rows).
-    fn many(rows: Vec<SparseRow>, basis: Option<&ModalBasis>) -> Self {
-        Self::build(rows, basis, true)
-    }
-
-    fn build(rows: Vec<SparseRow>, basis: Option<&ModalBasis>, by_columns: bool) -> Self {
-        let dense = basis.map(|b| {
-            let n = b.eigenvalues.len();
-            let mut o = DMatrix::zeros(rows.len(), n);
-            for (r, row) in rows.iter().enumerate() {
-                for &(i, c) in row {
-                    for j in 0..n {
-                        o[(r, j)] += c * b.vectors[(i, j)];
-                    }
-                }
-            }
-            // nalgebra stores by columns; the row-major form is its transpose.
-            (if by_columns { o } else { o.transpose() }, n)
-        });
-        Self {
-            dense,
-            by_columns,
-            sparse: rows,
-        }
-    }
-
-    fn apply(&self, x: &[f64], out: &mut [f64]) {
-        match &self.dense {
-            Some((dense, _)) if self.by_columns => {
-                out.fill(0.0);
-                for (column, &xj) in dense.as_slice().chunks_exact(out.len()).zip(x) {
-                    for (v, c) in out.iter_mut().zip(column) {
-                        *v += c * xj;
-                    }
-                }
-            }
-            Some((dense, n)) => {
-                for (v, row) in out.iter_mut().zip(dense.as_slice().chunks_exact(*n)) {
-                    *v = dot(row, x);
-                }
-            }
-            None => {
-                for (v, row) in out.iter_mut().zip(&self.sparse) {
-                    *v = row.iter().map(|&(i, c)| c * x[i]).sum();
-                }
-            }
-        }
-    }
-}
-
-/// a · b with four partial sums (the compiler may then use SIMD lanes).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut partial = [0.0; 4];
-    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = a4
-        .remainder()
-        .iter()
-        .zip(b4.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in a4.zip(b4) {
-        for i in 0..4 {
-            partial[i] += x[i] * y[i];
-        }
-    }
-    (partial[0] + partial[1]) + (partial[2] + partial[3]) + tail
 }
 
 /// Integrates from rest over the simulation window and gives the outputs
@@ -391,8 +308,7 @@ fn record(
 ) -> Result<(), SimulationError> {
     let links = model.arm.links.len();
     let outputs = Rows::new(output_rows(model), basis);
-    let stresses = Rows::many(stress_rows(model).1, basis);
-    let mut stress_pa = vec![0.0; stresses.sparse.len()];
+    let mut stresses = PeakStress::new(model, basis);
     let thetas = Rows::new(theta_rows(model), basis);
     let locked = (0..links).any(|k| model.arm.drive(k) == Drive::Locked);
     let g_m_s2 = loads.gravity().map_or(0.0, |(g, _)| g);
@@ -415,7 +331,7 @@ fn record(
         }
         let time_s = stepper.time_s();
         outputs.apply(stepper.state(), &mut values);
-        stresses.apply(stepper.state(), &mut stress_pa);
+        stresses.update(stepper.state(), time_s);
         if servo {
             thetas.apply(stepper.velocity(), &mut theta_dot);
         }
@@ -447,7 +363,7 @@ fn record(
             x_tip_m: None,
             tau_nm: &tau,
             theta_ref_rad: &reference,
-            stress_pa: &stress_pa,
+            peak_stress: stresses.peaks(),
         })?;
     }
     Ok(())

@@ -39,7 +39,7 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
     if windowed.iter().all(|v| v.abs() < f64::MIN_POSITIVE) {
         return None;
     }
-    let size = (PADDING * n).next_power_of_two();
+    let size = smooth_size(PADDING * n);
     let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(size));
     let mut input = fft.make_input_vec();
     input[..n].copy_from_slice(&windowed);
@@ -54,6 +54,26 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
     // A peak below one period per window is a trend (a slow creep after a
     // move), not a vibration the window can measure.
     (f * n as f64 * dt >= 1.0).then_some(f)
+}
+
+/// The least 2^a 3^b 5^c ≥ `n`: a length the FFT factors into small
+/// radices (within 25 % of `n`, where the next power of two may be 2×).
+fn smooth_size(n: usize) -> usize {
+    let mut best = n.next_power_of_two();
+    let mut p5 = 1;
+    while p5 < best {
+        let mut p35 = p5;
+        while p35 < best {
+            let mut p = p35;
+            while p < n {
+                p *= 2;
+            }
+            best = best.min(p);
+            p35 *= 3;
+        }
+        p5 *= 5;
+    }
+    best
 }
 
 /// |Σ x_i e^{-i·angle·i}|, with e^{-i·angle·i} by repeated rotation instead

@@ -494,7 +494,7 @@ mod tests {
                 x_tip_m: None,
                 tau_nm: &[0.0],
                 theta_ref_rad: &[0.0],
-                stress_pa: &[],
+                peak_stress: &[],
             });
         }
         for trace in traces.theta.iter().chain(&traces.tip) {

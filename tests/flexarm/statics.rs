@@ -357,3 +357,59 @@ mod dynamics_under_gravity {
         }
     }
 }
+
+/// The stress tracker skips the points whose bound (snapshot stress plus
+/// the drift of the modal coordinates since) cannot beat the peak; the
+/// peaks it reports must be those of evaluating every point at every step.
+/// Here the states are a sum of modal oscillations whose amplitudes grow,
+/// shrink and grow again (new peaks, long quiet stretches, peaks moving
+/// between points), and the reference evaluates every stress row over
+/// q = Φη at every step. Tolerance 1e-12: the two differ in the order of
+/// their sums only (Φ applied first, or folded into the rows).
+#[test]
+fn the_bounded_stress_peaks_are_the_peaks_over_every_point() {
+    use flexarm::analysis::{ModalBasis, PeakStress};
+    use flexarm::model::{evaluate, stress_rows};
+    let model = Model::new(arm(
+        vec![Link::uniform(0.8, 8, E, RHO, D), Link::uniform(0.6, 6, E, RHO, D)],
+        Hub::Free { inertia_kg_m2: 0.02 },
+        vec![body(0.05)],
+        0.03,
+        vec![Drive::Free, Drive::Free],
+    ));
+    let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
+    assert!(basis.is_complete());
+    let n = basis.eigenvalues.len();
+    let (points, rows) = stress_rows(&model);
+    let mut tracker = PeakStress::new(&model, Some(&basis));
+    let mut brute: Vec<Option<(f64, f64, usize)>> = vec![None; 2];
+    let dt = 1e-4;
+    for step in 0..20_000 {
+        let t = step as f64 * dt;
+        let envelope = 1.0 + 0.8 * (2.0 * PI * 0.7 * t).sin() + 0.3 * (t - 1.0).max(0.0);
+        let eta: Vec<f64> = (0..n)
+            .map(|j| {
+                let omega = basis.eigenvalues[j].sqrt().max(3.0);
+                envelope * 1e-3 / (1.0 + j as f64).powi(2) * (omega * t + j as f64).sin()
+            })
+            .collect();
+        tracker.update(&eta, t);
+        let q = &basis.vectors * nalgebra::DVector::from_column_slice(&eta);
+        for (i, (p, row)) in points.iter().zip(&rows).enumerate() {
+            let sigma = evaluate(row, q.as_slice());
+            let peak = &mut brute[p.link];
+            if peak.is_none_or(|(v, _, _)| sigma.abs() > v.abs()) {
+                *peak = Some((sigma, t, i));
+            }
+        }
+    }
+    for (k, (ours, theirs)) in tracker.peaks().iter().zip(&brute).enumerate() {
+        let (ours, (stress, time, point)) = (ours.unwrap(), theirs.unwrap());
+        assert!(
+            (ours.stress_pa - stress).abs() < 1e-12 * stress.abs(),
+            "link {k}: {} vs {stress}",
+            ours.stress_pa
+        );
+        assert_eq!((ours.time_s, ours.point), (time, point), "link {k}");
+    }
+}

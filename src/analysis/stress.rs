@@ -1,0 +1,199 @@
+//! Each link's largest outer-fibre bending stress over a run, tracked step
+//! by step at the points of [`crate::model::stress_rows`].
+//!
+//! In modal coordinates every stress is a dense row D_p over η: tens of
+//! points times all the modes per step, as much work as the integration
+//! itself, while only the largest |σ| per link is kept. So each link keeps
+//! a snapshot: its stresses σ_p(η_s) at some earlier step. Since
+//! |σ_p(η)| ≤ |σ_p(η_s)| + Σ_j b_j |η_j − η_s,j|, with b_j the link's largest
+//! |D_pj|, only the points whose snapshot stress plus that drift could beat
+//! the link's peak so far are evaluated, one row each; when they are many,
+//! the whole link is, and the snapshot moves to this step. The bound is
+//! widened by the rounding error of every sum involved, so no point that
+//! could be the peak is skipped: the peaks are those of evaluating every
+//! point at every step (to the rounding of one row's sum, whose order
+//! differs between a single row and the whole link).
+
+use std::ops::Range;
+
+use super::modal::ModalBasis;
+use super::rows::Rows;
+use crate::model::{Model, stress_rows};
+
+/// The share of a link's points past which the whole link is evaluated
+/// (and the snapshot renewed) rather than point by point; on `paper_sine`
+/// (40 points per link) 5 % ran faster than 10 % or 25 %.
+const REFRESH_SHARE: f64 = 0.05;
+
+/// The largest |σ| of one link so far.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StressMax {
+    /// The signed stress, Pa.
+    pub stress_pa: f64,
+    pub time_s: f64,
+    /// Its point, an index into [`crate::model::stress_rows`].
+    pub point: usize,
+}
+
+/// One link's stress rows and, for dense rows, what bounds them.
+struct LinkStresses {
+    /// By columns for the whole link, by rows for single points.
+    rows: Rows,
+    singles: Rows,
+    /// Its points among all the points.
+    points: Range<usize>,
+    /// b_j = max_p |D_pj| (dense rows only).
+    bound: Option<Vec<f64>>,
+    snapshot: Option<Snapshot>,
+}
+
+/// The coordinates of a step and the link's stresses there.
+struct Snapshot {
+    x: Vec<f64>,
+    /// Σ_j b_j |x_j|.
+    size: f64,
+    stress_pa: Vec<f64>,
+}
+
+/// The running per-link stress maxima of a run.
+pub struct PeakStress {
+    links: Vec<LinkStresses>,
+    /// γ: the relative rounding error of a sum of products over the
+    /// coordinates (and, with room to spare, of the bound's few operations).
+    rounding: f64,
+    values: Vec<f64>,
+    peaks: Vec<Option<StressMax>>,
+}
+
+impl PeakStress {
+    /// Rows over the coordinates of `basis` (modal), or over q when `None`
+    /// (then every point is evaluated at every step: the rows are sparse).
+    pub fn new(model: &Model, basis: Option<&ModalBasis>) -> Self {
+        let (points, mut rows) = stress_rows(model);
+        let mut links = Vec::new();
+        let mut start = 0;
+        for k in 0..model.arm.links.len() {
+            let end = start + points[start..].iter().take_while(|p| p.link == k).count();
+            let link_rows: Vec<_> = rows.drain(..end - start).collect();
+            let rows = Rows::many(link_rows.clone(), basis);
+            links.push(LinkStresses {
+                bound: rows.column_bound(),
+                rows,
+                singles: Rows::new(link_rows, basis),
+                points: start..end,
+                snapshot: None,
+            });
+            start = end;
+        }
+        let terms = basis.map_or(4, |b| b.eigenvalues.len()) as f64;
+        Self {
+            // γ_n = n ε / (1 − n ε) ≤ 2 n ε, doubled again for the bound's own sums.
+            rounding: 4.0 * (terms + 1.0) * f64::EPSILON,
+            values: vec![0.0; points.len()],
+            peaks: vec![None; links.len()],
+            links,
+        }
+    }
+
+    /// Takes the stresses of coordinates `x` at `time_s` into the maxima.
+    pub fn update(&mut self, x: &[f64], time_s: f64) {
+        let g = self.rounding;
+        for (link, peak) in self.links.iter_mut().zip(&mut self.peaks) {
+            let (Some(bound), Some(snap), Some(p)) = (&link.bound, &link.snapshot, *peak) else {
+                evaluate_all(link, x, time_s, peak, &mut self.values);
+                continue;
+            };
+            let (drift, size) = drift_and_size(bound, x, &snap.x);
+            // |fl σ_p(x)| ≤ |fl σ_p(x_s)| + margin, all roundings included.
+            let margin = (1.0 + g) * (drift + g * (size + snap.size));
+            let beats = |sigma_s: f64, peak: f64| (sigma_s.abs() + margin) * (1.0 + g) > peak;
+            let candidates = snap
+                .stress_pa
+                .iter()
+                .filter(|s| beats(**s, p.stress_pa.abs()))
+                .count();
+            if candidates == 0 {
+                continue;
+            }
+            if candidates as f64 > REFRESH_SHARE * link.points.len() as f64 {
+                evaluate_all(link, x, time_s, peak, &mut self.values);
+                continue;
+            }
+            for (r, &sigma_s) in snap.stress_pa.iter().enumerate() {
+                let current = peak.map_or(0.0, |p| p.stress_pa.abs());
+                if beats(sigma_s, current) {
+                    raise(peak, link.singles.apply_one(r, x), time_s, link.points.start + r);
+                }
+            }
+        }
+    }
+
+    /// Per link, the largest |σ| so far (`None` before the first update).
+    pub fn peaks(&self) -> &[Option<StressMax>] {
+        &self.peaks
+    }
+}
+
+/// Evaluates every point of `link` at `x` into `peak`, and for dense rows
+/// makes `x` the link's snapshot.
+fn evaluate_all(
+    link: &mut LinkStresses,
+    x: &[f64],
+    time_s: f64,
+    peak: &mut Option<StressMax>,
+    values: &mut [f64],
+) {
+    let values = &mut values[..link.points.len()];
+    link.rows.apply(x, values);
+    for (point, &sigma) in link.points.clone().zip(values.iter()) {
+        raise(peak, sigma, time_s, point);
+    }
+    if let Some(bound) = &link.bound {
+        let size = bound.iter().zip(x).map(|(b, v)| b * v.abs()).sum();
+        let snap = link.snapshot.get_or_insert_with(|| Snapshot {
+            x: Vec::new(),
+            size,
+            stress_pa: Vec::new(),
+        });
+        snap.x.clear();
+        snap.x.extend_from_slice(x);
+        snap.size = size;
+        snap.stress_pa.clear();
+        snap.stress_pa.extend_from_slice(values);
+    }
+}
+
+/// (Σ_j b_j |x_j − s_j|, Σ_j b_j |x_j|), in four lanes each so that the
+/// sums vectorize (any order of summation has the same error bound).
+fn drift_and_size(b: &[f64], x: &[f64], s: &[f64]) -> (f64, f64) {
+    const LANES: usize = 4;
+    let (mut drift, mut size) = ([0.0; LANES], [0.0; LANES]);
+    let chunks = b
+        .chunks_exact(LANES)
+        .zip(x.chunks_exact(LANES))
+        .zip(s.chunks_exact(LANES));
+    for ((b, x), s) in chunks {
+        for i in 0..LANES {
+            drift[i] += b[i] * (x[i] - s[i]).abs();
+            size[i] += b[i] * x[i].abs();
+        }
+    }
+    let tail = b.len() - b.len() % LANES;
+    for i in tail..b.len() {
+        drift[0] += b[i] * (x[i] - s[i]).abs();
+        size[0] += b[i] * x[i].abs();
+    }
+    (drift.iter().sum(), size.iter().sum())
+}
+
+/// Makes σ at `point` the peak when it is larger in magnitude (the first
+/// of equal ones is kept).
+fn raise(peak: &mut Option<StressMax>, sigma: f64, time_s: f64, point: usize) {
+    if peak.is_none_or(|p| sigma.abs() > p.stress_pa.abs()) {
+        *peak = Some(StressMax {
+            stress_pa: sigma,
+            time_s,
+            point,
+        });
+    }
+}
