@@ -73,8 +73,10 @@ pub struct NewtonNewmark<'a> {
     alpha: f64,
     beta_rayleigh: f64,
     dampers: Vec<(usize, f64)>,
-    /// Per coordinate: the length its correction is measured against.
+    /// Per coordinate: the length its correction is measured against, and
+    /// its inverse.
     scale: Vec<f64>,
+    inverse_scale: Vec<f64>,
     factor: ProfileCholesky,
     /// The frames' angles the chord matrix was built at.
     factored_at: Vec<f64>,
@@ -123,6 +125,7 @@ impl<'a> NewtonNewmark<'a> {
             alpha: sim.rayleigh.alpha,
             beta_rayleigh: sim.rayleigh.beta,
             dampers: model.servo_damping(),
+            inverse_scale: scale.iter().map(|s| 1.0 / s).collect(),
             scale,
             factor: model.mass.cholesky().ok_or(SimulationError::EffectiveMatrix)?,
             factored_at: Vec::new(),
@@ -285,18 +288,25 @@ impl<'a> NewtonNewmark<'a> {
         let (mut correction, mut previous) = (f64::INFINITY, f64::INFINITY);
         let (mut smallest, mut refreshed, mut done) = (f64::INFINITY, false, 0);
         let mut anderson = Anderson::new(ANDERSON_DEPTH, &self.scale);
-        let (mut delta, mut work) = (vec![0.0; n], Vec::with_capacity(n));
+        let (mut r, mut kq, mut step) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut delta, mut work) = (vec![0.0; n], Vec::with_capacity(2 * n));
+        // At t = 0 (c_q = 0) the correction is measured on q̈ itself, Δt² scaled.
+        let c = if c_q > 0.0 {
+            c_q
+        } else {
+            self.beta * self.dt * self.dt
+        };
         for iteration in 1..=NEWTON_MAX_ITERATIONS {
             done = iteration;
             for i in 0..n {
                 q[i] = qp[i] + c_q * a[i];
                 v[i] = vp[i] + c_v * a[i];
+                kq[i] = q[i] + self.beta_rayleigh * v[i];
             }
             self.motion.evaluate(&q, &v, &a, self.g_m_s2, &mut self.state);
             self.motion.inertia(&self.state, &mut self.inertia);
             // r = Q + α M₀ v + K (q + β_R v) + D v − F.
-            let kq: Vec<f64> = (0..n).map(|i| q[i] + self.beta_rayleigh * v[i]).collect();
-            let mut r = model.stiffness.mul(&kq);
+            model.stiffness.mul_into(&kq, &mut r, &mut work);
             if self.alpha != 0.0 {
                 let av: Vec<f64> = v.iter().map(|x| self.alpha * x).collect();
                 for (ri, m) in r.iter_mut().zip(model.mass.mul(&av)) {
@@ -310,18 +320,15 @@ impl<'a> NewtonNewmark<'a> {
                 r[i] += kd * v[i];
             }
             self.factor.solve_into(&r, &mut delta, &mut work);
-            // At t = 0 (c_q = 0) the correction is measured on q̈ itself, Δt² scaled.
-            let c = if c_q > 0.0 {
-                c_q
-            } else {
-                self.beta * self.dt * self.dt
-            };
-            let norm = |x: &mut dyn Iterator<Item = (usize, f64)>| {
-                x.map(|(i, d)| (d / self.scale[i]).abs()).fold(0.0, f64::max)
-            };
-            let relative = norm(&mut (0..n).map(|i| (i, delta[i]))) / norm(&mut (0..n).map(|i| (i, a[i])));
-            correction = norm(&mut (0..n).map(|i| (i, c * delta[i])));
-            let step: Vec<f64> = delta.iter().map(|d| -d).collect();
+            // Max norms, per coordinate's scale.
+            let (mut largest_delta, mut largest_a) = (0.0f64, 0.0f64);
+            for i in 0..n {
+                largest_delta = largest_delta.max((delta[i] * self.inverse_scale[i]).abs());
+                largest_a = largest_a.max((a[i] * self.inverse_scale[i]).abs());
+                step[i] = -delta[i];
+            }
+            let relative = largest_delta / largest_a;
+            correction = c * largest_delta;
             if !correction.is_finite() {
                 return Err(SimulationError::NonFinite { time_s: t });
             }

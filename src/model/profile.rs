@@ -137,9 +137,18 @@ impl ProfileMatrix {
 
     /// y = A x.
     pub fn mul(&self, x: &[f64]) -> Vec<f64> {
+        let (mut y, mut work) = (vec![0.0; x.len()], Vec::new());
+        self.mul_into(x, &mut y, &mut work);
+        y
+    }
+
+    /// y = A x, with `work` as scratch (no allocation once it has grown).
+    pub fn mul_into(&self, x: &[f64], y: &mut [f64], work: &mut Vec<f64>) {
         let n = self.len();
-        let xp: Vec<f64> = self.index.iter().map(|&i| x[i]).collect();
-        let mut yp = vec![0.0; n];
+        work.clear();
+        work.extend(self.index.iter().map(|&i| x[i]));
+        work.resize(2 * n, 0.0);
+        let (xp, yp) = work.split_at_mut(n);
         for r in 0..n {
             let row = &self.values[self.start[r]..self.start[r + 1]];
             let f = self.first[r];
@@ -151,11 +160,9 @@ impl ProfileMatrix {
             }
             yp[r] += acc;
         }
-        let mut y = vec![0.0; n];
         for (p, &i) in self.index.iter().enumerate() {
             y[i] = yp[p];
         }
-        y
     }
 
     /// The full matrix in caller order.
@@ -204,12 +211,14 @@ impl ProfileMatrix {
                 }
             }
         }
+        let inverse_diagonal = (0..n).map(|r| 1.0 / l[self.start[r + 1] - 1]).collect();
         Some(ProfileCholesky {
             pattern: Self {
                 values: l,
                 ..self.clone()
             },
             scale,
+            inverse_diagonal,
         })
     }
 }
@@ -268,6 +277,9 @@ impl ProfileMatrix {
 pub struct ProfileCholesky {
     pattern: ProfileMatrix,
     scale: Vec<f64>,
+    /// 1 / L_rr: the sweeps multiply (a division per row would be most of
+    /// their latency).
+    inverse_diagonal: Vec<f64>,
 }
 
 impl ProfileCholesky {
@@ -286,17 +298,15 @@ impl ProfileCholesky {
         work.extend((0..n).map(|r| b[p.index[r]] * self.scale[r]));
         let x = work;
         for r in 0..n {
-            let row = &p.values[p.start[r]..p.start[r + 1]];
+            let off = &p.values[p.start[r]..p.start[r + 1] - 1];
             let f = p.first[r];
-            let (diag, off) = row.split_last().expect("a row holds its diagonal");
             let s: f64 = off.iter().enumerate().map(|(k, a)| a * x[f + k]).sum();
-            x[r] = (x[r] - s) / diag;
+            x[r] = (x[r] - s) * self.inverse_diagonal[r];
         }
         for r in (0..n).rev() {
-            let row = &p.values[p.start[r]..p.start[r + 1]];
+            let off = &p.values[p.start[r]..p.start[r + 1] - 1];
             let f = p.first[r];
-            let (diag, off) = row.split_last().expect("a row holds its diagonal");
-            x[r] /= diag;
+            x[r] *= self.inverse_diagonal[r];
             let xr = x[r];
             for (k, a) in off.iter().enumerate() {
                 x[f + k] -= a * xr;
