@@ -63,8 +63,10 @@ fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
 struct LinkData {
     length_m: f64,
     element_m: f64,
-    /// Per element and Gauss point: the mass weight w h m(x).
+    /// Per element and Gauss point: the mass weight w h m(x), and that
+    /// weight times each Hermite value N_i there.
     weights: Vec<[f64; 6]>,
+    weighted_shapes: Vec<[[f64; 4]; 6]>,
     /// Hermite values N and slopes N' at the six Gauss points.
     shapes: [[f64; 4]; 6],
     slopes: [[f64; 4]; 6],
@@ -79,7 +81,7 @@ struct LinkData {
 impl LinkData {
     fn new(link: &super::arm::Link) -> Self {
         let h = link.element_length_m();
-        let weights = (0..link.elements())
+        let weights: Vec<[f64; 6]> = (0..link.elements())
             .map(|e| {
                 let (da, db) = (link.diameters_m[e], link.diameters_m[e + 1]);
                 let mut w = [0.0; 6];
@@ -107,11 +109,17 @@ impl LinkData {
                     .sum();
             }
         }
+        let shapes = GAUSS6.map(|(s, _)| hermite::values(s, h));
+        let weighted_shapes = weights
+            .iter()
+            .map(|w| std::array::from_fn(|g| shapes[g].map(|n| w[g] * n)))
+            .collect();
         Self {
             length_m: link.length_m,
             element_m: h,
             weights,
-            shapes: GAUSS6.map(|(s, _)| hermite::values(s, h)),
+            weighted_shapes,
+            shapes,
             slopes: GAUSS6.map(|(s, _)| hermite::slopes(s, h)),
             partial,
             whole: GAUSS6.map(|(_, w)| w * h),
@@ -361,16 +369,19 @@ impl<'a> Motion<'a> {
                     resultant[1] += w * p.acceleration[1];
                     own_moment += w * cross(p.rho, p.acceleration);
                 }
-                for (i, id) in ids.iter().enumerate() {
-                    if let Some(id) = id {
-                        let mut force = 0.0;
-                        for g in 0..6 {
-                            let p = &pts[g];
-                            force += weights[g] * link.shapes[g][i] * p.acceleration[1];
-                            if self.foreshortening {
-                                force += c[g] * p.slope * link.slopes[g][i];
-                            }
+                // Per DOF i: Σ_g (w N_i)_g ā_y,g (+ c_g w'_g N'_i,g), summed over g in order.
+                let mut element_force = [0.0; 4];
+                for (g, p) in pts.iter().enumerate() {
+                    let (wn, cs) = (&link.weighted_shapes[e][g], c[g] * p.slope);
+                    for i in 0..4 {
+                        element_force[i] += wn[i] * p.acceleration[1];
+                        if self.foreshortening {
+                            element_force[i] += cs * link.slopes[g][i];
                         }
+                    }
+                }
+                for (id, force) in ids.iter().zip(element_force) {
+                    if let Some(id) = id {
                         f[*id] += force;
                     }
                 }
