@@ -73,6 +73,8 @@ pub struct NewtonNewmark<'a> {
     alpha: f64,
     beta_rayleigh: f64,
     dampers: Vec<(usize, f64)>,
+    /// K's nonzeros by rows (the residual's K q skips the profile's zeros).
+    stiffness: Vec<crate::model::SparseRow>,
     /// Per coordinate: the length its correction is measured against, and
     /// its inverse.
     scale: Vec<f64>,
@@ -125,6 +127,7 @@ impl<'a> NewtonNewmark<'a> {
             alpha: sim.rayleigh.alpha,
             beta_rayleigh: sim.rayleigh.beta,
             dampers: model.servo_damping(),
+            stiffness: model.stiffness.sparse_rows(),
             inverse_scale: scale.iter().map(|s| 1.0 / s).collect(),
             scale,
             factor: model.mass.cholesky().ok_or(SimulationError::EffectiveMatrix)?,
@@ -306,7 +309,9 @@ impl<'a> NewtonNewmark<'a> {
             self.motion.evaluate(&q, &v, &a, self.g_m_s2, &mut self.state);
             self.motion.inertia(&self.state, &mut self.inertia);
             // r = Q + α M₀ v + K (q + β_R v) + D v − F.
-            model.stiffness.mul_into(&kq, &mut r, &mut work);
+            for (ri, row) in r.iter_mut().zip(&self.stiffness) {
+                *ri = crate::model::evaluate(row, &kq);
+            }
             if self.alpha != 0.0 {
                 let av: Vec<f64> = v.iter().map(|x| self.alpha * x).collect();
                 for (ri, m) in r.iter_mut().zip(model.mass.mul(&av)) {

@@ -13,6 +13,8 @@
 
 use nalgebra::DMatrix;
 
+use super::dofs::SparseRow;
+
 /// A symmetric matrix: the lower triangle of each (permuted) row i from
 /// column `first[i]` to the diagonal.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,6 +103,29 @@ impl ProfileMatrix {
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
         let s = self.slot(i, j).expect("entry inside the profile");
         self.values[s] += v;
+    }
+
+    /// The nonzero entries of each row (caller indices, both triangles): A
+    /// as sparse rows, for products that should skip the profile's zeros.
+    pub fn sparse_rows(&self) -> Vec<SparseRow> {
+        let mut rows = vec![SparseRow::new(); self.len()];
+        for r in 0..self.len() {
+            for c in self.first[r]..=r {
+                let v = self.values[self.start[r] + c - self.first[r]];
+                if v == 0.0 {
+                    continue;
+                }
+                let (i, j) = (self.index[r], self.index[c]);
+                rows[i].push((j, v));
+                if i != j {
+                    rows[j].push((i, v));
+                }
+            }
+        }
+        for row in &mut rows {
+            row.sort_unstable_by_key(|&(j, _)| j);
+        }
+        rows
     }
 
     /// ‖A‖∞: the largest absolute row sum.
@@ -323,7 +348,7 @@ mod tests {
     use super::*;
 
     /// An arrow matrix (band + full last row) in a scrambled caller order:
-    /// product, dense copy and solve agree with nalgebra to roundoff.
+    /// product, sparse rows, dense copy and solve agree with nalgebra to roundoff.
     #[test]
     fn profile_matrix_multiplies_and_solves_like_its_dense_copy() {
         let n = 9;
@@ -343,8 +368,13 @@ mod tests {
         let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
         let y = a.mul(&x);
         let yd = &d * nalgebra::DVector::from_column_slice(&x);
+        let rows = a.sparse_rows();
         for i in 0..n {
             assert!((y[i] - yd[i]).abs() < 1e-13);
+            assert!((super::super::dofs::evaluate(&rows[i], &x) - yd[i]).abs() < 1e-13);
+            // Only the nonzeros, each once.
+            let nonzeros = d.row(i).iter().filter(|v| **v != 0.0).count();
+            assert_eq!(rows[i].len(), nonzeros);
         }
         let sol = a.cholesky().unwrap().solve(&y);
         for i in 0..n {
