@@ -53,6 +53,8 @@ struct Snapshot {
     /// Σ_j b_j |x_j|.
     size: f64,
     stress_pa: Vec<f64>,
+    /// max_p |σ_p| of the snapshot.
+    largest_pa: f64,
 }
 
 /// The running per-link stress maxima of a run.
@@ -107,6 +109,9 @@ impl PeakStress {
             // |fl σ_p(x)| ≤ |fl σ_p(x_s)| + margin, all roundings included.
             let margin = (1.0 + g) * (drift + g * (size + snap.size));
             let beats = |sigma_s: f64, peak: f64| (sigma_s.abs() + margin) * (1.0 + g) > peak;
+            if !beats(snap.largest_pa, p.stress_pa.abs()) {
+                continue;
+            }
             let candidates = snap
                 .stress_pa
                 .iter()
@@ -154,12 +159,14 @@ fn evaluate_all(
             x: Vec::new(),
             size,
             stress_pa: Vec::new(),
+            largest_pa: 0.0,
         });
         snap.x.clear();
         snap.x.extend_from_slice(x);
         snap.size = size;
         snap.stress_pa.clear();
         snap.stress_pa.extend_from_slice(values);
+        snap.largest_pa = values.iter().fold(0.0, |m, v| m.max(v.abs()));
     }
 }
 

@@ -207,6 +207,8 @@ pub struct Trace {
     raw: Vec<(f64, f64)>,
     /// (min, max) per bucket, once the raw samples overflowed.
     buckets: Vec<(f64, f64)>,
+    /// Buckets per second of the window.
+    per_second: f64,
 }
 
 impl Trace {
@@ -216,6 +218,7 @@ impl Trace {
             end_s,
             raw: Vec::new(),
             buckets: Vec::new(),
+            per_second: BUCKETS as f64 / (end_s - start_s).max(f64::MIN_POSITIVE),
         }
     }
 
@@ -238,8 +241,7 @@ impl Trace {
     }
 
     fn bucket(&mut self, t: f64, v: f64) {
-        let span = (self.end_s - self.start_s).max(f64::MIN_POSITIVE);
-        let i = (((t - self.start_s) / span) * BUCKETS as f64) as usize;
+        let i = ((t - self.start_s) * self.per_second) as usize;
         let b = &mut self.buckets[i.min(BUCKETS - 1)];
         *b = (b.0.min(v), b.1.max(v));
     }
