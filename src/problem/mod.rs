@@ -11,6 +11,7 @@ mod sampling;
 mod simulation;
 mod study;
 mod sweep;
+mod torques;
 mod validate;
 mod write;
 
