@@ -1,6 +1,7 @@
 //! Results (docs/results.md): the results folder, CSV tables, SVG plots and the
 //! JSON summary. Sees only result types, never a problem file.
 
+mod axis;
 mod files;
 mod modes;
 mod optimization;
@@ -12,12 +13,13 @@ mod summary;
 mod sweep;
 mod table;
 
+pub use axis::SI_PREFIXES;
 pub use files::{NAME_MAX_BYTES, OutputDir, OutputError, Staging, replaceable};
 pub use modes::{mode_shape_table, modes_figure, modes_table};
 pub use optimization::{
     Comparison, OptimizationSummary, history_table, pareto_figure, pareto_table, profile_table, shape_figure,
 };
-pub use plot::{Axis, CHAR_W_11PX, Curve, Figure, Guide, Panel, SI_PREFIXES, Series};
+pub use plot::{Axis, CHAR_W_11PX, Curve, Figure, Guide, Panel, Series};
 pub use response::{BackgroundCsv, ResponseCsv, ResponseTraces, Trace, response_figure, response_table};
 pub use statics::{PeakStress, StaticSummary, deflection_table, statics_figure};
 pub use study::{
