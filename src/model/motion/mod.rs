@@ -25,12 +25,14 @@
 //! Everything is O(DOFs) per evaluation. Linearized about a pose at rest,
 //! these equations are the linear model's M q̈ + K q = F.
 
+mod energy;
+mod tangent;
+
 use super::arm::{Arm, Hub};
 use super::assembly::Model;
-use super::dofs::{DofMap, Kinematics, SparseRow};
+use super::dofs::DofMap;
 use super::element::{ElementMatrices, element_matrices};
 use super::hermite;
-use super::profile::ProfileMatrix;
 use super::quadrature::GAUSS6;
 
 type Vec2 = [f64; 2];
@@ -404,114 +406,6 @@ impl<'a> Motion<'a> {
                 f[i] += moment;
             }
         }
-    }
-
-    /// Kinetic energy T, gravity's potential and the angular momentum
-    /// about the hub of `state` (from [`Motion::evaluate`]).
-    pub fn energy_and_momentum(&self, state: &MotionState) -> (f64, f64, f64) {
-        let arm = self.arm();
-        let n = self.links.len();
-        let (mut t, mut vg, mut h) = (0.0, 0.0, 0.0);
-        let g = state.g_m_s2;
-        let mut body = |m: f64, r: Vec2, v: Vec2| {
-            t += 0.5 * m * (v[0] * v[0] + v[1] * v[1]);
-            vg += m * g * r[1];
-            h += m * cross(r, v);
-        };
-        for k in 0..n {
-            let frame = &state.frames[k];
-            let (c, s) = (frame.angle_rad.cos(), frame.angle_rad.sin());
-            for (pts, weights) in state.points[k].iter().zip(&self.links[k].weights) {
-                for (p, &w) in pts.iter().zip(weights) {
-                    let pr = perp(p.rho);
-                    let local = [
-                        frame.rate_rad_s * pr[0] + p.rho_rate[0],
-                        frame.rate_rad_s * pr[1] + p.rho_rate[1],
-                    ];
-                    let (r, v) = (rotate(c, s, p.rho), rotate(c, s, local));
-                    body(
-                        w,
-                        [frame.origin_m[0] + r[0], frame.origin_m[1] + r[1]],
-                        [frame.velocity_m_s[0] + v[0], frame.velocity_m_s[1] + v[1]],
-                    );
-                }
-            }
-            let next = &state.frames[k + 1];
-            let m = if k + 1 < n {
-                arm.joints[k].mass_kg
-            } else {
-                arm.payload.mass_kg
-            };
-            body(m, next.origin_m, next.velocity_m_s);
-        }
-        let mut spin = |j: f64, rate: f64| {
-            t += 0.5 * j * rate * rate;
-            h += j * rate;
-        };
-        if let Hub::Free { inertia_kg_m2 } = arm.hub {
-            spin(inertia_kg_m2, state.frames[0].rate_rad_s);
-        }
-        for k in 1..n {
-            spin(arm.joints[k - 1].inertia_kg_m2, state.frames[k].rate_rad_s);
-        }
-        spin(arm.payload.inertia_kg_m2, state.frames[n].rate_rad_s);
-        (t, vg, h)
-    }
-
-    /// The tangent mass at `state`: see [`Motion::tangent_kinematics`].
-    pub fn tangent_mass(&self, state: &MotionState) -> ProfileMatrix {
-        self.model
-            .mass_with(&self.tangent_kinematics(state), &self.elements)
-    }
-
-    /// The kinematic rows of the linear model at the state's frames (its
-    /// joint angles and tip positions, deflection rates left out): M of
-    /// [`Model::mass_with`] with them is the mass matrix of the nonlinear
-    /// model to first order in the deflections, the tangent of Newton's
-    /// iterations.
-    pub fn tangent_kinematics(&self, state: &MotionState) -> Kinematics {
-        let dofs = self.dofs();
-        let n = self.links.len();
-        let mut kin = Kinematics {
-            base_position: Vec::with_capacity(n),
-            base_axial: Vec::with_capacity(n),
-            base_angle: Vec::with_capacity(n),
-            tip_position: Vec::with_capacity(n),
-            tip_slope: Vec::with_capacity(n),
-            base_y: Vec::new(),
-            cos_psi: Vec::new(),
-            tip_y: Vec::new(),
-        };
-        // Ṙ_k = Σ_i B_i q̇_i (base frame), φ̇_k = Σ_i a_i q̇_i.
-        let mut velocity: Vec<(usize, Vec2)> = Vec::new();
-        let mut angle: SparseRow = Vec::new();
-        let project = |rows: &[(usize, Vec2)], d: Vec2| -> SparseRow {
-            rows.iter()
-                .map(|&(i, b)| (i, b[0] * d[0] + b[1] * d[1]))
-                .collect()
-        };
-        for k in 0..n {
-            let frame = &state.frames[k];
-            let (c, s) = (frame.angle_rad.cos(), frame.angle_rad.sin());
-            angle.extend(dofs.theta[k].map(|i| (i, 1.0)));
-            let (axis, lateral) = ([c, s], [-s, c]);
-            let base_position = project(&velocity, lateral);
-            let mut tip_position = base_position.clone();
-            tip_position.extend(angle.iter().map(|&(i, a)| (i, self.links[k].length_m * a)));
-            tip_position.push((dofs.tip_deflection(k), 1.0));
-            let mut tip_slope = angle.clone();
-            tip_slope.push((dofs.tip_slope(k), 1.0));
-            kin.base_axial.push(project(&velocity, axis));
-            kin.base_position.push(base_position);
-            kin.base_angle.push(angle.clone());
-            kin.tip_position.push(tip_position);
-            kin.tip_slope.push(tip_slope.clone());
-            let arm_to_tip = perp(rotate(c, s, frame.tip));
-            velocity.extend(angle.iter().map(|&(i, a)| (i, arm_to_tip.map(|x| a * x))));
-            velocity.push((dofs.tip_deflection(k), lateral));
-            angle = tip_slope;
-        }
-        kin
     }
 }
 
