@@ -292,7 +292,7 @@ impl<'a> NewtonNewmark<'a> {
         let (mut smallest, mut refreshed, mut done) = (f64::INFINITY, false, 0);
         let mut anderson = Anderson::new(ANDERSON_DEPTH, &self.scale);
         let (mut r, mut kq, mut step) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        let (mut delta, mut work) = (vec![0.0; n], Vec::with_capacity(2 * n));
+        let (mut delta, mut work) = (vec![0.0; n], Vec::with_capacity(n));
         // At t = 0 (c_q = 0) the correction is measured on q̈ itself, Δt² scaled.
         let c = if c_q > 0.0 {
             c_q

@@ -37,13 +37,21 @@ pub struct StressMax {
 
 /// One link's stress rows and, for dense rows, what bounds them.
 struct LinkStresses {
-    /// By columns for the whole link, by rows for single points.
+    /// By columns: the whole link in one vectorized product.
     rows: Rows,
-    singles: Rows,
     /// Its points among all the points.
     points: Range<usize>,
-    /// b_j = max_p |D_pj| (dense rows only).
-    bound: Option<Vec<f64>>,
+    /// Dense rows only.
+    bounded: Option<Bounded>,
+}
+
+/// What lets a link with dense rows skip points.
+struct Bounded {
+    /// b_j = max_p |D_pj|.
+    bound: Vec<f64>,
+    /// The rows by rows, for single points.
+    singles: Rows,
+    /// The last whole-link evaluation (none before the first).
     snapshot: Option<Snapshot>,
 }
 
@@ -77,13 +85,16 @@ impl PeakStress {
         for k in 0..model.arm.links.len() {
             let end = start + points[start..].iter().take_while(|p| p.link == k).count();
             let link_rows: Vec<_> = rows.drain(..end - start).collect();
-            let rows = Rows::many(link_rows.clone(), basis);
-            links.push(LinkStresses {
-                bound: rows.column_bound(),
-                rows,
+            let whole = Rows::many(link_rows.clone(), basis);
+            let bounded = whole.column_bound().map(|bound| Bounded {
+                bound,
                 singles: Rows::new(link_rows, basis),
-                points: start..end,
                 snapshot: None,
+            });
+            links.push(LinkStresses {
+                rows: whole,
+                points: start..end,
+                bounded,
             });
             start = end;
         }
@@ -101,7 +112,16 @@ impl PeakStress {
     pub fn update(&mut self, x: &[f64], time_s: f64) {
         let g = self.rounding;
         for (link, peak) in self.links.iter_mut().zip(&mut self.peaks) {
-            let (Some(bound), Some(snap), Some(p)) = (&link.bound, &link.snapshot, *peak) else {
+            let bounded = (&link.bounded, *peak);
+            let (
+                Some(Bounded {
+                    bound,
+                    singles,
+                    snapshot: Some(snap),
+                }),
+                Some(p),
+            ) = bounded
+            else {
                 evaluate_all(link, x, time_s, peak, &mut self.values);
                 continue;
             };
@@ -127,7 +147,7 @@ impl PeakStress {
             for (r, &sigma_s) in snap.stress_pa.iter().enumerate() {
                 let current = peak.map_or(0.0, |p| p.stress_pa.abs());
                 if beats(sigma_s, current) {
-                    raise(peak, link.singles.apply_one(r, x), time_s, link.points.start + r);
+                    raise(peak, singles.apply_one(r, x), time_s, link.points.start + r);
                 }
             }
         }
@@ -153,17 +173,16 @@ fn evaluate_all(
     for (point, &sigma) in link.points.clone().zip(values.iter()) {
         raise(peak, sigma, time_s, point);
     }
-    if let Some(bound) = &link.bound {
-        let size = bound.iter().zip(x).map(|(b, v)| b * v.abs()).sum();
-        let snap = link.snapshot.get_or_insert_with(|| Snapshot {
+    if let Some(b) = &mut link.bounded {
+        let snap = b.snapshot.get_or_insert_with(|| Snapshot {
             x: Vec::new(),
-            size,
+            size: 0.0,
             stress_pa: Vec::new(),
             largest_pa: 0.0,
         });
         snap.x.clear();
         snap.x.extend_from_slice(x);
-        snap.size = size;
+        snap.size = b.bound.iter().zip(x).map(|(b, v)| b * v.abs()).sum();
         snap.stress_pa.clear();
         snap.stress_pa.extend_from_slice(values);
         snap.largest_pa = values.iter().fold(0.0, |m, v| m.max(v.abs()));

@@ -263,6 +263,8 @@ pub fn study(
     }
     let schema = serde_json::to_value(schemars::schema_for!(RawProblem)).expect("the schema serializes");
     let mut parameters = Vec::with_capacity(params.len());
+    // A grid's variants: the product of its lists' lengths.
+    let mut combinations: u64 = 1;
     for (k, p) in params.iter().enumerate() {
         let key = format!("study.parameters[{}]", k + 1);
         let path = p.get_ref().path.get_ref().clone();
@@ -277,6 +279,9 @@ pub fn study(
             return Err(c.error(p.get_ref().path.span(), &path_key, msg));
         }
         let distribution = distribution(c, &key, p, design)?;
+        if let Distribution::Values(list) = &distribution {
+            combinations = combinations.saturating_mul(list.len() as u64);
+        }
         parameters.push(StudyParameter { path, distribution });
     }
     let variants = match design {
@@ -286,18 +291,11 @@ pub fn study(
                     "is for latin-hypercube and monte-carlo designs; a grid has one variant per combination";
                 return Err(c.error(s.span(), "study.samples", msg));
             }
-            let mut total: u64 = 1;
-            for p in &parameters {
-                let Distribution::Values(list) = &p.distribution else {
-                    unreachable!("checked above")
-                };
-                total = total.saturating_mul(list.len() as u64);
-            }
-            if total > MAX_VARIANTS {
-                let msg = format!("the grid has {total} combinations; at most {MAX_VARIANTS} allowed");
+            if combinations > MAX_VARIANTS {
+                let msg = format!("the grid has {combinations} combinations; at most {MAX_VARIANTS} allowed");
                 return Err(c.error(r.parameters.span(), "study.parameters", msg));
             }
-            total
+            combinations
         }
         Design::LatinHypercube | Design::MonteCarlo => match &r.samples {
             Some(s) => c.count(s, "study.samples", Allowed::Count(1, MAX_VARIANTS as i64))? as u64,
@@ -340,9 +338,12 @@ fn distribution(
         p.uniform.is_some(),
         p.normal.is_some(),
     ];
-    if given.iter().filter(|g| **g).count() != 1 {
+    let one_of = || {
         let msg = "needs exactly one of `values`, `range` (grid), `uniform`, `normal` (latin-hypercube, monte-carlo)";
-        return Err(c.error(raw.span(), key, msg));
+        Err(c.error(raw.span(), key, msg))
+    };
+    if given.iter().filter(|g| **g).count() != 1 {
+        return one_of();
     }
     let grid = design == Design::Grid;
     let wrong = |span: std::ops::Range<usize>, name: &str| {
@@ -427,7 +428,7 @@ fn distribution(
     let (span, name, pair) = match (&p.uniform, &p.normal) {
         (Some(u), _) => (u.span(), "uniform", u),
         (_, Some(n)) => (n.span(), "normal", n),
-        _ => unreachable!("one of the four is given"),
+        (None, None) => return one_of(),
     };
     if grid {
         return wrong(span, name);

@@ -120,11 +120,11 @@ fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<T
             table(c, t, span, key)?
         }
         other => {
-            let p = t.profile.as_ref().expect("a profile other than none was written");
             let msg = format!(
                 "must be one of sine, bang-bang, triangular, trapezoidal, table, none; got {other:?}"
             );
-            return Err(c.error(p.span(), &k("profile"), msg));
+            let at = t.profile.as_ref().map_or(span, |p| p.span());
+            return Err(c.error(at, &k("profile"), msg));
         }
     })
 }
