@@ -4,6 +4,7 @@
 mod actuation;
 mod anderson;
 mod damped;
+mod lanczos;
 mod metrics;
 mod modal;
 mod moves;
@@ -19,6 +20,7 @@ mod statics;
 mod stress;
 mod subspace;
 mod torque;
+mod tridiagonal;
 
 pub use actuation::{Actuation, Loads};
 pub use damped::{

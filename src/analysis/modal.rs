@@ -1,9 +1,11 @@
 //! Modal analysis: K φ = λ M φ, λ = ω², for M symmetric positive definite.
 //!
-//! Two paths, chosen by size ([`ModalBasis::solve`]):
+//! Three paths, chosen by size and by what is wanted:
 //! - dense (every eigenpair, needed by modal Newmark): M = L Lᵀ, the
 //!   standard problem (L⁻¹ K L⁻ᵀ) v = λ v, φ = L⁻ᵀ v, so Φᵀ M Φ = I;
-//! - sparse (the lowest few): subspace iteration with the fill-free profile
+//! - Lanczos (the lowest few of a small model, [`ModalBasis::solve`]):
+//!   shift-invert Lanczos on the profile factor (`lanczos.rs`);
+//! - sparse (the lowest few of a large model): subspace iteration with the fill-free profile
 //!   Cholesky of K − σM (σ < 0, so it is positive definite despite the
 //!   rigid modes) and Rayleigh–Ritz (Bathe, *Finite Element Procedures*,
 //!   §11.6). The rigid modes are known exactly — the unit vectors of the
@@ -19,6 +21,7 @@
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
+use super::lanczos;
 use super::subspace::{
     SHIFT_START, deflate, m_orthonormalize, rayleigh_quotients, rigid_modes, ritz, shifted_factor,
     start_vectors,
@@ -82,9 +85,14 @@ pub struct ModalBasis {
 /// Sweeps allowed to the symmetric QR iteration, per unknown. It converges
 /// in a few sweeps per eigenvalue; this bound only stops a runaway.
 const EIGEN_SWEEPS_PER_DOF: usize = 60;
-/// Largest model whose modes are solved densely: the measured crossover
-/// with subspace iteration (0.9 ms dense vs 0.7 ms sparse at 82 DOFs; 38 ms
-/// vs 3.6 ms at 322).
+/// Largest model whose modes are solved densely when all are wanted, and
+/// by Lanczos when the lowest few are: the measured crossover of the dense
+/// path with subspace iteration (0.9 ms dense vs 0.7 ms sparse at 82 DOFs;
+/// 38 ms vs 3.6 ms at 322). Lanczos is faster than both at any size (80 µs
+/// against 130 µs dense and 590 µs subspace for six modes of the seed arm),
+/// but beyond this its Ritz vectors, taken from T, lose accuracy to the
+/// solves' roundoff (1e-8 in f₁ at 1000 elements per link), which subspace
+/// iteration's square-root Rayleigh–Ritz keeps at 1e-12.
 pub const DENSE_MAX_DOFS: usize = 80;
 /// Largest model given a complete basis for modal Newmark: up to here a
 /// dense solve plus O(n) modal steps beats the sparse solve plus profile
@@ -100,15 +108,49 @@ const SUBSPACE_MAX_ITERATIONS: usize = 300;
 const SUBSPACE_TOLERANCE: f64 = 1e-11;
 
 impl ModalBasis {
-    /// The rigid modes and the lowest `count` elastic ones: from a dense
-    /// solve for small models, by subspace iteration for large ones.
+    /// The rigid modes and the lowest `count` elastic ones: by Lanczos for
+    /// small models, by subspace iteration for large ones.
     pub fn solve(model: &Model, count: usize) -> Result<Self, ModalError> {
         resolvable(model)?;
         if model.len() <= DENSE_MAX_DOFS {
-            Self::dense_lowest(model, count)
+            Self::lanczos(model, count)
         } else {
             Self::lowest(model, count)
         }
+    }
+
+    /// The rigid modes and the lowest `count` elastic ones by shift-invert
+    /// Lanczos, given their Rayleigh quotients and verified.
+    pub fn lanczos(model: &Model, count: usize) -> Result<Self, ModalError> {
+        if !(model.mass.is_finite() && model.stiffness.is_finite()) {
+            return Err(ModalError::NonFinite {
+                what: "mass and stiffness matrices",
+            });
+        }
+        let found = lanczos::lowest(model, count)?;
+        let r = found.rigid.ncols();
+        let q = found.vectors.ncols();
+        let values: Vec<f64> = (0..q)
+            .map(|c| rayleigh_quotient(model, found.vectors.column(c).as_slice()))
+            .collect();
+        let mut vectors = DMatrix::zeros(model.len(), r + q);
+        vectors.columns_mut(0, r).copy_from(&found.rigid);
+        vectors.columns_mut(r, q).copy_from(&found.vectors);
+        let mut eigenvalues = vec![0.0; r];
+        eigenvalues.extend(values);
+        let basis = Self {
+            eigenvalues,
+            vectors,
+            rigid: r,
+        };
+        basis.verify(model)?;
+        let lambda_q = basis.eigenvalues[r + q - 1];
+        let bound = match found.next {
+            Some(next) => 0.5 * (lambda_q + next),
+            None => lambda_q * (1.0 + 2.0 * STURM_MARGIN),
+        };
+        sturm_check(model, r + q, bound)?;
+        Ok(basis)
     }
 
     /// The basis a simulation wants: complete (for modal Newmark) up to

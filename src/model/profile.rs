@@ -145,6 +145,11 @@ impl ProfileMatrix {
         sums.into_iter().fold(0.0, f64::max)
     }
 
+    /// Whether every stored entry is a finite number.
+    pub fn is_finite(&self) -> bool {
+        self.values.iter().all(|v| v.is_finite())
+    }
+
     /// a · self + b · other, for matrices of the same profile.
     pub fn combine(&self, a: f64, other: &Self, b: f64) -> Self {
         debug_assert_eq!(self.first, other.first);
@@ -162,9 +167,18 @@ impl ProfileMatrix {
 
     /// y = A x.
     pub fn mul(&self, x: &[f64]) -> Vec<f64> {
+        let (mut y, mut work) = (vec![0.0; x.len()], Vec::new());
+        self.mul_into(x, &mut y, &mut work);
+        y
+    }
+
+    /// y = A x, with `work` as scratch (no allocation once it has grown).
+    pub fn mul_into(&self, x: &[f64], y: &mut [f64], work: &mut Vec<f64>) {
         let n = self.len();
-        let xp: Vec<f64> = self.index.iter().map(|&i| x[i]).collect();
-        let mut yp = vec![0.0; n];
+        work.clear();
+        work.extend(self.index.iter().map(|&i| x[i]));
+        work.resize(2 * n, 0.0);
+        let (xp, yp) = work.split_at_mut(n);
         for r in 0..n {
             let row = &self.values[self.start[r]..self.start[r + 1]];
             let f = self.first[r];
@@ -176,11 +190,9 @@ impl ProfileMatrix {
             }
             yp[r] += acc;
         }
-        let mut y = vec![0.0; n];
         for (p, &i) in self.index.iter().enumerate() {
             y[i] = yp[p];
         }
-        y
     }
 
     /// The full matrix in caller order.

@@ -184,3 +184,67 @@ fn fundamental_frequency_converges_at_fourth_order() {
         assert!((p - 4.0).abs() < ORDER_TOL, "config {c}: observed order {p}");
     }
 }
+
+/// Shift-invert Lanczos (the path of `modes` up to 80 DOFs) against the
+/// dense solve of the whole pencil, on every two-link configuration and on
+/// the servo-held and locked arms of the problem files (no rigid mode, one
+/// coordinate removed), at 10 and 40 elements per link: the fundamental
+/// alone, six modes, and at 10 every elastic mode (the Krylov space
+/// exhausted).
+/// Frequencies agree to 1e-10 relative (both are Rayleigh quotients of
+/// vectors accurate to ~1e-10); the lowest six M-normalized shapes up to
+/// sign to 1e-7 of their largest entry (Lanczos accepts a Ritz pair at
+/// relative residual 1e-10, and the shapes' error is that over the relative
+/// gap to the next mode, ≥ 1e-3 there; the dense path's high shapes carry
+/// eps·λ_max/gap themselves).
+#[test]
+fn lanczos_and_dense_paths_agree() {
+    let servo = flexarm::problem::Problem::load("problems/servo_hold.toml".as_ref()).unwrap();
+    let mut locked = servo.arm.clone();
+    locked.drives = vec![flexarm::model::Drive::Locked; locked.links.len()];
+    for elements in [10, 40] {
+        let mut arms = two_link_configurations(elements);
+        for base in [&servo.arm, &locked] {
+            let mut arm = base.clone();
+            for link in &mut arm.links {
+                *link = Link::uniform(
+                    link.length_m,
+                    elements,
+                    link.youngs_modulus_pa,
+                    link.density_kg_m3,
+                    link.diameters_m[0],
+                );
+            }
+            arms.push(arm);
+        }
+        for (c, arm) in arms.into_iter().enumerate() {
+            let model = Model::new(arm);
+            let dense = ModalBasis::dense(&model).unwrap();
+            let elastic = model.len() - dense.rigid;
+            // Every mode only on the coarse mesh: at 40 elements the dense
+            // path's highest eigenvalues carry eps·λ_max²/λ_1-sized errors.
+            let all = if elements == 10 { elastic } else { 6 };
+            for count in [1, 6, all] {
+                let lanczos = ModalBasis::lanczos(&model, count)
+                    .unwrap_or_else(|e| panic!("{elements} el., arm {c}, {count} modes: {e}"));
+                assert_eq!(lanczos.rigid, dense.rigid);
+                let (wd, wl) = (dense.omega_rad_s(), lanczos.omega_rad_s());
+                assert_eq!(wl.len(), count);
+                for i in 0..count {
+                    let at = format!("{elements} el., arm {c}, {count} modes, mode {}", i + 1);
+                    assert!(
+                        (wd[i] - wl[i]).abs() < 1e-10 * wd[i],
+                        "{at}: {} vs {}",
+                        wd[i],
+                        wl[i]
+                    );
+                    if i < 6 {
+                        let (a, b) = (dense.elastic_shape(i), lanczos.elastic_shape(i));
+                        let sign = a.dot(&b).signum();
+                        assert!((a - b * sign).amax() < 1e-7 * a.amax(), "{at}: shape");
+                    }
+                }
+            }
+        }
+    }
+}
