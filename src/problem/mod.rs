@@ -109,6 +109,20 @@ impl Problem {
         validate::problem(&check::Checker { map }, raw, stem, path, text)
     }
 
+    /// Validates a parsed problem document whose spans point into `text`
+    /// (a study's or sweep's variant: the base text with keys replaced).
+    pub(crate) fn from_document(
+        path: &Path,
+        text: &str,
+        document: toml::de::DeTable<'_>,
+    ) -> Result<Self, InputError> {
+        let map = SourceMap::new(path, text);
+        let de = toml::de::Deserializer::from(toml::Spanned::new(0..text.len(), document));
+        let raw: raw::RawProblem = deserialize_from(&map, de)?;
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
+        validate::problem(&check::Checker { map }, raw, stem, path, text)
+    }
+
     /// When the excitation ends: the latest torque window or move.
     pub fn excitation_end_s(&self) -> f64 {
         crate::analysis::excitation_end_s(&self.torques).max(self.actuation.end_s())
@@ -127,6 +141,14 @@ impl Problem {
 /// serde with the path of the failing key, located by toml's span.
 fn deserialize<T: serde::de::DeserializeOwned>(map: &SourceMap, text: &str) -> Result<T, InputError> {
     let de = toml::de::Deserializer::parse(text).map_err(|e| located(map, &e, "(syntax)".into()))?;
+    deserialize_from(map, de)
+}
+
+/// [`deserialize`] of a parsed document.
+fn deserialize_from<T: serde::de::DeserializeOwned>(
+    map: &SourceMap,
+    de: toml::de::Deserializer<'_>,
+) -> Result<T, InputError> {
     serde_path_to_error::deserialize(de).map_err(|e| {
         let key = e.path().iter().fold(String::new(), |mut key, seg| {
             use serde_path_to_error::Segment;

@@ -13,7 +13,7 @@ use super::check::{Allowed, Checker};
 use super::error::InputError;
 use super::raw::{RawProblem, RawStudy, RawStudyParameter};
 use super::sampling::{normal_quantile, stratum, unit};
-use super::sweep::{parse_path, set};
+use super::sweep::{Document, VariantError, parse_path};
 
 /// Most variants a study may have: far beyond what one cluster runs in a
 /// day (10⁸ `modes` runs of the seed arm are ~3 CPU-days), small enough
@@ -102,7 +102,7 @@ pub struct Study {
     /// How many variants: the grid's combinations or `samples`.
     variants: u64,
     /// The problem without `[study]` and `[sweep]`: every variant's base.
-    document: Table,
+    document: Document,
     /// The problem file, named in a variant's errors.
     file: PathBuf,
 }
@@ -163,32 +163,51 @@ impl Study {
 
     /// The TOML text of variant `i` (runnable as a problem file of its own).
     pub fn variant_text(&self, i: u64) -> Result<String, String> {
-        let mut doc = self.document.clone();
-        for (p, v) in self.parameters.iter().zip(self.values(i)) {
-            let segments: Vec<&str> = p.path.split('.').collect();
-            set(&mut doc, &segments, &v).map_err(|e| format!("{}: {e}", p.path))?;
-        }
-        toml::to_string(&doc).map_err(|e| format!("the variant does not write as TOML: {e}"))
+        let values = self.values(i);
+        let paths = self.paths();
+        self.document.variant_text(&self.assignments(&paths, &values))
     }
 
     /// Variant `i` validated, or why it is not a valid problem (one line:
     /// the values, the key and the reason).
     pub fn variant(&self, i: u64) -> Result<Problem, String> {
-        let text = self.variant_text(i)?;
-        Problem::parse(&self.file, &text).map_err(|e| {
-            let values: Vec<String> = self
-                .parameters
-                .iter()
-                .zip(self.values(i))
-                .map(|(p, v)| format!("{} = {}", p.path, display(&v)))
-                .collect();
-            format!(
-                "{} gives an invalid problem: {}: {}",
-                values.join(", "),
-                e.key,
-                e.message
-            )
-        })
+        let values = self.values(i);
+        let paths = self.paths();
+        self.document
+            .variant(&self.file, &self.assignments(&paths, &values))
+            .map_err(|e| match e {
+                VariantError::Path(e) => e,
+                VariantError::Invalid(e) => {
+                    let values: Vec<String> = self
+                        .parameters
+                        .iter()
+                        .zip(&values)
+                        .map(|(p, v)| format!("{} = {}", p.path, display(v)))
+                        .collect();
+                    format!(
+                        "{} gives an invalid problem: {}: {}",
+                        values.join(", "),
+                        e.key,
+                        e.message
+                    )
+                }
+            })
+    }
+
+    /// Each parameter's path as segments.
+    fn paths(&self) -> Vec<Vec<&str>> {
+        self.parameters
+            .iter()
+            .map(|p| p.path.split('.').collect())
+            .collect()
+    }
+
+    fn assignments<'a>(
+        &self,
+        paths: &'a [Vec<&'a str>],
+        values: &'a [Value],
+    ) -> Vec<(&'a [&'a str], &'a Value)> {
+        paths.iter().map(Vec::as_slice).zip(values).collect()
     }
 }
 
@@ -310,6 +329,7 @@ pub fn study(
         .map_err(|_| c.error(raw.span(), "study", "the file does not parse as a table"))?;
     document.remove("study");
     document.remove("sweep");
+    let document = Document::new(&document);
     Ok(Study {
         run,
         design,
@@ -547,5 +567,104 @@ mod tests {
         );
         let e = names_a_key(&schema, &["links", "1", "length_m", "x"]).unwrap_err();
         assert!(e.contains("is a value"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod variant_tests {
+    use super::*;
+
+    /// A variant built in the parsed document is the problem its own file
+    /// would give (or the same error): numbers, integers, strings with a
+    /// comma, every list entry at once, a list value itself, a key whose
+    /// table the file lacks, and values that validation refuses. Every
+    /// variant against its written text, and one against its file written
+    /// by hand (which the setter does not produce).
+    #[test]
+    fn variants_equal_their_own_files() {
+        let text = r#"
+description = "base"
+pose_rad = [0.0, 0.3]
+[[links]]
+length_m = 1.0
+elements = 10
+youngs_modulus_pa = 69.0e9
+density_kg_m3 = 2766.7
+diameter_m = 0.01
+[[links]]
+length_m = 1.0
+elements = 10
+youngs_modulus_pa = 69.0e9
+density_kg_m3 = 2766.7
+diameter_m = 0.01
+[payload]
+mass_ratio = 0.02
+[[torques]]
+profile = "sine"
+amplitude_nm = 0.2
+[[torques]]
+profile = "sine"
+amplitude_nm = 0.04
+[study]
+run = "modes"
+[[study.parameters]]
+path = "links.*.elements"
+values = [8, 12]
+[[study.parameters]]
+path = "links.2.length_m"
+values = [0.5, -1.0]
+[[study.parameters]]
+path = "description"
+values = ["a, b", "c"]
+[[study.parameters]]
+path = "pose_rad.2"
+values = [0.1, 0.7]
+[[study.parameters]]
+path = "metrics.settle_band_m"
+values = [1e-3, 2e-3]
+[[study.parameters]]
+path = "torques.1.profile"
+values = ["sine", "bang-bang"]
+"#;
+        let problem = Problem::parse_str(text).unwrap();
+        let study = problem.study.unwrap();
+        assert_eq!(study.variants(), 64);
+        let (mut valid, mut invalid) = (0, 0);
+        for i in 0..study.variants() {
+            let own = study.variant_text(i).unwrap();
+            let expected = Problem::parse(study.file(), &own);
+            match (study.variant(i), expected) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(a, b, "variant {i}");
+                    valid += 1;
+                }
+                (Err(a), Err(b)) => {
+                    assert!(
+                        a.ends_with(&format!("{}: {}", b.key, b.message)),
+                        "variant {i}: {a}"
+                    );
+                    invalid += 1;
+                }
+                (a, b) => panic!("variant {i}: {a:?} against {b:?}"),
+            }
+        }
+        assert_eq!((valid, invalid), (32, 32), "a negative length is refused");
+        // Variant 33 (indices 1, 0, 0, 0, 0, 1: the last parameter fastest)
+        // against its file written by hand.
+        let base = &text[..text.find("[study]").unwrap()];
+        let second = base.rfind("length_m = 1.0").unwrap();
+        let own = format!(
+            "{}length_m = 0.5{}[metrics]\nsettle_band_m = 1e-3\n",
+            &base[..second],
+            &base[second + "length_m = 1.0".len()..]
+        )
+        .replace("elements = 10", "elements = 12")
+        .replace("\"base\"", "\"a, b\"")
+        .replace("[0.0, 0.3]", "[0.0, 0.1]")
+        .replacen("\"sine\"", "\"bang-bang\"", 1);
+        assert_eq!(
+            study.variant(33).unwrap(),
+            Problem::parse(study.file(), &own).unwrap()
+        );
     }
 }

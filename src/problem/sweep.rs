@@ -7,6 +7,7 @@
 
 use std::path::Path;
 
+use toml::de::{DeString, DeTable, DeValue};
 use toml::{Spanned, Table, Value};
 
 use super::Problem;
@@ -115,6 +116,7 @@ pub fn sweep(
         .parse()
         .map_err(|_| c.error(raw.span(), "sweep", "the file does not parse as a table"))?;
     document.remove("sweep");
+    let base = Document::new(&document);
     if r.values.get_ref().is_empty() {
         return Err(c.error(
             r.values.span(),
@@ -146,17 +148,18 @@ pub fn sweep(
             );
             return Err(c.error(v.span(), &key, msg));
         }
-        let mut doc = document.clone();
-        set(&mut doc, &segments, v.get_ref())
-            .map_err(|msg| c.error(r.parameter.span(), "sweep.parameter", msg))?;
-        let variant_text = toml::to_string(&doc).expect("a TOML table serializes");
-        let variant = Problem::parse(path, &variant_text).map_err(|e| {
-            let msg = format!(
-                "{parameter} = {value} gives an invalid problem: {}: {}",
-                e.key, e.message
-            );
-            c.error(v.span(), &key, msg)
-        })?;
+        let variant = base
+            .variant(path, &[(&segments, v.get_ref())])
+            .map_err(|e| match e {
+                VariantError::Path(msg) => c.error(r.parameter.span(), "sweep.parameter", msg),
+                VariantError::Invalid(e) => {
+                    let msg = format!(
+                        "{parameter} = {value} gives an invalid problem: {}: {}",
+                        e.key, e.message
+                    );
+                    c.error(v.span(), &key, msg)
+                }
+            })?;
         values.push(value);
         variants.push(variant);
     }
@@ -181,24 +184,94 @@ pub(super) fn parse_path<'a>(path: &'a str, reserved: &[&str]) -> Result<Vec<&'a
     Ok(segments)
 }
 
+/// A problem without its study sections, as TOML text: the base of every
+/// variant. A variant parses it (borrowing every key and value from the
+/// text), sets its keys to their values and validates the result, as a
+/// file of its own would be, without writing and re-reading the text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Document {
+    text: String,
+}
+
+impl Document {
+    /// `document` as the base of variants.
+    pub fn new(document: &Table) -> Self {
+        Self {
+            text: toml::to_string(document).expect("a TOML table serializes"),
+        }
+    }
+
+    /// The problem with each `(path, value)` set, validated; `file` names
+    /// it in errors.
+    pub fn variant(&self, file: &Path, values: &[(&[&str], &Value)]) -> Result<Problem, VariantError> {
+        let literals: Vec<String> = values.iter().map(|(_, v)| v.to_string()).collect();
+        let table = self.set(values, &literals)?;
+        Problem::from_document(file, &self.text, table).map_err(VariantError::Invalid)
+    }
+
+    /// The text of the problem with each `(path, value)` set.
+    pub fn variant_text(&self, values: &[(&[&str], &Value)]) -> Result<String, String> {
+        let literals: Vec<String> = values.iter().map(|(_, v)| v.to_string()).collect();
+        let table = self.set(values, &literals).map_err(|e| e.to_string())?;
+        let len = self.text.len();
+        let de = toml::de::Deserializer::from(Spanned::new(0..len, table));
+        let doc = <Table as serde::Deserialize>::deserialize(de).map_err(|e| e.to_string())?;
+        toml::to_string(&doc).map_err(|e| format!("the variant does not write as TOML: {e}"))
+    }
+
+    /// The parsed text with each value, given as its TOML literal, set.
+    fn set<'a>(
+        &'a self,
+        values: &[(&'a [&'a str], &Value)],
+        literals: &'a [String],
+    ) -> Result<DeTable<'a>, VariantError> {
+        let unparsed =
+            |e: toml::de::Error| VariantError::Path(format!("does not parse back: {}", e.message()));
+        let mut table = DeTable::parse(&self.text).map_err(unparsed)?.into_inner();
+        for ((path, _), literal) in values.iter().zip(literals) {
+            let value = DeValue::parse(literal).map_err(unparsed)?.into_inner();
+            set(&mut table, path, value).map_err(VariantError::Path)?;
+        }
+        Ok(table)
+    }
+}
+
+/// Why a variant is not a problem.
+#[derive(Debug, thiserror::Error)]
+pub enum VariantError {
+    /// A path that does not fit the document (a list index out of range).
+    #[error("{0}")]
+    Path(String),
+    #[error("{}: {}", .0.key, .0.message)]
+    Invalid(InputError),
+}
+
 /// Sets the value at `path` in `doc`, creating missing tables; `*` stands
 /// for every entry of a list.
-pub(super) fn set(doc: &mut Table, path: &[&str], value: &Value) -> Result<(), String> {
+fn set<'a>(doc: &mut DeTable<'a>, path: &[&'a str], value: DeValue<'a>) -> Result<(), String> {
     let (head, rest) = path.split_first().expect("a path has a segment");
+    let key = Spanned::new(0..0, DeString::Borrowed(*head));
     if rest.is_empty() {
-        doc.insert(head.to_string(), value.clone());
+        // Keep the span of the value it replaces: errors point at the key.
+        let span = doc.get(*head).map_or(0..0, |v| v.span());
+        doc.insert(key, Spanned::new(span, value));
         return Ok(());
     }
     let entry = doc
-        .entry(head.to_string())
-        .or_insert_with(|| Value::Table(Table::new()));
-    set_in(entry, head, rest, value)
+        .entry(key)
+        .or_insert_with(|| Spanned::new(0..0, DeValue::Table(DeTable::new())));
+    set_in(entry.get_mut(), head, rest, value)
 }
 
-fn set_in(node: &mut Value, name: &str, path: &[&str], value: &Value) -> Result<(), String> {
+fn set_in<'a>(
+    node: &mut DeValue<'a>,
+    name: &str,
+    path: &[&'a str],
+    value: DeValue<'a>,
+) -> Result<(), String> {
     match node {
-        Value::Table(t) => set(t, path, value),
-        Value::Array(items) => {
+        DeValue::Table(t) => set(t, path, value),
+        DeValue::Array(items) => {
             let (index, rest) = path.split_first().expect("a path has a segment");
             let targets: Vec<usize> = if *index == "*" {
                 (0..items.len()).collect()
@@ -214,13 +287,14 @@ fn set_in(node: &mut Value, name: &str, path: &[&str], value: &Value) -> Result<
                 }
             };
             for k in targets {
-                match (&mut items[k], rest.is_empty()) {
+                let item = &mut (**items)[k];
+                match (item.get_ref().is_table(), rest.is_empty()) {
                     // A list of values (e.g. pose_rad.2): the entry itself.
-                    (Value::Table(_), true) => {
+                    (true, true) => {
                         return Err(format!("{name}.{index} names a list entry, not a key in it"));
                     }
-                    (item, true) => *item = value.clone(),
-                    (item, false) => set_in(item, name, rest, value)?,
+                    (false, true) => *item = Spanned::new(item.span(), value.clone()),
+                    (_, false) => set_in(item.get_mut(), name, rest, value.clone())?,
                 }
             }
             Ok(())
