@@ -133,6 +133,8 @@ pub(super) fn eigenvector(alpha: &[f64], beta: &[f64], theta: f64, previous: &[V
 struct TridiagonalLu {
     /// U's diagonal and two superdiagonals.
     u: Vec<[f64; 3]>,
+    /// 1 / U_ii: the back substitution multiplies.
+    inverse: Vec<f64>,
     /// Multipliers, and whether rows i and i+1 were swapped.
     l: Vec<(f64, bool)>,
 }
@@ -171,7 +173,8 @@ impl TridiagonalLu {
             l.push((factor, swapped));
             row = [other[1] - factor * pivot[1], other[2] - factor * pivot[2], 0.0];
         }
-        Self { u, l }
+        let inverse = u.iter().map(|r| 1.0 / r[0]).collect();
+        Self { u, inverse, l }
     }
 
     /// x ← (T − θI)⁻¹ x.
@@ -184,7 +187,7 @@ impl TridiagonalLu {
             x[i + 1] -= factor * x[i];
         }
         for i in (0..m).rev() {
-            let [d, e, f] = self.u[i];
+            let [_, e, f] = self.u[i];
             let mut s = x[i];
             if i + 1 < m {
                 s -= e * x[i + 1];
@@ -192,7 +195,7 @@ impl TridiagonalLu {
             if i + 2 < m {
                 s -= f * x[i + 2];
             }
-            x[i] = s / d;
+            x[i] = s * self.inverse[i];
         }
     }
 }

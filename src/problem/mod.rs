@@ -111,14 +111,24 @@ impl Problem {
 
     /// Validates a parsed problem document whose spans point into `text`
     /// (a study's or sweep's variant: the base text with keys replaced).
-    pub(crate) fn from_document(
+    /// `again` builds the same document once more: serde's key tracking,
+    /// which names the key of a type error, costs a third of the
+    /// deserialization, so it runs only after a plain attempt failed.
+    pub(crate) fn from_document<'a>(
         path: &Path,
         text: &str,
-        document: toml::de::DeTable<'_>,
+        document: toml::de::DeTable<'a>,
+        again: impl FnOnce() -> Option<toml::de::DeTable<'a>>,
     ) -> Result<Self, InputError> {
         let map = SourceMap::new(path, text);
-        let de = toml::de::Deserializer::from(toml::Spanned::new(0..text.len(), document));
-        let raw: raw::RawProblem = deserialize_from(&map, de)?;
+        let de = |d| toml::de::Deserializer::from(toml::Spanned::new(0..text.len(), d));
+        let raw: raw::RawProblem = match serde::Deserialize::deserialize(de(document)) {
+            Ok(raw) => raw,
+            Err(e) => match again() {
+                Some(document) => deserialize_from(&map, de(document))?,
+                None => return Err(located(&map, &e, "(unknown)".into())),
+            },
+        };
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
         validate::problem(&check::Checker { map }, raw, stem, path, text)
     }

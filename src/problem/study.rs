@@ -668,3 +668,20 @@ values = ["sine", "bang-bang"]
         );
     }
 }
+
+#[cfg(test)]
+mod variant_type_tests {
+    use super::*;
+
+    /// A value of the wrong type names its key, as in a file of its own
+    /// (the deserialization is retried with key tracking).
+    #[test]
+    fn a_wrongly_typed_value_names_its_key() {
+        let text = "[[links]]\nlength_m = 1.0\nelements = 10\nyoungs_modulus_pa = 69.0e9\ndensity_kg_m3 = 2766.7\ndiameter_m = 0.01\n[study]\nrun = \"modes\"\n[[study.parameters]]\npath = \"links.1.elements\"\nvalues = [\"ten\"]\n";
+        let study = Problem::parse_str(text).unwrap().study.unwrap();
+        let own = Problem::parse(study.file(), &study.variant_text(0).unwrap()).unwrap_err();
+        assert_eq!(own.key, "links[1].elements");
+        let e = study.variant(0).unwrap_err();
+        assert!(e.ends_with(&format!("{}: {}", own.key, own.message)), "{e}");
+    }
+}

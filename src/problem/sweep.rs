@@ -206,7 +206,8 @@ impl Document {
     pub fn variant(&self, file: &Path, values: &[(&[&str], &Value)]) -> Result<Problem, VariantError> {
         let literals: Vec<String> = values.iter().map(|(_, v)| v.to_string()).collect();
         let table = self.set(values, &literals)?;
-        Problem::from_document(file, &self.text, table).map_err(VariantError::Invalid)
+        let again = || self.set(values, &literals).ok();
+        Problem::from_document(file, &self.text, table, again).map_err(VariantError::Invalid)
     }
 
     /// The text of the problem with each `(path, value)` set.
