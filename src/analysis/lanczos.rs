@@ -9,18 +9,20 @@
 //! converge in a few steps more than are wanted.
 //!
 //! The Ritz vectors come from T, whose entries carry the solves' roundoff
-//! (relative eps·cond(K + sM)): accurate to 1e-10 on the models this path
-//! takes ([`super::modal::DENSE_MAX_DOFS`] unknowns at most, ~1e-12 in
-//! the frequencies), 1e-4 at 1000 elements per link, where subspace
-//! iteration with square-root Rayleigh–Ritz keeps 1e-12. The rigid
+//! (relative eps·cond(K + sM)): on the models this path takes
+//! ([`super::modal::DENSE_MAX_DOFS`] unknowns at most) the frequencies
+//! agree with the dense solve to 1e-15, but at 1000 elements per link f₁
+//! is off the exact solution by 1.3e-8, where subspace iteration with
+//! square-root Rayleigh–Ritz keeps 1e-12. The rigid
 //! modes (the joint-angle unit vectors) are deflated M-orthogonally after
 //! every solve, and every Lanczos vector is reorthogonalized against all
 //! before it (classical Gram–Schmidt, twice), so the tridiagonal T's Ritz
 //! values carry no spurious copies and their residual estimates are exact.
 //!
 //! Each step costs one profile solve, one profile product and the
-//! reorthogonalization, O(n · steps): for the seed arm a few microseconds
-//! where the dense QR of the whole pencil takes a hundred.
+//! reorthogonalization, O(n · steps). Six modes of the seed arm take 17
+//! steps and 76 µs in all, against 130 µs for the dense QR of the whole
+//! pencil; the eigenpairs of T take about half of the 76.
 
 use nalgebra::{DMatrix, DMatrixView, DVector};
 

@@ -128,14 +128,28 @@ impl ModalBasis {
             });
         }
         let found = lanczos::lowest(model, count)?;
-        let r = found.rigid.ncols();
-        let q = found.vectors.ncols();
-        let values: Vec<f64> = (0..q)
+        let values = (0..found.vectors.ncols())
             .map(|c| rayleigh_quotient(model, found.vectors.column(c).as_slice()))
             .collect();
+        Self::verified(model, &found.rigid, &found.vectors, values, found.next)
+    }
+
+    /// The basis of the rigid modes and the elastic pairs (`values`, the
+    /// columns of `elastic`) once it is verified: finite, each pair an
+    /// eigenpair ([`Self::verify`]), and no eigenvalue missed below the
+    /// highest (a Sturm count halfway to `next`, the next Ritz value, or
+    /// [`STURM_MARGIN`] above it when there is none).
+    fn verified(
+        model: &Model,
+        rigid: &DMatrix<f64>,
+        elastic: &DMatrix<f64>,
+        values: Vec<f64>,
+        next: Option<f64>,
+    ) -> Result<Self, ModalError> {
+        let (r, q) = (rigid.ncols(), elastic.ncols());
         let mut vectors = DMatrix::zeros(model.len(), r + q);
-        vectors.columns_mut(0, r).copy_from(&found.rigid);
-        vectors.columns_mut(r, q).copy_from(&found.vectors);
+        vectors.columns_mut(0, r).copy_from(rigid);
+        vectors.columns_mut(r, q).copy_from(elastic);
         let mut eigenvalues = vec![0.0; r];
         eigenvalues.extend(values);
         let basis = Self {
@@ -144,12 +158,10 @@ impl ModalBasis {
             rigid: r,
         };
         basis.verify(model)?;
+        // Far from both neighbours, where the inertia count is safe from roundoff.
         let lambda_q = basis.eigenvalues[r + q - 1];
-        let bound = match found.next {
-            Some(next) => 0.5 * (lambda_q + next),
-            None => lambda_q * (1.0 + 2.0 * STURM_MARGIN),
-        };
-        sturm_check(model, r + q, bound)?;
+        let next = next.unwrap_or(lambda_q * (1.0 + 2.0 * STURM_MARGIN));
+        sturm_check(model, r + q, 0.5 * (lambda_q + next))?;
         Ok(basis)
     }
 
@@ -320,31 +332,9 @@ impl ModalBasis {
                 shift = values[0];
                 factor = shifted_factor(model, shift)?;
             } else if change < SUBSPACE_TOLERANCE {
-                let mut vectors = DMatrix::zeros(n, r + q);
-                for j in 0..r {
-                    vectors.set_column(j, &rigid_basis.column(j));
-                }
-                for j in 0..q {
-                    vectors.set_column(r + j, &y.column(j));
-                }
-                let mut eigenvalues = vec![0.0; r];
-                eigenvalues.extend(&values[..q]);
-                let basis = Self {
-                    eigenvalues,
-                    vectors,
-                    rigid: r,
-                };
-                basis.verify(model)?;
-                // No eigenvalue below the bound may be missing: halfway from
-                // λ_q to the next Ritz value, far from both, where the
-                // inertia count is safe from roundoff.
-                let lambda_q = values[q - 1];
-                let next = values
-                    .get(q)
-                    .copied()
-                    .unwrap_or(lambda_q * (1.0 + 2.0 * STURM_MARGIN));
-                sturm_check(model, r + q, 0.5 * (lambda_q + next))?;
-                return Ok(basis);
+                let elastic = y.columns(0, q).into_owned();
+                let next = values.get(q).copied();
+                return Self::verified(model, &rigid_basis, &elastic, values[..q].to_vec(), next);
             }
         }
         Err(ModalError::NotConverged {
