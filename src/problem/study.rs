@@ -329,7 +329,7 @@ pub fn study(
         .map_err(|_| c.error(raw.span(), "study", "the file does not parse as a table"))?;
     document.remove("study");
     document.remove("sweep");
-    let document = Document::new(&document);
+    let document = Document::new(&document).map_err(|msg| c.error(raw.span(), "study", msg))?;
     Ok(Study {
         run,
         design,

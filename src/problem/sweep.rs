@@ -116,7 +116,7 @@ pub fn sweep(
         .parse()
         .map_err(|_| c.error(raw.span(), "sweep", "the file does not parse as a table"))?;
     document.remove("sweep");
-    let base = Document::new(&document);
+    let base = Document::new(&document).map_err(|msg| c.error(raw.span(), "sweep", msg))?;
     if r.values.get_ref().is_empty() {
         return Err(c.error(
             r.values.span(),
@@ -184,21 +184,52 @@ pub(super) fn parse_path<'a>(path: &'a str, reserved: &[&str]) -> Result<Vec<&'a
     Ok(segments)
 }
 
-/// A problem without its study sections, as TOML text: the base of every
-/// variant. A variant parses it (borrowing every key and value from the
-/// text), sets its keys to their values and validates the result, as a
-/// file of its own would be, without writing and re-reading the text.
-#[derive(Debug, Clone, PartialEq)]
+/// A problem's document parsed, borrowing every key and value from its text.
+type Parsed<'a> = DeTable<'a>;
+
+self_cell::self_cell!(
+    /// TOML text and its parse, kept together.
+    struct ParsedText {
+        owner: String,
+        #[covariant]
+        dependent: Parsed,
+    }
+);
+
+/// A problem without its study sections, as TOML text and its parse: the
+/// base of every variant. A variant is a copy of the parse with its keys
+/// set, validated as a file of its own would be, without writing and
+/// re-reading any text.
+#[derive(Clone)]
 pub struct Document {
-    text: String,
+    parsed: std::sync::Arc<ParsedText>,
+}
+
+impl std::fmt::Debug for Document {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Document").field("text", &self.text()).finish()
+    }
+}
+
+impl PartialEq for Document {
+    fn eq(&self, other: &Self) -> bool {
+        self.text() == other.text()
+    }
 }
 
 impl Document {
     /// `document` as the base of variants.
-    pub fn new(document: &Table) -> Self {
-        Self {
-            text: toml::to_string(document).expect("a TOML table serializes"),
-        }
+    pub fn new(document: &Table) -> Result<Self, String> {
+        let text = toml::to_string(document).map_err(|e| format!("does not write as TOML: {e}"))?;
+        let parsed = ParsedText::try_new(text, |t| DeTable::parse(t).map(Spanned::into_inner))
+            .map_err(|e| format!("does not parse back: {}", e.message()))?;
+        Ok(Self {
+            parsed: std::sync::Arc::new(parsed),
+        })
+    }
+
+    fn text(&self) -> &str {
+        self.parsed.borrow_owner()
     }
 
     /// The problem with each `(path, value)` set, validated; `file` names
@@ -207,14 +238,14 @@ impl Document {
         let literals: Vec<String> = values.iter().map(|(_, v)| v.to_string()).collect();
         let table = self.set(values, &literals)?;
         let again = || self.set(values, &literals).ok();
-        Problem::from_document(file, &self.text, table, again).map_err(VariantError::Invalid)
+        Problem::from_document(file, self.text(), table, again).map_err(VariantError::Invalid)
     }
 
     /// The text of the problem with each `(path, value)` set.
     pub fn variant_text(&self, values: &[(&[&str], &Value)]) -> Result<String, String> {
         let literals: Vec<String> = values.iter().map(|(_, v)| v.to_string()).collect();
         let table = self.set(values, &literals).map_err(|e| e.to_string())?;
-        let len = self.text.len();
+        let len = self.text().len();
         let de = toml::de::Deserializer::from(Spanned::new(0..len, table));
         let doc = <Table as serde::Deserialize>::deserialize(de).map_err(|e| e.to_string())?;
         toml::to_string(&doc).map_err(|e| format!("the variant does not write as TOML: {e}"))
@@ -228,7 +259,7 @@ impl Document {
     ) -> Result<DeTable<'a>, VariantError> {
         let unparsed =
             |e: toml::de::Error| VariantError::Path(format!("does not parse back: {}", e.message()));
-        let mut table = DeTable::parse(&self.text).map_err(unparsed)?.into_inner();
+        let mut table = self.parsed.borrow_dependent().clone();
         for ((path, _), literal) in values.iter().zip(literals) {
             let value = DeValue::parse(literal).map_err(unparsed)?.into_inner();
             set(&mut table, path, value).map_err(VariantError::Path)?;
