@@ -239,9 +239,10 @@ fn finish(done: Converged, basis: &[f64], n: usize, rigid: DMatrix<f64>, shift: 
 }
 
 /// Steps until the next convergence test, from the q-th residual's rate of
-/// decrease since the last test: half the steps that rate predicts, 1 to
-/// [`MAX_SKIP`]. Lanczos converges superlinearly, so the prediction is
-/// pessimistic and a skipped test costs at most the few steps it overshoots.
+/// decrease since the last test: the whole steps that rate predicts, 1 to
+/// [`MAX_SKIP`]. Near convergence the rate is steady (0.01–0.04 per step
+/// for the sixth mode of the seed arm), so the test lands on the step that
+/// converges or the one before; a test costs about two Lanczos steps.
 fn skip(relative: f64, last: &mut Option<(usize, f64)>, steps: usize) -> usize {
     let predicted = match *last {
         Some((at, previous)) if relative < previous && relative.is_finite() => {
@@ -251,7 +252,7 @@ fn skip(relative: f64, last: &mut Option<(usize, f64)>, steps: usize) -> usize {
         _ => 0.0,
     };
     *last = Some((steps, relative));
-    ((predicted / 2.0) as usize).clamp(1, MAX_SKIP)
+    (predicted as usize).clamp(1, MAX_SKIP)
 }
 
 /// w ← w − Q (MQ)ᵀ w, twice (classical Gram–Schmidt in the M inner

@@ -354,11 +354,13 @@ impl ModalBasis {
             });
         }
         let (k_norm, m_norm) = (model.stiffness.norm_inf(), model.mass.norm_inf());
+        let n = model.len();
+        let (mut kphi, mut mphi, mut work) = (vec![0.0; n], vec![0.0; n], Vec::new());
         for c in self.rigid..self.eigenvalues.len() {
             let phi = self.vectors.column(c);
             let lambda = self.eigenvalues[c];
-            let kphi = model.stiffness.mul(phi.as_slice());
-            let mphi = model.mass.mul(phi.as_slice());
+            model.stiffness.mul_into(phi.as_slice(), &mut kphi, &mut work);
+            model.mass.mul_into(phi.as_slice(), &mut mphi, &mut work);
             let residual = kphi
                 .iter()
                 .zip(&mphi)
