@@ -21,8 +21,8 @@
 //!
 //! Each step costs one profile solve, one profile product and the
 //! reorthogonalization, O(n · steps). Six modes of the seed arm take 17
-//! steps and 76 µs in all, against 130 µs for the dense QR of the whole
-//! pencil; the eigenpairs of T take about half of the 76.
+//! steps and 70 µs in all, against 130 µs for the dense QR of the whole
+//! pencil; the eigenpairs of T take about 40 % of it.
 
 use nalgebra::{DMatrix, DMatrixView, DVector};
 

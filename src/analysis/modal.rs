@@ -88,7 +88,7 @@ const EIGEN_SWEEPS_PER_DOF: usize = 60;
 /// Largest model whose modes are solved densely when all are wanted, and
 /// by Lanczos when the lowest few are: the measured crossover of the dense
 /// path with subspace iteration (0.9 ms dense vs 0.7 ms sparse at 82 DOFs;
-/// 38 ms vs 3.6 ms at 322). Lanczos is faster than both at any size (80 µs
+/// 38 ms vs 3.6 ms at 322). Lanczos is faster than both at any size (70 µs
 /// against 130 µs dense and 590 µs subspace for six modes of the seed arm),
 /// but beyond this its Ritz vectors, taken from T, lose accuracy to the
 /// solves' roundoff (1e-8 in f₁ at 1000 elements per link), which subspace
