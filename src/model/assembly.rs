@@ -10,7 +10,7 @@
 //! axial row X_k of [`Kinematics`]): M += m X_k X_kᵀ.
 
 use super::arm::{Arm, ArmError, Hub};
-use super::dofs::{DofMap, Kinematics, SparseRow};
+use super::dofs::{DofMap, Kinematics};
 use super::element::{ElementMatrices, element_matrices};
 use super::profile::ProfileMatrix;
 
@@ -141,16 +141,16 @@ fn fill_free_order(arm: &Arm, dofs: &DofMap) -> Vec<usize> {
 
 /// Sets of coordinates coupled by one element or one lumped body.
 fn coupled_groups(arm: &Arm, dofs: &DofMap, kin: &Kinematics) -> Vec<Vec<usize>> {
-    let ids = |rows: &[&SparseRow]| {
+    let ids = |rows: &[&[(usize, f64)]]| {
         rows.iter()
             .flat_map(|r| r.iter().map(|&(i, _)| i))
             .collect::<Vec<_>>()
     };
     let mut groups = Vec::new();
+    let mut units = Units::default();
     for (k, link) in arm.links.iter().enumerate() {
         for e in 0..link.elements() {
-            let rows = element_rows(dofs, kin, k, e);
-            groups.push(ids(&rows.iter().collect::<Vec<_>>()));
+            groups.push(ids(&element_rows(dofs, kin, k, e, &mut units)));
         }
     }
     for k in 0..arm.joints.len() {
@@ -162,17 +162,37 @@ fn coupled_groups(arm: &Arm, dofs: &DofMap, kin: &Kinematics) -> Vec<Vec<usize>>
     groups
 }
 
-/// The six rows r_a through which element `e` of link `k` enters q.
-fn element_rows(dofs: &DofMap, kin: &Kinematics, k: usize, e: usize) -> [SparseRow; 6] {
-    let unit = |i: Option<usize>| i.map(|i| vec![(i, 1.0)]).unwrap_or_default();
-    let [a, b, c, d] = dofs.element_dofs(k, e);
+/// The unit rows of an element's four nodal coordinates (empty where the
+/// coordinate is clamped), held by the caller of [`element_rows`].
+type Units = [[(usize, f64); 1]; 4];
+
+/// The six rows r_a through which element `e` of link `k` enters q: the
+/// base's position and angle, then the four nodal unit rows (in `units`).
+fn element_rows<'a>(
+    dofs: &DofMap,
+    kin: &'a Kinematics,
+    k: usize,
+    e: usize,
+    units: &'a mut Units,
+) -> [&'a [(usize, f64)]; 6] {
+    let unit = |u: &'a mut [(usize, f64); 1], i: Option<usize>| -> &'a [(usize, f64)] {
+        match i {
+            Some(i) => {
+                u[0] = (i, 1.0);
+                u
+            }
+            None => &[],
+        }
+    };
+    let [a, b, c, d] = units;
+    let [da, db, dc, dd] = dofs.element_dofs(k, e);
     [
-        kin.base_position[k].clone(),
-        kin.base_angle[k].clone(),
-        unit(a),
-        unit(b),
-        unit(c),
-        unit(d),
+        &kin.base_position[k],
+        &kin.base_angle[k],
+        unit(a, da),
+        unit(b, db),
+        unit(c, dc),
+        unit(d, dd),
     ]
 }
 
@@ -184,10 +204,11 @@ fn scatter_mass(
     el: &ElementMatrices,
     mass: &mut ProfileMatrix,
 ) {
-    let rows = element_rows(dofs, kin, k, e);
+    let mut units = Units::default();
+    let rows = element_rows(dofs, kin, k, e, &mut units);
     for a in 0..6 {
         for b in 0..6 {
-            add_outer(mass, el.mass[a][b], &rows[a], &rows[b]);
+            add_outer(mass, el.mass[a][b], rows[a], rows[b]);
         }
     }
     // The whole element translates axially with its base: ∫ m dx X Xᵀ.
@@ -233,7 +254,7 @@ fn add_lumped(arm: &Arm, dofs: &DofMap, kin: &Kinematics, mass: &mut ProfileMatr
 /// transposed term (the element loops run over all (a, b) pairs, the
 /// lumped bodies have a = b), and a symmetric entry is stored once, so an
 /// off-diagonal product adds half of itself from each order.
-fn add_outer(matrix: &mut ProfileMatrix, c: f64, a: &SparseRow, b: &SparseRow) {
+fn add_outer(matrix: &mut ProfileMatrix, c: f64, a: &[(usize, f64)], b: &[(usize, f64)]) {
     if c == 0.0 {
         return;
     }
