@@ -118,7 +118,7 @@ pub(super) fn lowest(model: &Model, q: usize) -> Result<Lanczos, ModalError> {
     }
     // The step of the next convergence test, and the last test's
     // (step, q-th residual).
-    let mut check = (2 * q).max(q + 1);
+    let mut check = 2 * q;
     let mut last_check: Option<(usize, f64)> = None;
     for j in 0..dimension {
         let mqj = &m_basis[j * n..(j + 1) * n];

@@ -122,11 +122,7 @@ impl ModalBasis {
     /// The rigid modes and the lowest `count` elastic ones by shift-invert
     /// Lanczos, given their Rayleigh quotients and verified.
     pub fn lanczos(model: &Model, count: usize) -> Result<Self, ModalError> {
-        if !(model.mass.is_finite() && model.stiffness.is_finite()) {
-            return Err(ModalError::NonFinite {
-                what: "mass and stiffness matrices",
-            });
-        }
+        finite(model)?;
         let found = lanczos::lowest(model, count)?;
         let values = (0..found.vectors.ncols())
             .map(|c| rayleigh_quotient(model, found.vectors.column(c).as_slice()))
@@ -235,23 +231,13 @@ impl ModalBasis {
         self.vectors.ncols() == self.vectors.nrows()
     }
 
-    /// Solves the generalized problem of `model` densely.
+    /// Solves the generalized problem of `model` densely: every eigenpair,
+    /// the elastic eigenvalues as Rayleigh quotients, verified.
     pub fn dense(model: &Model) -> Result<Self, ModalError> {
-        Self::dense_lowest(model, model.len())
-    }
-
-    /// The rigid modes and the lowest `count` elastic ones of the dense
-    /// solve; only those are back-transformed, given their Rayleigh
-    /// quotients and verified (each column is computed as in [`Self::dense`]).
-    fn dense_lowest(model: &Model, count: usize) -> Result<Self, ModalError> {
+        finite(model)?;
         let n = model.len();
         let m = model.mass.to_dense();
         let k = model.stiffness.to_dense();
-        if !(m.iter().all(|v| v.is_finite()) && k.iter().all(|v| v.is_finite())) {
-            return Err(ModalError::NonFinite {
-                what: "mass and stiffness matrices",
-            });
-        }
         let chol = m.cholesky().ok_or(ModalError::MassNotPositiveDefinite)?;
         let l = chol.l();
         let lt = l.transpose();
@@ -266,12 +252,11 @@ impl ModalBasis {
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
         let rigid = model.rigid_coordinates().len();
-        let keep = (rigid + count).min(n);
-        let v = DMatrix::from_fn(n, keep, |r, c| eig.eigenvectors[(r, order[c])]);
+        let v = DMatrix::from_fn(n, n, |r, c| eig.eigenvectors[(r, order[c])]);
         let vectors = lt
             .solve_upper_triangular(&v)
             .ok_or(ModalError::MassNotPositiveDefinite)?;
-        let eigenvalues = (0..keep)
+        let eigenvalues = (0..n)
             .map(|c| {
                 if c < rigid {
                     0.0
@@ -419,6 +404,17 @@ pub const MAX_RESOLVED_ELEMENTS: usize = 2_000;
 /// within about eps·cond(K − σM) of an eigenvalue (3e-3 relative at 2000
 /// elements per link); beam eigenvalues are tens of percent apart.
 const STURM_MARGIN: f64 = 0.05;
+
+/// Refuses a model whose M or K holds a non-finite number.
+fn finite(model: &Model) -> Result<(), ModalError> {
+    if model.mass.is_finite() && model.stiffness.is_finite() {
+        Ok(())
+    } else {
+        Err(ModalError::NonFinite {
+            what: "mass and stiffness matrices",
+        })
+    }
+}
 
 /// Refuses meshes finer than [`MAX_RESOLVED_ELEMENTS`].
 fn resolvable(model: &Model) -> Result<(), ModalError> {

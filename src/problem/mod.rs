@@ -3,6 +3,7 @@
 //! file, line, column, key, allowed range and the value found.
 
 mod check;
+mod document;
 mod drives;
 mod error;
 mod optimization;

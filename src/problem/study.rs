@@ -1,8 +1,8 @@
 //! `[study]` (docs/studies.md): many variants of one problem, numbered from
-//! 0 in design order. A variant is the problem file's own TOML with each
-//! parameter's key set, validated exactly like a file of its own; it is
-//! built on demand from its number, so a study of millions of variants
-//! holds none of them in memory.
+//! 0 in design order. A variant is a copy of the problem's parsed document
+//! with each parameter's key set (`document.rs`), validated exactly like a
+//! file of its own; it is built on demand from its number, so a study of
+//! millions of variants holds none of them in memory.
 
 use std::path::{Path, PathBuf};
 
@@ -10,10 +10,10 @@ use toml::{Spanned, Table, Value};
 
 use super::Problem;
 use super::check::{Allowed, Checker};
+use super::document::{Document, VariantError, names_a_key, parse_path};
 use super::error::InputError;
 use super::raw::{RawProblem, RawStudy, RawStudyParameter};
 use super::sampling::{normal_quantile, stratum, unit};
-use super::sweep::{Document, VariantError, parse_path};
 
 /// Most variants a study may have: far beyond what one cluster runs in a
 /// day (10⁸ `modes` runs of the seed arm are ~3 CPU-days), small enough
@@ -480,98 +480,8 @@ fn distribution(
     }
 }
 
-/// Checks that `segments` name a key of the problem file's schema: a
-/// typo is an input error before any run, not a failed row per variant.
-fn names_a_key(schema: &serde_json::Value, segments: &[&str]) -> Result<(), String> {
-    let defs = &schema["$defs"];
-    let mut nodes = vec![schema];
-    let mut walked = String::new();
-    for seg in segments {
-        let is_index = *seg == "*" || seg.parse::<usize>().is_ok();
-        let next: Vec<&serde_json::Value> = nodes
-            .iter()
-            .flat_map(|n| alternatives(defs, n))
-            .filter_map(|n| {
-                if is_index {
-                    n.get("items")
-                } else {
-                    n.get("properties").and_then(|p| p.get(*seg))
-                }
-            })
-            .collect();
-        if next.is_empty() {
-            let here = if walked.is_empty() {
-                "the problem file".to_string()
-            } else {
-                walked.clone()
-            };
-            let known: Vec<&String> = nodes
-                .iter()
-                .flat_map(|n| alternatives(defs, n))
-                .filter_map(|n| n.get("properties").and_then(|p| p.as_object()))
-                .flat_map(|o| o.keys())
-                .collect();
-            return Err(if is_index {
-                format!("{here} is not a list: cannot take entry {seg:?}")
-            } else if known.is_empty() {
-                format!("{here} is a value, not a table: it has no key {seg:?}")
-            } else {
-                let known: Vec<&str> = known.iter().map(|k| k.as_str()).collect();
-                format!("{here} has no key {seg:?} (it has: {})", known.join(", "))
-            });
-        }
-        if !walked.is_empty() {
-            walked.push('.');
-        }
-        walked.push_str(seg);
-        nodes = next;
-    }
-    Ok(())
-}
-
-/// What a schema node may be: itself with `$ref`s followed, or each of its
-/// `anyOf` alternatives (a keyword or a table, a value or null).
-fn alternatives<'a>(defs: &'a serde_json::Value, node: &'a serde_json::Value) -> Vec<&'a serde_json::Value> {
-    if let Some(r) = node.get("$ref").and_then(|r| r.as_str()) {
-        return alternatives(defs, &defs[r.trim_start_matches("#/$defs/")]);
-    }
-    match node.get("anyOf").and_then(|a| a.as_array()) {
-        Some(alts) => alts.iter().flat_map(|a| alternatives(defs, a)).collect(),
-        None => vec![node],
-    }
-}
-
 #[cfg(test)]
 mod tests {
-    use super::*;
-
-    /// Keys behind a keyword-or-table choice are found; a typo lists the
-    /// keys that exist.
-    #[test]
-    fn paths_are_checked_against_the_schema() {
-        let schema = serde_json::to_value(schemars::schema_for!(RawProblem)).unwrap();
-        for ok in [
-            "links.1.section.tube_wall_m",
-            "optimization.parametrization.bspline",
-            "torques.*.profile",
-            "pose_rad.2",
-            "simulation.newmark.beta",
-        ] {
-            let segments: Vec<&str> = ok.split('.').collect();
-            assert_eq!(names_a_key(&schema, &segments), Ok(()), "{ok}");
-        }
-        let e = names_a_key(&schema, &["payload", "mas_ratio"]).unwrap_err();
-        assert!(
-            e.contains("payload has no key \"mas_ratio\"") && e.contains("mass_ratio"),
-            "{e}"
-        );
-        let e = names_a_key(&schema, &["links", "1", "length_m", "x"]).unwrap_err();
-        assert!(e.contains("is a value"), "{e}");
-    }
-}
-
-#[cfg(test)]
-mod variant_tests {
     use super::*;
 
     /// A variant built in the parsed document is the problem its own file
@@ -667,11 +577,6 @@ values = ["sine", "bang-bang"]
             Problem::parse(study.file(), &own).unwrap()
         );
     }
-}
-
-#[cfg(test)]
-mod variant_type_tests {
-    use super::*;
 
     /// A value of the wrong type names its key, as in a file of its own
     /// (the deserialization is retried with key tracking).
