@@ -125,9 +125,11 @@ impl PeakStress {
                 evaluate_all(link, x, time_s, peak, &mut self.values);
                 continue;
             };
-            let (drift, size) = drift_and_size(bound, x, &snap.x);
-            // |fl σ_p(x)| ≤ |fl σ_p(x_s)| + margin, all roundings included.
-            let margin = (1.0 + g) * (drift + g * (size + snap.size));
+            let drift = drift(bound, x, &snap.x);
+            // |fl σ_p(x)| ≤ |fl σ_p(x_s)| + margin, all roundings included;
+            // the rounding of σ_p(x) scales with Σ_j b_j |x_j|, which is at
+            // most the snapshot's size plus the drift.
+            let margin = (1.0 + g) * (drift + g * (2.0 * snap.size + drift));
             let beats = |sigma_s: f64, peak: f64| (sigma_s.abs() + margin) * (1.0 + g) > peak;
             if !beats(snap.largest_pa, p.stress_pa.abs()) {
                 continue;
@@ -189,11 +191,11 @@ fn evaluate_all(
     }
 }
 
-/// (Σ_j b_j |x_j − s_j|, Σ_j b_j |x_j|), in four lanes each so that the
-/// sums vectorize (any order of summation has the same error bound).
-fn drift_and_size(b: &[f64], x: &[f64], s: &[f64]) -> (f64, f64) {
+/// Σ_j b_j |x_j − s_j|, in four lanes so that the sum vectorizes (any
+/// order of summation has the same error bound).
+fn drift(b: &[f64], x: &[f64], s: &[f64]) -> f64 {
     const LANES: usize = 4;
-    let (mut drift, mut size) = ([0.0; LANES], [0.0; LANES]);
+    let mut drift = [0.0; LANES];
     let chunks = b
         .chunks_exact(LANES)
         .zip(x.chunks_exact(LANES))
@@ -201,15 +203,13 @@ fn drift_and_size(b: &[f64], x: &[f64], s: &[f64]) -> (f64, f64) {
     for ((b, x), s) in chunks {
         for i in 0..LANES {
             drift[i] += b[i] * (x[i] - s[i]).abs();
-            size[i] += b[i] * x[i].abs();
         }
     }
     let tail = b.len() - b.len() % LANES;
     for i in tail..b.len() {
         drift[0] += b[i] * (x[i] - s[i]).abs();
-        size[0] += b[i] * x[i].abs();
     }
-    (drift.iter().sum(), size.iter().sum())
+    drift.iter().sum()
 }
 
 /// Makes σ at `point` the peak when it is larger in magnitude (the first

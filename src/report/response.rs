@@ -5,7 +5,7 @@
 //! responses (sweeps, initial vs optimized).
 
 use std::io::{self, Write};
-use std::sync::mpsc::{SyncSender, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::{Scope, ScopedJoinHandle};
 
 use crate::analysis::{Response, Sample};
@@ -98,29 +98,40 @@ impl<W: Write> ResponseCsv<W> {
 /// Rows per batch handed to the writing thread.
 const BATCH_ROWS: usize = 2048;
 
+/// Batches in flight: one being filled, the others queued or being written.
+const BATCHES: usize = 3;
+
 /// A [`ResponseCsv`] written on a thread of its own: samples are gathered
 /// into batches of rows and sent over a bounded channel, so formatting and
 /// writing overlap the integration and memory stays bounded (a few batches).
+/// Written batches come back to be filled again: a batch is larger than
+/// the allocator's threshold for fresh pages, which the kernel would
+/// otherwise clear for every batch.
 pub struct BackgroundCsv<'scope, W: Write + Send> {
     layout: RowLayout,
     width: usize,
     batch: Vec<f64>,
     sender: Option<SyncSender<Vec<f64>>>,
+    returned: Receiver<Vec<f64>>,
     thread: Option<ScopedJoinHandle<'scope, io::Result<W>>>,
 }
 
 impl<'scope, W: Write + Send + 'scope> BackgroundCsv<'scope, W> {
     /// Starts the writing thread in `scope`.
     pub fn spawn<'env>(csv: ResponseCsv<W>, links: usize, scope: &'scope Scope<'scope, 'env>) -> Self {
-        let (sender, receiver) = sync_channel::<Vec<f64>>(2);
+        let (sender, receiver) = sync_channel::<Vec<f64>>(BATCHES - 1);
+        let (give_back, returned) = sync_channel::<Vec<f64>>(BATCHES);
         let layout = csv.layout.clone();
         let width = layout.width(links);
         let mut table = csv.table;
         let thread = scope.spawn(move || {
-            for batch in receiver {
+            for mut batch in receiver {
                 for row in batch.chunks_exact(width) {
                     table.numbers(row)?;
                 }
+                batch.clear();
+                // The integration may have finished and stopped taking them.
+                let _ = give_back.try_send(batch);
             }
             table.finish()
         });
@@ -129,6 +140,7 @@ impl<'scope, W: Write + Send + 'scope> BackgroundCsv<'scope, W> {
             width,
             batch: Vec::with_capacity(BATCH_ROWS * width),
             sender: Some(sender),
+            returned,
             thread: Some(thread),
         }
     }
@@ -143,7 +155,11 @@ impl<'scope, W: Write + Send + 'scope> BackgroundCsv<'scope, W> {
 
     /// Sends the batch; when the thread has stopped, its error.
     fn send(&mut self) -> io::Result<()> {
-        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_ROWS * self.width));
+        let next = self
+            .returned
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(BATCH_ROWS * self.width));
+        let batch = std::mem::replace(&mut self.batch, next);
         let sent = self.sender.as_ref().is_some_and(|s| s.send(batch).is_ok());
         if sent {
             return Ok(());
