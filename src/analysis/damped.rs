@@ -18,7 +18,7 @@
 //! real (overdamped) eigenvalues and the rigid modes (s = 0, or s = −α for
 //! mass-proportional damping) carry no oscillation and are left out.
 
-use nalgebra::DMatrix;
+use nalgebra::{Complex, DMatrix};
 
 use super::modal::{DENSE_MAX_DOFS, ModalBasis, ModalError};
 use super::settings::Rayleigh;
@@ -113,6 +113,13 @@ pub const PROJECTED_TOLERANCE: f64 = 1e-8;
 /// damped mode, and at least [`PROJECTED_MIN_MODES`].
 pub const PROJECTED_MODES_PER_MODE: usize = 8;
 pub const PROJECTED_MIN_MODES: usize = 64;
+/// QR sweeps the real Schur iteration may take per row of the state-space
+/// matrix (at least 10 rows' worth). Light damping needs 2–4 per row; an
+/// extreme one converges slowly or never (on the seed arm's 84 rows, as the
+/// same matrix with α = 1e8 took 10⁴–10⁵ sweeps, 0.1 s; α = 1e9 never
+/// deflated, and without a limit the iteration ran forever). Beyond the
+/// limit (a few seconds at 160 rows) the damped modes are not reported.
+const SCHUR_ITERATIONS_PER_ROW: usize = 2000;
 
 fn same_eigenvalue(a: &DampedMode, b: &DampedMode) -> bool {
     let s = |d: &DampedMode| {
@@ -127,11 +134,73 @@ fn same_eigenvalue(a: &DampedMode, b: &DampedMode) -> bool {
 /// of it: the model's complete basis, or its lowest modes), ascending.
 /// Φᵀ C Φ = α I + β Ω² + U Uᵀ with U = √k_d Φ[θ, :] of each servo damper,
 /// from the basis' own eigenvalues rather than a product with the dense C.
+/// Without servo dampers C is proportional and the form splits into one
+/// 2 × 2 block per mode, solved in closed form ([`proportional_eigenvalues`]);
+/// with them, densely ([`schur_eigenvalues`]).
 pub fn state_space_modes(
     model: &Model,
     basis: &ModalBasis,
     rayleigh: &Rayleigh,
 ) -> Result<Vec<DampedMode>, ModalError> {
+    let eigenvalues = if model.servo_damping().is_empty() {
+        proportional_eigenvalues(basis, rayleigh)
+    } else {
+        schur_eigenvalues(model, basis, rayleigh)?
+    };
+    if !eigenvalues.iter().all(|s| s.re.is_finite() && s.im.is_finite()) {
+        return Err(ModalError::NonFinite {
+            what: "damped eigenvalues",
+        });
+    }
+    // Oscillatory: Im s clearly above roundoff of the largest |s|.
+    let scale = eigenvalues.iter().fold(0.0f64, |m, s| m.max(s.norm()));
+    let mut modes: Vec<DampedMode> = eigenvalues
+        .iter()
+        .filter(|s| s.im > OSCILLATORY * scale)
+        .map(|s| DampedMode {
+            natural_hz: s.norm() / std::f64::consts::TAU,
+            damped_hz: s.im / std::f64::consts::TAU,
+            damping_ratio: -s.re / s.norm(),
+        })
+        .collect();
+    modes.sort_by(|a, b| a.natural_hz.total_cmp(&b.natural_hz));
+    Ok(modes)
+}
+
+/// The roots of s² + c_i s + ω_i² = 0, c_i = α + β ω_i², of every mode of
+/// `basis`. Underdamped (c < 2ω): s = −c/2 ± iω√(1 − q²), q = c/2ω, so
+/// |s| = ω. Otherwise two real roots: −(c/2)(1 + √(1 − r²)), r = 2ω/c, and
+/// ω² over it (their product), which keeps the small root's digits. The
+/// ratios keep every intermediate finite for any finite c and ω.
+pub fn proportional_eigenvalues(basis: &ModalBasis, rayleigh: &Rayleigh) -> Vec<Complex<f64>> {
+    let mut out = Vec::with_capacity(2 * basis.eigenvalues.len());
+    for &l in &basis.eigenvalues {
+        let w2 = l.max(0.0);
+        let w = w2.sqrt();
+        let c = rayleigh.alpha + rayleigh.beta * w2;
+        if c < 2.0 * w {
+            let q = c / (2.0 * w);
+            let im = w * ((1.0 - q) * (1.0 + q)).sqrt();
+            out.extend([Complex::new(-0.5 * c, im), Complex::new(-0.5 * c, -im)]);
+        } else if c > 0.0 {
+            let r = 2.0 * w / c;
+            let large = -0.5 * c * (1.0 + ((1.0 - r) * (1.0 + r)).sqrt());
+            out.extend([Complex::new(large, 0.0), Complex::new(w2 / large, 0.0)]);
+        } else {
+            // c = ω = 0: an undamped rigid mode.
+            out.extend([Complex::new(0.0, 0.0), Complex::new(0.0, 0.0)]);
+        }
+    }
+    out
+}
+
+/// The eigenvalues of the state-space matrix on `basis` (any damping), from
+/// its real Schur form, within [`SCHUR_ITERATIONS_PER_ROW`] sweeps per row.
+pub fn schur_eigenvalues(
+    model: &Model,
+    basis: &ModalBasis,
+    rayleigh: &Rayleigh,
+) -> Result<Vec<Complex<f64>>, ModalError> {
     let phi = &basis.vectors;
     let n = basis.eigenvalues.len();
     let omega: Vec<f64> = basis.eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect();
@@ -159,25 +228,12 @@ pub fn state_space_modes(
             what: "state-space matrix entries",
         });
     }
-    let eigenvalues = a.complex_eigenvalues();
-    if !eigenvalues.iter().all(|s| s.re.is_finite() && s.im.is_finite()) {
-        return Err(ModalError::NonFinite {
-            what: "damped eigenvalues",
-        });
-    }
-    // Oscillatory: Im s clearly above roundoff of the largest |s|.
-    let scale = eigenvalues.iter().fold(0.0f64, |m, s| m.max(s.norm()));
-    let mut modes: Vec<DampedMode> = eigenvalues
-        .iter()
-        .filter(|s| s.im > OSCILLATORY * scale)
-        .map(|s| DampedMode {
-            natural_hz: s.norm() / std::f64::consts::TAU,
-            damped_hz: s.im / std::f64::consts::TAU,
-            damping_ratio: -s.re / s.norm(),
-        })
-        .collect();
-    modes.sort_by(|a, b| a.natural_hz.total_cmp(&b.natural_hz));
-    Ok(modes)
+    let iterations = SCHUR_ITERATIONS_PER_ROW * a.nrows().max(10);
+    let schur = nalgebra::Schur::try_new(a, f64::EPSILON, iterations).ok_or(ModalError::NotConverged {
+        solver: "real Schur (QR) iteration on the damped modes' state-space matrix",
+        iterations,
+    })?;
+    Ok(schur.complex_eigenvalues().iter().copied().collect())
 }
 
 /// Smallest Im s / max |s| counted as an oscillation: far above the

@@ -25,7 +25,7 @@ mod tridiagonal;
 pub use actuation::{Actuation, Loads};
 pub use damped::{
     DampedMode, PROJECTED_MIN_MODES, PROJECTED_MODES_PER_MODE, PROJECTED_TOLERANCE, damped_modes,
-    damping_matrix, is_damped, state_space_modes,
+    damping_matrix, is_damped, proportional_eigenvalues, schur_eigenvalues, state_space_modes,
 };
 pub use metrics::{
     DEFAULT_SETTLE_BAND_M, MetricsRecorder, Residual, ResponseMetrics, StressPeak, TrackingError,

@@ -134,21 +134,29 @@ pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result
     } else {
         ModalBasis::solve(&model, problem.mode_count)?
     };
-    // Some(None): damped, but the projected damped modes did not converge.
+    // The damped modes, or why there are none: they only add to the report,
+    // so a failure to resolve them is a warning.
     let rayleigh = &problem.simulation.rayleigh;
     let damped = if is_damped(&model, rayleigh) {
-        Some(damped_modes(&model, rayleigh, problem.mode_count)?)
+        Some(match damped_modes(&model, rayleigh, problem.mode_count) {
+            Ok(Some(modes)) => Ok(modes),
+            Ok(None) => Err(format!(
+                "the damping ratios did not converge on projections of up to {} undamped modes; none are reported",
+                (PROJECTED_MODES_PER_MODE * problem.mode_count).max(PROJECTED_MIN_MODES)
+            )),
+            Err(e @ ModalError::NotConverged { .. }) => {
+                Err(format!("the damping ratios are not reported: {e}"))
+            }
+            Err(e) => return Err(e.into()),
+        })
     } else {
         None
     };
     let t2 = Instant::now();
     let mut summary = Summary::new(command, &problem.name, &problem.arm, &basis, problem.mode_count);
-    match &damped {
-        Some(Some(modes)) => summary.set_damped(modes),
-        Some(None) => summary.warnings.push(format!(
-            "the damping ratios did not converge on projections of up to {} undamped modes; none are reported",
-            (PROJECTED_MODES_PER_MODE * problem.mode_count).max(PROJECTED_MIN_MODES)
-        )),
+    match damped {
+        Some(Ok(modes)) => summary.set_damped(&modes),
+        Some(Err(warning)) => summary.warnings.push(warning),
         None => {}
     }
     summary.warnings.extend(problem.arm.implausible());

@@ -191,6 +191,44 @@ fn rayleigh_damping_ratios_are_the_closed_form() {
     }
 }
 
+/// Rayleigh damping's closed-form roots, per mode, against the real Schur
+/// form of the whole state-space matrix (the path servo dampers take), on
+/// the seed arm: light damping, damping that overdamps the lowest modes
+/// (α) or the highest (β), and both. Every eigenvalue pairs with one of
+/// the other set to 1e-12 of the largest |s| (measured: 1.6e-14 at worst,
+/// the Schur form's roundoff).
+#[test]
+fn proportional_damping_in_closed_form_is_the_schur_form() {
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper_sine.toml")).unwrap();
+    let model = Model::new(flexarm::problem::Problem::parse_str(&text).unwrap().arm);
+    let basis = ModalBasis::dense(&model).unwrap();
+    for (alpha, beta) in [(0.5, 1e-6), (400.0, 0.0), (0.0, 5e-4), (300.0, 2e-4)] {
+        let rayleigh = Rayleigh { alpha, beta };
+        let closed = flexarm::analysis::proportional_eigenvalues(&basis, &rayleigh);
+        let schur = flexarm::analysis::schur_eigenvalues(&model, &basis, &rayleigh).unwrap();
+        assert_eq!(closed.len(), schur.len());
+        let scale = schur.iter().fold(0.0f64, |m, s| m.max(s.norm()));
+        // Each closed-form root with its nearest Schur eigenvalue not yet taken.
+        let mut free = schur.clone();
+        let mut worst = 0.0f64;
+        for s in &closed {
+            let (i, d) = free
+                .iter()
+                .map(|t| (s - t).norm())
+                .enumerate()
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            worst = worst.max(d);
+            free.swap_remove(i);
+        }
+        assert!(worst < 1e-12 * scale, "α {alpha}, β {beta}: {:e}", worst / scale);
+        // Both kinds occur where they should: oscillatory and overdamped.
+        let oscillatory = closed.iter().filter(|s| s.im > 0.0).count();
+        assert!(oscillatory > 0 && (alpha + beta == 0.5 + 1e-6 || oscillatory < basis.eigenvalues.len()));
+    }
+}
+
 /// Servo dampers are not proportional. Every reported damped mode s is a
 /// root of det(s²M + sC + K): the smallest singular value of that complex
 /// matrix vanishes (relative to its largest) — an independent check of the

@@ -134,6 +134,63 @@ fn issue_non_finite_results_are_exit_1_with_nothing_written() {
     }
 }
 
+/// Regression (adversarial run): `rayleigh = { alpha = 1e9 }` ran forever:
+/// the damped modes' Schur iteration had no limit. Proportional damping is
+/// now solved mode by mode in closed form (on the seed arm every mode is
+/// then overdamped: no damping ratios), and the Schur form that servo
+/// dampers need stops at its limit, which makes the damping ratios a
+/// warning, not a failure of the run.
+#[test]
+fn issue_extreme_damping_ends() {
+    let servo_hold =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/servo_hold.toml")).unwrap();
+    let cases = [
+        (
+            "mass damping",
+            format!("{LINK}{LINK}[simulation]\nrayleigh = {{ alpha = 1e9 }}\n"),
+            false,
+        ),
+        (
+            "mass damping on servos",
+            servo_hold.replace("[simulation]", "[simulation]\nrayleigh = { alpha = 1e8 }"),
+            true,
+        ),
+    ];
+    for (what, text, warned) in cases {
+        let tmp = tempfile::tempdir().unwrap();
+        std::fs::write(tmp.path().join("p.toml"), &text).unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_flexarm"))
+            .args(["modes", "p.toml", "--out", "out", "--quiet"])
+            .current_dir(tmp.path())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            if start.elapsed().as_secs() > 120 {
+                child.kill().unwrap();
+                panic!("{what}: still running after 120 s");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        };
+        assert_eq!(status.code(), Some(0), "{what}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(tmp.path().join("out/summary.json")).unwrap())
+                .unwrap();
+        let warnings = summary["warnings"].to_string();
+        assert_eq!(
+            warnings.contains("damping ratios are not reported"),
+            warned,
+            "{what}: {warnings}"
+        );
+        if !warned {
+            assert_eq!(summary["damping_ratios"], serde_json::json!([]), "{what}");
+        }
+    }
+}
+
 /// Regression (adversarial run): `hub.radius_m = 1e308` gave NaN
 /// results with exit 0. The inertia it implies overflows: a located error.
 #[test]
