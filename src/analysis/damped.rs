@@ -115,10 +115,10 @@ pub const PROJECTED_MODES_PER_MODE: usize = 8;
 pub const PROJECTED_MIN_MODES: usize = 64;
 /// QR sweeps the real Schur iteration may take per row of the state-space
 /// matrix (at least 10 rows' worth). Light damping needs 2–4 per row; an
-/// extreme one converges slowly or never (on the seed arm's 84 rows, as the
-/// same matrix with α = 1e8 took 10⁴–10⁵ sweeps, 0.1 s; α = 1e9 never
-/// deflated, and without a limit the iteration ran forever). Beyond the
-/// limit (a few seconds at 160 rows) the damped modes are not reported.
+/// extreme one converges slowly or never: the seed arm's 84-row form took
+/// 10⁴–10⁵ sweeps (0.1 s) with α = 1e8 and never deflated with α = 1e9,
+/// where the iteration without a limit ran forever. Beyond the limit (a
+/// few seconds at 160 rows) the damped modes are not reported.
 const SCHUR_ITERATIONS_PER_ROW: usize = 2000;
 
 fn same_eigenvalue(a: &DampedMode, b: &DampedMode) -> bool {

@@ -4,9 +4,11 @@
 //! Minimization without Derivatives*, 1973, ch. 5), on |X(f)| evaluated
 //! directly, then refines it between the neighbouring bins.
 
+use std::cell::RefCell;
 use std::f64::consts::TAU;
 
 use realfft::RealFftPlanner;
+use realfft::num_complex::Complex;
 
 /// Zero-padding factor of the coarse FFT: bins 2× finer than 1/T.
 const PADDING: usize = 2;
@@ -16,10 +18,27 @@ const REFINE_TOLERANCE: f64 = 1e-10;
 /// Evaluations Brent's method may take; it needs 10–20.
 const REFINE_MAX_EVALUATIONS: usize = 100;
 
+/// What a thread keeps between spectra: the FFT plans by size (planning a
+/// long transform costs about as much as running it), the Hann window of
+/// the latest length and the buffers. The tips of a run, and the variants
+/// of a sweep, share their length; fresh buffers that large are fresh
+/// pages, which the kernel clears on every call.
+struct Workspace {
+    planner: RealFftPlanner<f64>,
+    hann: Vec<f64>,
+    windowed: Vec<f64>,
+    input: Vec<f64>,
+    spectrum: Vec<Complex<f64>>,
+}
+
 thread_local! {
-    /// Plans by size, kept: planning a long transform costs about as much
-    /// as running it, and the tips of one run share their length.
-    static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> = std::cell::RefCell::new(RealFftPlanner::new());
+    static WORKSPACE: RefCell<Workspace> = RefCell::new(Workspace {
+        planner: RealFftPlanner::new(),
+        hann: Vec::new(),
+        windowed: Vec::new(),
+        input: Vec::new(),
+        spectrum: Vec::new(),
+    });
 }
 
 /// Frequency (Hz) of the largest spectral peak of `x` sampled every `dt`
@@ -30,30 +49,38 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
     if n < 8 {
         return None;
     }
-    let mean = x.iter().sum::<f64>() / n as f64;
-    let windowed: Vec<f64> = x
-        .iter()
-        .enumerate()
-        .map(|(i, v)| (v - mean) * (0.5 - 0.5 * (TAU * i as f64 / (n - 1) as f64).cos()))
-        .collect();
-    if windowed.iter().all(|v| v.abs() < f64::MIN_POSITIVE) {
-        return None;
-    }
-    let size = smooth_size(PADDING * n);
-    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(size));
-    let mut input = fft.make_input_vec();
-    input[..n].copy_from_slice(&windowed);
-    let mut spectrum = fft.make_output_vec();
-    fft.process(&mut input, &mut spectrum).ok()?;
-    let bin =
-        (1..spectrum.len() - 1).max_by(|&a, &b| spectrum[a].norm_sqr().total_cmp(&spectrum[b].norm_sqr()))?;
-    let df = 1.0 / (size as f64 * dt);
-    let minus_magnitude = |f: f64| -dtft_magnitude(&windowed, TAU * f * dt);
-    let (lo, hi) = ((bin as f64 - 1.0) * df, (bin as f64 + 1.0) * df);
-    let f = brent_minimum(minus_magnitude, lo, hi, REFINE_TOLERANCE * df);
-    // A peak below one period per window is a trend (a slow creep after a
-    // move), not a vibration the window can measure.
-    (f * n as f64 * dt >= 1.0).then_some(f)
+    WORKSPACE.with(|w| {
+        let w = &mut *w.borrow_mut();
+        let mean = x.iter().sum::<f64>() / n as f64;
+        if w.hann.len() != n {
+            w.hann = (0..n)
+                .map(|i| 0.5 - 0.5 * (TAU * i as f64 / (n - 1) as f64).cos())
+                .collect();
+        }
+        w.windowed.clear();
+        w.windowed
+            .extend(x.iter().zip(&w.hann).map(|(v, h)| (v - mean) * h));
+        if w.windowed.iter().all(|v| v.abs() < f64::MIN_POSITIVE) {
+            return None;
+        }
+        let size = smooth_size(PADDING * n);
+        let fft = w.planner.plan_fft_forward(size);
+        w.input.clear();
+        w.input.extend_from_slice(&w.windowed);
+        w.input.resize(size, 0.0);
+        w.spectrum.resize(size / 2 + 1, Complex::default());
+        fft.process(&mut w.input, &mut w.spectrum).ok()?;
+        let spectrum = &w.spectrum;
+        let bin = (1..spectrum.len() - 1)
+            .max_by(|&a, &b| spectrum[a].norm_sqr().total_cmp(&spectrum[b].norm_sqr()))?;
+        let df = 1.0 / (size as f64 * dt);
+        let minus_magnitude = |f: f64| -dtft_magnitude(&w.windowed, TAU * f * dt);
+        let (lo, hi) = ((bin as f64 - 1.0) * df, (bin as f64 + 1.0) * df);
+        let f = brent_minimum(minus_magnitude, lo, hi, REFINE_TOLERANCE * df);
+        // A peak below one period per window is a trend (a slow creep after a
+        // move), not a vibration the window can measure.
+        (f * n as f64 * dt >= 1.0).then_some(f)
+    })
 }
 
 /// The least 2^a 3^b 5^c ≥ `n`: a length the FFT factors into small
