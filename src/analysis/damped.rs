@@ -195,7 +195,7 @@ pub fn proportional_eigenvalues(basis: &ModalBasis, rayleigh: &Rayleigh) -> Vec<
 }
 
 /// The eigenvalues of the state-space matrix on `basis` (any damping), from
-/// its real Schur form, within [`SCHUR_ITERATIONS_PER_ROW`] sweeps per row.
+/// its real Schur form, within 2000 QR sweeps per row (`NotConverged` beyond).
 pub fn schur_eigenvalues(
     model: &Model,
     basis: &ModalBasis,
