@@ -66,6 +66,17 @@ struct Gravity {
     equilibrium: Option<Vec<f64>>,
 }
 
+/// What the actuators are given at one instant, per actuator: τ_k(t) of
+/// `[[torques]]`, the reference (θ_ref, θ̇_ref, θ̈_ref) and the rigid
+/// feed-forward τ_ff,k (0 where none). An integrator evaluates them once per
+/// step, for its forces and for the torques it reports.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ActuatorInputs {
+    pub applied_nm: Vec<f64>,
+    pub reference: Vec<(f64, f64, f64)>,
+    pub feedforward_nm: Vec<f64>,
+}
+
 /// The generalized actuator forces f_k(t) of a run.
 #[derive(Debug, Clone)]
 pub struct Loads<'a> {
@@ -146,39 +157,48 @@ impl<'a> Loads<'a> {
         self.actuation.move_of(k).map_or((0.0, 0.0, 0.0), |m| m.at(t))
     }
 
-    /// The feed-forward torque of every actuator at t (0 where none).
-    pub fn feedforward_nm(&self, t: f64, out: &mut [f64]) {
-        out.iter_mut().for_each(|v| *v = 0.0);
+    /// The actuator inputs at t into `out`: every τ_k(t), reference and
+    /// feed-forward evaluated once.
+    pub fn inputs(&self, t: f64, out: &mut ActuatorInputs) {
+        let n = self.gains.len();
+        out.applied_nm.clear();
+        out.applied_nm.extend((0..n).map(|k| self.applied_nm(k, t)));
+        out.reference.clear();
+        out.reference.extend((0..n).map(|k| self.reference(k, t)));
+        out.feedforward_nm.clear();
+        out.feedforward_nm.resize(n, 0.0);
         let Some(r) = &self.rigid else {
             return;
         };
-        let acc_p = DVector::from_iterator(r.servos.len(), r.servos.iter().map(|&k| self.reference(k, t).2));
-        let tau_f = DVector::from_iterator(r.free.len(), r.free.iter().map(|&k| self.applied_nm(k, t)));
+        let acc_p = DVector::from_iterator(r.servos.len(), r.servos.iter().map(|&k| out.reference[k].2));
+        let tau_f = DVector::from_iterator(r.free.len(), r.free.iter().map(|&k| out.applied_nm[k]));
         let acc_f = &r.m_ff_inv * (tau_f - &r.m_fp * &acc_p);
         let tau_p = &r.m_pp * &acc_p + &r.m_pf * acc_f;
         for (i, &k) in r.servos.iter().enumerate() {
             if self.wants_feedforward(k) {
-                out[k] = tau_p[i] - self.applied_nm(k, t);
+                out.feedforward_nm[k] = tau_p[i] - out.applied_nm[k];
             }
         }
     }
 
-    /// f_k(t) on θ_k for every actuator; `scratch` holds the feed-forward.
-    pub fn forces(&self, t: f64, out: &mut [f64], scratch: &mut [f64]) {
-        self.feedforward_nm(t, scratch);
-        self.reference_forces(t, out);
-        for (f, ff) in out.iter_mut().zip(scratch.iter()) {
-            *f += ff;
+    /// f_k on θ_k for every actuator: τ_k(t) + k_p θ_ref + k_d θ̇_ref + τ_ff,k.
+    pub fn forces(&self, inputs: &ActuatorInputs, out: &mut [f64]) {
+        for (k, f) in out.iter_mut().enumerate() {
+            *f =
+                self.reference_force(k, inputs.applied_nm[k], inputs.reference[k]) + inputs.feedforward_nm[k];
         }
     }
 
     /// f_k(t) without the feed-forward: τ_k(t) + k_p θ_ref + k_d θ̇_ref.
     pub fn reference_forces(&self, t: f64, out: &mut [f64]) {
         for (k, f) in out.iter_mut().enumerate() {
-            let (kp, kd) = self.gains[k];
-            let (r, dr, _) = self.reference(k, t);
-            *f = self.applied_nm(k, t) + kp * r + kd * dr;
+            *f = self.reference_force(k, self.applied_nm(k, t), self.reference(k, t));
         }
+    }
+
+    fn reference_force(&self, k: usize, applied_nm: f64, (r, dr, _): (f64, f64, f64)) -> f64 {
+        let (kp, kd) = self.gains[k];
+        applied_nm + kp * r + kd * dr
     }
 
     /// Whether actuator k adds rigid feed-forward.
@@ -187,30 +207,29 @@ impl<'a> Loads<'a> {
     }
 
     /// The actuator torques τ_k given θ_k and θ̇_k (servos: the PD law with
-    /// its feed-forward; free: τ_k(t)); locked actuators are left as they are.
+    /// its feed-forward; free: τ_k(t)) at the instant of `inputs`; locked
+    /// actuators are left as they are.
     pub fn actuator_torques(
         &self,
         model: &Model,
-        t: f64,
+        inputs: &ActuatorInputs,
         theta: &[f64],
         theta_dot: &[f64],
         out: &mut [f64],
-        scratch: &mut [f64],
     ) {
-        self.feedforward_nm(t, scratch);
         for k in 0..out.len() {
             match model.arm.drive(k) {
                 Drive::Locked => {}
-                Drive::Free => out[k] = self.applied_nm(k, t),
+                Drive::Free => out[k] = inputs.applied_nm[k],
                 Drive::Servo {
                     stiffness_nm_rad,
                     damping_nms_rad,
                 } => {
-                    let (r, dr, _) = self.reference(k, t);
+                    let (r, dr, _) = inputs.reference[k];
                     out[k] = stiffness_nm_rad * (r - theta[k])
                         + damping_nms_rad * (dr - theta_dot[k])
-                        + scratch[k]
-                        + self.applied_nm(k, t);
+                        + inputs.feedforward_nm[k]
+                        + inputs.applied_nm[k];
                 }
             }
         }

@@ -22,7 +22,7 @@ mod subspace;
 mod torque;
 mod tridiagonal;
 
-pub use actuation::{Actuation, Loads};
+pub use actuation::{Actuation, ActuatorInputs, Loads};
 pub use damped::{
     DampedMode, PROJECTED_MIN_MODES, PROJECTED_MODES_PER_MODE, PROJECTED_TOLERANCE, damped_modes,
     damping_matrix, is_damped, proportional_eigenvalues, schur_eigenvalues, state_space_modes,

@@ -26,7 +26,7 @@
 //! formula with the r × r capacitance (I/γΔt + Uᵀ diag(e)⁻¹ U)⁻¹ formed
 //! once: O(n r) per step.
 
-use super::actuation::Loads;
+use super::actuation::{ActuatorInputs, Loads};
 use super::modal::ModalBasis;
 use super::settings::Simulation;
 use crate::model::Model;
@@ -48,8 +48,9 @@ pub struct ModalNewmark<'a> {
     pub eta_dot: Vec<f64>,
     pub eta_ddot: Vec<f64>,
     force: Vec<f64>,
-    /// f_k per actuator, and scratch for the feed-forward.
-    actuator: (Vec<f64>, Vec<f64>),
+    /// The actuator inputs at the current step's time, and f_k per actuator.
+    inputs: ActuatorInputs,
+    actuator: Vec<f64>,
     /// The servo dampers' coupling, when there are any.
     coupling: Option<Coupling>,
     /// Φᵀ F_g, the modal force of gravity (constant).
@@ -141,7 +142,8 @@ impl<'a> ModalNewmark<'a> {
             eta_dot: to_modal(v0),
             eta_ddot: vec![0.0; n],
             force: vec![0.0; n],
-            actuator: (vec![0.0; actuators], vec![0.0; actuators]),
+            inputs: ActuatorInputs::default(),
+            actuator: vec![0.0; actuators],
             coupling,
             gravity: loads.gravity().map(|(_, f)| {
                 (phi.transpose() * nalgebra::DVector::from_column_slice(f))
@@ -181,9 +183,9 @@ impl<'a> ModalNewmark<'a> {
             Some(g) => self.force.copy_from_slice(g),
             None => self.force.iter_mut().for_each(|f| *f = 0.0),
         }
-        let (forces, scratch) = &mut self.actuator;
-        self.loads.forces(t, forces, scratch);
-        for (row, &tau) in self.actuator_rows.iter().zip(forces.iter()) {
+        self.loads.inputs(t, &mut self.inputs);
+        self.loads.forces(&self.inputs, &mut self.actuator);
+        for (row, &tau) in self.actuator_rows.iter().zip(&self.actuator) {
             let Some(row) = row else {
                 continue;
             };
@@ -284,5 +286,9 @@ impl super::response::Stepper for ModalNewmark<'_> {
 
     fn acceleration(&self) -> &[f64] {
         &self.eta_ddot
+    }
+
+    fn inputs(&self) -> &ActuatorInputs {
+        &self.inputs
     }
 }

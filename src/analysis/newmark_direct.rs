@@ -16,7 +16,7 @@
 //! step, see `solve_refined`), O(DOFs · border). This integrator is exact
 //! to the scheme for any damping, so it runs whenever D ≠ 0.
 
-use super::actuation::Loads;
+use super::actuation::{ActuatorInputs, Loads};
 use super::response::Stepper;
 use super::settings::Simulation;
 use crate::model::{Model, ProfileCholesky};
@@ -37,6 +37,8 @@ pub struct DirectNewmark<'a> {
     beta: f64,
     gamma: f64,
     step: usize,
+    /// The actuator inputs at the current step's time.
+    inputs: ActuatorInputs,
     pub q: Vec<f64>,
     pub v: Vec<f64>,
     pub a: Vec<f64>,
@@ -76,18 +78,21 @@ impl<'a> DirectNewmark<'a> {
             beta,
             gamma,
             step: 0,
+            inputs: ActuatorInputs::default(),
             q: q0.to_vec(),
             v: v0.to_vec(),
             a: vec![0.0; q0.len()],
         };
         // Consistent start: M q̈₀ = F(0) − C q̇₀ − K q₀.
-        let rhs = s.residual_force(0.0, &s.q, &s.v);
+        let (q, v) = (s.q.clone(), s.v.clone());
+        let rhs = s.residual_force(0.0, &q, &v);
         s.a = model.mass.cholesky()?.solve(&rhs);
         Some(s)
     }
 
-    /// F(t) − C v − K q = F − M(α v) − K(β_R v + q).
-    fn residual_force(&self, t: f64, q: &[f64], v: &[f64]) -> Vec<f64> {
+    /// F(t) − C v − K q = F − M(α v) − K(β_R v + q); keeps the actuator
+    /// inputs at t.
+    fn residual_force(&mut self, t: f64, q: &[f64], v: &[f64]) -> Vec<f64> {
         let av: Vec<f64> = v.iter().map(|x| self.alpha * x).collect();
         let kq: Vec<f64> = v.iter().zip(q).map(|(x, y)| self.beta_rayleigh * x + y).collect();
         let (m, k) = (self.model.mass.mul(&av), self.model.stiffness.mul(&kq));
@@ -96,8 +101,9 @@ impl<'a> DirectNewmark<'a> {
             f[i] -= kd * v[i];
         }
         let n = self.model.dofs.theta.len();
-        let (mut forces, mut scratch) = (vec![0.0; n], vec![0.0; n]);
-        self.loads.forces(t, &mut forces, &mut scratch);
+        let mut forces = vec![0.0; n];
+        self.loads.inputs(t, &mut self.inputs);
+        self.loads.forces(&self.inputs, &mut forces);
         for (theta, tau) in self.model.dofs.theta.iter().zip(forces) {
             if let Some(i) = theta {
                 f[*i] += tau;
@@ -141,7 +147,8 @@ impl Stepper for DirectNewmark<'_> {
         let vp: Vec<f64> = (0..self.q.len())
             .map(|i| self.v[i] + dt * (1.0 - g) * self.a[i])
             .collect();
-        let rhs = self.residual_force(self.time_s(), &qp, &vp);
+        let t = self.time_s();
+        let rhs = self.residual_force(t, &qp, &vp);
         self.a = self.solve_refined(&rhs);
         for i in 0..self.q.len() {
             self.q[i] = qp[i] + b * dt * dt * self.a[i];
@@ -163,5 +170,9 @@ impl Stepper for DirectNewmark<'_> {
 
     fn acceleration(&self) -> &[f64] {
         &self.a
+    }
+
+    fn inputs(&self) -> &ActuatorInputs {
+        &self.inputs
     }
 }

@@ -7,7 +7,7 @@
 //! envelope) and memory does not grow with the number of steps;
 //! [`simulate`] is the sink that keeps everything, as a [`Response`].
 
-use super::actuation::Loads;
+use super::actuation::{ActuatorInputs, Loads};
 use super::modal::ModalBasis;
 use super::newmark::ModalNewmark;
 use super::newmark_direct::DirectNewmark;
@@ -149,6 +149,8 @@ pub trait Stepper {
     fn velocity(&self) -> &[f64];
     /// Their accelerations (η̈ or q̈).
     fn acceleration(&self) -> &[f64];
+    /// The actuator inputs at [`Self::time_s`] (what the step's forces used).
+    fn inputs(&self) -> &ActuatorInputs;
 }
 
 /// θ₁…θ_N, w_1(L_1)…w_N(L_N), Y_N as sparse rows over q.
@@ -324,7 +326,7 @@ fn record(
     let mut values = vec![0.0; 2 * links + 1];
     let mut theta_dot = vec![0.0; links];
     let (mut brake_a, mut brake_v) = (vec![0.0; links], vec![0.0; links]);
-    let (mut tau, mut reference, mut scratch) = (vec![0.0; links], vec![0.0; links], vec![0.0; links]);
+    let (mut tau, mut reference) = (vec![0.0; links], vec![0.0; links]);
     for step in 0..=sim.steps() {
         if step > 0 {
             stepper.advance();
@@ -339,18 +341,12 @@ fn record(
             brakes.apply(stepper.acceleration(), &mut brake_a);
             brakes.apply(stepper.velocity(), &mut brake_v);
         }
+        let inputs = stepper.inputs();
         for k in 0..links {
             tau[k] = brake_a[k] + alpha * brake_v[k] + held[k];
-            reference[k] = loads.reference(k, time_s).0;
+            reference[k] = inputs.reference[k].0;
         }
-        loads.actuator_torques(
-            model,
-            time_s,
-            &values[..links],
-            &theta_dot,
-            &mut tau,
-            &mut scratch,
-        );
+        loads.actuator_torques(model, inputs, &values[..links], &theta_dot, &mut tau);
         if !(values.iter().all(|v| v.is_finite()) && tau.iter().all(|v| v.is_finite())) {
             return Err(SimulationError::NonFinite { time_s });
         }

@@ -6,8 +6,8 @@
 use std::f64::consts::{PI, TAU};
 
 use flexarm::analysis::{
-    Actuation, DirectNewmark, Loads, ModalBasis, Move, MoveShape, Rayleigh, Simulation, Stepper,
-    TorqueProfile, damped_modes, damping_matrix, simulate, simulate_driven,
+    Actuation, ActuatorInputs, DirectNewmark, Loads, ModalBasis, Move, MoveShape, Rayleigh, Simulation,
+    Stepper, TorqueProfile, damped_modes, damping_matrix, simulate, simulate_driven,
 };
 use flexarm::model::{Arm, Drive, Hub, Link, LumpedBody, Model};
 use nalgebra::{Complex, DMatrix, DVector};
@@ -434,8 +434,9 @@ fn a_servo_move_converges_to_an_independent_integrator() {
     let loads = Loads::new(&model, &torques, &actuation);
     let n = model.arm.links.len();
     let force = |t: f64| {
-        let (mut f, mut scratch) = (vec![0.0; n], vec![0.0; n]);
-        loads.forces(t, &mut f, &mut scratch);
+        let (mut f, mut inputs) = (vec![0.0; n], ActuatorInputs::default());
+        loads.inputs(t, &mut inputs);
+        loads.forces(&inputs, &mut f);
         let mut q = DVector::zeros(model.len());
         for (th, v) in model.dofs.theta.iter().zip(f) {
             if let Some(i) = th {
