@@ -106,8 +106,7 @@ impl Problem {
     pub fn parse(path: &Path, text: &str) -> Result<Self, InputError> {
         let map = SourceMap::new(path, text);
         let raw: raw::RawProblem = deserialize(&map, text)?;
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
-        validate::problem(&check::Checker { map }, raw, stem, path, text)
+        validated(map, raw, path, text)
     }
 
     /// Validates a parsed problem document whose spans point into `text`
@@ -130,8 +129,7 @@ impl Problem {
                 None => return Err(located(&map, &e, "(unknown)".into())),
             },
         };
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
-        validate::problem(&check::Checker { map }, raw, stem, path, text)
+        validated(map, raw, path, text)
     }
 
     /// When the excitation ends: the latest torque window or move.
@@ -156,6 +154,13 @@ fn deserialize<T: serde::de::DeserializeOwned>(map: &SourceMap, text: &str) -> R
 }
 
 /// [`deserialize`] of a parsed document.
+/// The problem of a deserialized file, validated; its name defaults to the
+/// file's stem.
+fn validated(map: SourceMap, raw: raw::RawProblem, path: &Path, text: &str) -> Result<Problem, InputError> {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("problem");
+    validate::problem(&check::Checker { map }, raw, stem, path, text)
+}
+
 fn deserialize_from<T: serde::de::DeserializeOwned>(
     map: &SourceMap,
     de: toml::de::Deserializer<'_>,

@@ -492,22 +492,10 @@ mod tests {
     /// by hand (which the setter does not produce).
     #[test]
     fn variants_equal_their_own_files() {
-        let text = r#"
-description = "base"
-pose_rad = [0.0, 0.3]
-[[links]]
-length_m = 1.0
-elements = 10
-youngs_modulus_pa = 69.0e9
-density_kg_m3 = 2766.7
-diameter_m = 0.01
-[[links]]
-length_m = 1.0
-elements = 10
-youngs_modulus_pa = 69.0e9
-density_kg_m3 = 2766.7
-diameter_m = 0.01
-[payload]
+        let link = "[[links]]\nlength_m = 1.0\nelements = 10\nyoungs_modulus_pa = 69.0e9\ndensity_kg_m3 = 2766.7\ndiameter_m = 0.01\n";
+        let text = &format!(
+            "description = \"base\"\npose_rad = [0.0, 0.3]\n{link}{link}{}",
+            r#"[payload]
 mass_ratio = 0.02
 [[torques]]
 profile = "sine"
@@ -535,7 +523,8 @@ values = [1e-3, 2e-3]
 [[study.parameters]]
 path = "torques.1.profile"
 values = ["sine", "bang-bang"]
-"#;
+"#
+        );
         let problem = Problem::parse_str(text).unwrap();
         let study = problem.study.unwrap();
         assert_eq!(study.variants(), 64);

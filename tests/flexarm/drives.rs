@@ -203,7 +203,13 @@ fn proportional_damping_in_closed_form_is_the_schur_form() {
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper_sine.toml")).unwrap();
     let model = Model::new(flexarm::problem::Problem::parse_str(&text).unwrap().arm);
     let basis = ModalBasis::dense(&model).unwrap();
-    for (alpha, beta) in [(0.5, 1e-6), (400.0, 0.0), (0.0, 5e-4), (300.0, 2e-4)] {
+    // (α, β, whether every elastic mode stays oscillatory)
+    for (alpha, beta, light) in [
+        (0.5, 1e-6, true),
+        (400.0, 0.0, false),
+        (0.0, 5e-4, false),
+        (300.0, 2e-4, false),
+    ] {
         let rayleigh = Rayleigh { alpha, beta };
         let closed = flexarm::analysis::proportional_eigenvalues(&basis, &rayleigh);
         let schur = flexarm::analysis::schur_eigenvalues(&model, &basis, &rayleigh).unwrap();
@@ -223,9 +229,18 @@ fn proportional_damping_in_closed_form_is_the_schur_form() {
             free.swap_remove(i);
         }
         assert!(worst < 1e-12 * scale, "α {alpha}, β {beta}: {:e}", worst / scale);
-        // Both kinds occur where they should: oscillatory and overdamped.
+        // Light damping leaves every elastic mode oscillatory; the heavy
+        // ones overdamp some (each then has two real roots), not all.
         let oscillatory = closed.iter().filter(|s| s.im > 0.0).count();
-        assert!(oscillatory > 0 && (alpha + beta == 0.5 + 1e-6 || oscillatory < basis.eigenvalues.len()));
+        let elastic = basis.eigenvalues.len() - basis.rigid;
+        if light {
+            assert_eq!(oscillatory, elastic, "α {alpha}, β {beta}");
+        } else {
+            assert!(
+                0 < oscillatory && oscillatory < elastic,
+                "α {alpha}, β {beta}: {oscillatory} of {elastic}"
+            );
+        }
     }
 }
 
