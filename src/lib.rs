@@ -8,6 +8,7 @@
 pub mod analysis;
 pub mod commands;
 pub mod model;
+pub mod number;
 pub mod optimize;
 pub mod problem;
 pub mod report;

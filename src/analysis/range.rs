@@ -4,6 +4,7 @@
 //! are the linear model's, exactly, but no longer the arm's.
 
 use super::metrics::ResponseMetrics;
+use crate::number::plain;
 
 /// Largest joint rotation (k ≥ 2) from the pose the linear model is
 /// trusted for: the mass matrix's coupling terms between links vary as
@@ -26,12 +27,12 @@ pub fn linear_range_warnings(metrics: &ResponseMetrics, fundamental_hz: Option<f
     for (k, &theta) in metrics.peak_theta_rad.iter().enumerate().skip(1) {
         if theta.abs() > JOINT_RANGE_RAD {
             warnings.push(format!(
-                "θ{} moves {:.3} rad from the pose the linear model is built about (its range: ±{JOINT_RANGE_RAD} rad at the joints): \
-                 the coupling terms of its mass matrix (∝ cos θ_k) are off by {:.0} % there; \
+                "θ{} moves {} rad from the pose the linear model is built about (its range: ±{JOINT_RANGE_RAD} rad at the joints): \
+                 the coupling terms of its mass matrix (∝ cos θ_k) are off by {} % there; \
                  [simulation] model = \"nonlinear\" follows large motion",
                 k + 1,
-                theta,
-                100.0 * (1.0 - theta.cos())
+                plain(theta, 3),
+                plain(100.0 * (1.0 - theta.cos()), 2)
             ));
         }
     }
@@ -40,10 +41,10 @@ pub fn linear_range_warnings(metrics: &ResponseMetrics, fundamental_hz: Option<f
         let rise = 0.5 * SOUTHWELL_FUNDAMENTAL * (rate / omega1).powi(2);
         if rise > STIFFENING_RANGE {
             warnings.push(format!(
-                "the hub turns at up to {:.3} rad/s: centrifugal stiffening, which the linear model leaves out, \
-                 would raise the fundamental frequency by about {:.1} %; [simulation] model = \"nonlinear\" includes it",
-                rate.abs(),
-                100.0 * rise
+                "the hub turns at up to {} rad/s: centrifugal stiffening, which the linear model leaves out, \
+                 would raise the fundamental frequency by about {} %; [simulation] model = \"nonlinear\" includes it",
+                plain(rate.abs(), 4),
+                plain(100.0 * rise, 2)
             ));
         }
     }
@@ -68,12 +69,12 @@ pub fn resolution_warnings(metrics: &ResponseMetrics, dt: f64) -> Vec<String> {
             let error = wdt * wdt / 12.0;
             (error > PERIOD_ERROR_RANGE).then(|| {
                 format!(
-                    "tip {}'s residual vibration at {:.4} Hz has {:.1} steps per period: Newmark stretches its period by about {:.1} %; \
+                    "tip {}'s residual vibration at {} Hz has {} steps per period: Newmark stretches its period by about {} %; \
                      reduce time_step_s",
                     k + 1,
-                    f,
-                    1.0 / (f * dt),
-                    100.0 * error
+                    plain(f, 6),
+                    plain(1.0 / (f * dt), 3),
+                    plain(100.0 * error, 2)
                 )
             })
         })
@@ -96,11 +97,11 @@ pub fn deflection_warnings(metrics: &ResponseMetrics, lengths_m: &[f64]) -> Vec<
         .filter(|(_, (w, l))| w.abs() > DEFLECTION_RANGE * **l)
         .map(|(k, (w, l))| {
             format!(
-                "tip {} deflects by {:.1} % of its link's length ({:.4} m): beyond the moderate deflections \
+                "tip {} deflects by {} % of its link's length ({} m): beyond the moderate deflections \
                  the nonlinear model keeps in each link's frame (±{:.0} %), its numbers lose accuracy",
                 k + 1,
-                100.0 * w.abs() / l,
-                w,
+                plain(100.0 * w.abs() / l, 2),
+                plain(*w, 4),
                 100.0 * DEFLECTION_RANGE
             )
         })

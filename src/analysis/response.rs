@@ -16,11 +16,15 @@ use super::settings::{Equations, Simulation};
 use super::stress::{PeakStress, StressMax};
 use super::torque::TorqueProfile;
 use crate::model::{Drive, Model, SparseRow};
+use crate::number::Num;
 
 /// Why a simulation stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum SimulationError {
-    #[error("the response is not finite at t = {time_s} s (the model's numbers overflow double precision)")]
+    #[error(
+        "the response is not finite at t = {} s (the model's numbers overflow double precision)",
+        Num(*.time_s)
+    )]
     NonFinite { time_s: f64 },
     #[error("the effective matrix M + γΔt C + βΔt² K is not positive definite")]
     EffectiveMatrix,

@@ -15,6 +15,7 @@ mod study;
 mod sweep;
 mod text;
 
+use crate::number::Num;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -268,7 +269,7 @@ pub(crate) fn metrics_table(m: &ResponseMetrics) -> String {
         t.row(vec![(k + 1).to_string(), text::plain(*f, 6), text::plain(*p, 6)]);
     }
     let mut s = t.render();
-    s.push_str(&format!("  residual after t = {} s:\n", m.excitation_end_s));
+    s.push_str(&format!("  residual after t = {} s:\n", Num(m.excitation_end_s)));
     let mut t = TextTable::new(&["tip", "peak", "rms", "dominant", "settling"]);
     for (k, r) in m.residual.iter().enumerate() {
         t.row(vec![

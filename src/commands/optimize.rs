@@ -1,6 +1,7 @@
 //! `flexarm optimize FILE [--require-gain G]`: shape optimization, then the
 //! dynamics of the initial versus the optimized design.
 
+use crate::number::Num;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
@@ -29,7 +30,8 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
     }
     if let Some(g) = require_gain.filter(|g| !(g.is_finite() && *g > 0.0)) {
         return Err(CommandError::Usage(format!(
-            "--require-gain must be a positive number, got {g}"
+            "--require-gain must be a positive number, got {}",
+            Num(g)
         )));
     }
     let staging = prepare(opts, &problem.name)?;
@@ -47,8 +49,9 @@ pub fn optimize(path: &Path, opts: &Options, require_gain: Option<f64>) -> Resul
     let out = &o.outcome;
     if let Some(g) = require_gain.filter(|&g| out.gain() < g) {
         return Err(CommandError::Gate(format!(
-            "gate failed: gain {} < required {g} (f1 {} Hz → {} Hz)",
+            "gate failed: gain {} < required {} (f1 {} Hz → {} Hz)",
             plain(out.gain(), 6),
+            Num(g),
             plain(out.initial_fundamental_hz, 6),
             plain(out.optimized_fundamental_hz, 6)
         )));

@@ -1,5 +1,6 @@
 //! `flexarm simulate FILE`: Newmark response to the joint torques.
 
+use crate::number::Num;
 use std::path::Path;
 use std::time::Instant;
 
@@ -154,8 +155,8 @@ fn text(r: &Run, folder: &Path) -> String {
     s.push_str(&format!(
         "  {} steps of {} s to t = {} s\n",
         sim.steps(),
-        sim.time_step_s,
-        sim.end_time_s
+        Num(sim.time_step_s),
+        Num(sim.end_time_s)
     ));
     if let Some(metrics) = a.summary.response.as_ref() {
         s.push_str(&super::metrics_table(metrics));

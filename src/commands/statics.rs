@@ -1,6 +1,7 @@
 //! `flexarm static FILE`: the equilibrium under gravity with the drives
 //! holding.
 
+use crate::number::Num;
 use std::path::Path;
 
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
@@ -23,7 +24,7 @@ pub fn statics(path: &Path, opts: &Options) -> Result<String, CommandError> {
     super::warn(opts, "", &a.summary.warnings);
     Ok(stdout(opts, json, || {
         let mut t = frequency_table(&a);
-        t.push_str(&format!("  static equilibrium under g = {g} m/s²\n"));
+        t.push_str(&format!("  static equilibrium under g = {} m/s²\n", Num(g)));
         for (k, w) in s.tip_deflection_m.iter().enumerate() {
             t.push_str(&format!(
                 "  link {}: tip deflection {}",

@@ -2,6 +2,7 @@
 //! and the optimized design's simulation) per swept value, in parallel;
 //! each run's results in a subfolder, `sweep.csv`, overlays.
 
+use crate::number::Num;
 use std::path::Path;
 use std::time::Instant;
 
@@ -187,7 +188,7 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
         .zip(&sw.values)
         .map(|(o, v)| {
             let label = match (v, unit) {
-                (SweepValue::Number(x), u) if u != "-" => format!("{} = {x} {u}", sw.parameter),
+                (SweepValue::Number(x), u) if u != "-" => format!("{} = {} {u}", sw.parameter, Num(*x)),
                 _ => format!("{} = {v}", sw.parameter),
             };
             (label, o.response().1)

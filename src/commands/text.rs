@@ -1,6 +1,8 @@
 //! What the commands print for a person: aligned tables, numbers in plain
 //! notation (20.022 Hz, 2.10 µm), never exponent notation.
 
+pub use crate::number::plain;
+
 /// A table whose columns are padded to their widest cell: the first
 /// column left-aligned, the others right-aligned.
 #[derive(Debug, Clone, Default)]
@@ -52,27 +54,6 @@ impl TextTable {
     }
 }
 
-/// `x` with `significant` digits in plain decimal notation.
-pub fn plain(x: f64, significant: usize) -> String {
-    if !x.is_finite() {
-        return x.to_string();
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let magnitude = x.abs().log10().floor() as i64;
-    // Beyond these a plain number is a wall of digits or of zeros.
-    if !(PLAIN_MIN_EXPONENT..=PLAIN_MAX_EXPONENT).contains(&magnitude) {
-        return format!("{:.*e}", significant.saturating_sub(1), x);
-    }
-    let decimals = (significant as i64 - 1 - magnitude).clamp(0, 12) as usize;
-    format!("{x:.decimals$}")
-}
-
-/// Decimal exponents printed in plain notation; scientific outside.
-const PLAIN_MIN_EXPONENT: i64 = -12;
-const PLAIN_MAX_EXPONENT: i64 = 15;
-
 /// `x` in `unit` scaled by an SI prefix so that 1 ≤ |mantissa| < 1000,
 /// with `significant` digits: `si(2.1e-6, "m", 3)` is `2.10 µm`.
 pub fn si(x: f64, unit: &str, significant: usize) -> String {
@@ -80,11 +61,15 @@ pub fn si(x: f64, unit: &str, significant: usize) -> String {
         return format!("{} {unit}", plain(x, significant));
     }
     let exponent = ((x.abs().log10().floor() as i32).div_euclid(3) * 3).clamp(-12, 6);
+    let mantissa = x / 10f64.powi(exponent);
+    // Far beyond the prefixes: plain notation.
+    if !(1e-3..1e6).contains(&mantissa.abs()) {
+        return format!("{} {unit}", plain(x, significant));
+    }
     let prefix = crate::report::SI_PREFIXES
         .iter()
         .find(|p| p.0 == exponent)
         .map_or("", |p| p.1);
-    let mantissa = x / 10f64.powi(exponent);
     let magnitude = mantissa.abs().log10().floor() as i64;
     let decimals = (significant as i64 - 1 - magnitude).clamp(0, 12) as usize;
     format!("{mantissa:.decimals$} {prefix}{unit}")
@@ -106,6 +91,10 @@ mod tests {
         assert_eq!(si(-5.5e-5, "m", 2), "-55 µm");
         assert_eq!(si(0.0, "m", 3), "0 m");
         assert_eq!(si(0.317, "rad", 3), "317 mrad");
+        // Beyond the prefixes: plain, then scientific notation.
+        assert_eq!(si(-5.07e300, "rad", 4), "-5.070e300 rad");
+        assert_eq!(si(2.5e9, "Pa", 3), "2500 MPa");
+        assert_eq!(si(3e-20, "m", 2), "3.0e-20 m");
     }
 
     #[test]

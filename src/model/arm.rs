@@ -6,6 +6,7 @@
 
 use super::drives::Drive;
 use super::section::Section;
+use crate::number::{Num, plain};
 
 /// One Euler–Bernoulli link of circular section (solid or a tube), outer
 /// diameter linear between the nodes of its uniform mesh.
@@ -140,18 +141,19 @@ impl Arm {
             let mass = l.mass_kg();
             if mass > PLAUSIBLE_LINK_MASS_KG {
                 warnings.push(format!(
-                    "link {} weighs {:.0} kg, more than a tonne: a unit slip (mm typed as m)?",
+                    "link {} weighs {} kg, more than a tonne: a unit slip (mm typed as m)?",
                     k + 1,
-                    mass
+                    plain(mass, 4)
                 ));
             }
             let thickest = l.diameters_m.iter().copied().fold(0.0, f64::max);
             if thickest > PLAUSIBLE_SLENDERNESS * l.length_m {
                 warnings.push(format!(
-                    "link {} is thicker than a fifth of its length (d = {thickest} m, L = {} m): \
+                    "link {} is thicker than a fifth of its length (d = {} m, L = {} m): \
                      Euler–Bernoulli theory leaves out the shear and rotary inertia that matter there",
                     k + 1,
-                    l.length_m
+                    Num(thickest),
+                    Num(l.length_m)
                 ));
             }
         }
@@ -190,7 +192,7 @@ impl Arm {
 pub enum ArmError {
     #[error("an arm needs at least one link")]
     NoLinks,
-    #[error("link {link}: {what} must be a finite number > 0, got {value}")]
+    #[error("link {link}: {what} must be a finite number > 0, got {}", Num(*.value))]
     NotPositive {
         link: usize,
         what: &'static str,
@@ -198,11 +200,11 @@ pub enum ArmError {
     },
     #[error("link {link}: needs at least 2 nodal diameters (one element), got {nodes}")]
     NoElements { link: usize, nodes: usize },
-    #[error("link {link}: nodal diameter {node} must be a finite number > 0, got {value}")]
+    #[error("link {link}: nodal diameter {node} must be a finite number > 0, got {}", Num(*.value))]
     Diameter { link: usize, node: usize, value: f64 },
     #[error("needs {expected} joints (one between each two links), got {found}")]
     Joints { expected: usize, found: usize },
-    #[error("{body}: {what} must be a finite number ≥ 0, got {value}")]
+    #[error("{body}: {what} must be a finite number ≥ 0, got {}", Num(*.value))]
     Lumped {
         body: String,
         what: &'static str,
@@ -211,7 +213,9 @@ pub enum ArmError {
     #[error("needs {expected} drives (one per actuator) or none, got {found}")]
     Drives { expected: usize, found: usize },
     #[error(
-        "link {link}: the tube wall must be finite, > 0 and less than half the diameter at every node; wall {wall} m, diameter {diameter} m at node {node}"
+        "link {link}: the tube wall must be finite, > 0 and less than half the diameter at every node; wall {} m, diameter {} m at node {node}",
+        Num(*.wall),
+        Num(*.diameter)
     )]
     Wall {
         link: usize,
@@ -221,10 +225,12 @@ pub enum ArmError {
     },
     #[error("needs {expected} pose angles (one per actuator) or none, got {found}")]
     Pose { expected: usize, found: usize },
-    #[error("pose angle {actuator} must be a finite number, got {value}")]
+    #[error("pose angle {actuator} must be a finite number, got {}", Num(*.value))]
     PoseAngle { actuator: usize, value: f64 },
     #[error(
-        "drive {actuator}: servo gains must be finite, k_p > 0 and k_d ≥ 0, got k_p = {stiffness}, k_d = {damping}"
+        "drive {actuator}: servo gains must be finite, k_p > 0 and k_d ≥ 0, got k_p = {}, k_d = {}",
+        Num(*.stiffness),
+        Num(*.damping)
     )]
     Gains {
         actuator: usize,

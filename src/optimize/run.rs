@@ -1,6 +1,7 @@
 //! One shape optimization from start to result: the start design, the
 //! argmin executor with the SCP solver and the history observer.
 
+use crate::number::Num;
 use argmin::core::observers::ObserverMode;
 use argmin::core::{Executor, State as _, TerminationReason};
 
@@ -79,7 +80,8 @@ fn unmet(settings: &OptimizationSettings, end: &super::design::Evaluation) -> St
         && end.fundamental_hz() < fundamental_min_hz * (1.0 - FEASIBILITY_TOLERANCE)
     {
         missed.push(format!(
-            "fundamental_min_hz = {fundamental_min_hz} Hz is not reached (best {:.6} Hz)",
+            "fundamental_min_hz = {} Hz is not reached (best {:.6} Hz)",
+            Num(fundamental_min_hz),
             end.fundamental_hz()
         ));
     }
@@ -88,7 +90,7 @@ fn unmet(settings: &OptimizationSettings, end: &super::design::Evaluation) -> St
     {
         missed.push(format!(
             "static_tip_deflection_max_m = {} m is exceeded ({w:.6e} m)",
-            limit.tip_deflection_max_m
+            Num(limit.tip_deflection_max_m)
         ));
     }
     format!(
@@ -132,8 +134,13 @@ pub fn optimize(
     // Each parametrization's basis is nonnegative with rows summing to 1,
     // so variables inside the bounds give diameters inside them.
     x0.iter_mut().for_each(|v| *v = v.clamp(lo, hi));
-    let start_note = outside
-        .then(|| format!("the start design lies outside [{lo}, {hi}] m and was projected into the bounds"));
+    let start_note = outside.then(|| {
+        format!(
+            "the start design lies outside [{}, {}] m and was projected into the bounds",
+            Num(lo),
+            Num(hi)
+        )
+    });
     design
         .restore_masses(&mut x0)
         .map_err(|link| OptimizeError::StartInfeasible { link: link + 1 })?;

@@ -5,6 +5,7 @@
 
 use super::parametrization::Parametrization;
 use crate::model::Arm;
+use crate::number::Num;
 
 /// The mass requirement of each designed link.
 #[derive(Debug, Clone, PartialEq)]
@@ -118,7 +119,9 @@ impl OptimizationSettings {
         let (lo, hi) = (self.diameter_min_m, self.diameter_max_m);
         if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
             return Err(format!(
-                "diameter bounds must satisfy 0 < min < max, got [{lo}, {hi}]"
+                "diameter bounds must satisfy 0 < min < max, got [{}, {}]",
+                Num(lo),
+                Num(hi)
             ));
         }
         if let MassTarget::Max(m) | MassTarget::Equal(m) = &self.mass
@@ -132,10 +135,13 @@ impl OptimizationSettings {
             return Err("modes_in_bound must be ≥ 1".into());
         }
         if !(self.move_limit > 0.0 && self.move_limit <= 1.0) {
-            return Err(format!("move_limit must be in (0, 1], got {}", self.move_limit));
+            return Err(format!(
+                "move_limit must be in (0, 1], got {}",
+                Num(self.move_limit)
+            ));
         }
         if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
-            return Err(format!("tolerance must be > 0, got {}", self.tolerance));
+            return Err(format!("tolerance must be > 0, got {}", Num(self.tolerance)));
         }
         if let Some(k) = self.links.iter().find(|&&k| {
             arm.links[k]

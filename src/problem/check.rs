@@ -4,6 +4,7 @@
 use toml::Spanned;
 
 use super::error::{InputError, SourceMap};
+use crate::number::Num;
 
 /// An allowed range for a number.
 #[derive(Debug, Clone, Copy)]
@@ -23,8 +24,8 @@ impl std::fmt::Display for Allowed {
         match self {
             Allowed::Positive => write!(f, "> 0"),
             Allowed::NonNegative => write!(f, "≥ 0"),
-            Allowed::Within(lo, hi) => write!(f, "in [{lo}, {hi}]"),
-            Allowed::Above(lo, hi) => write!(f, "in ({lo}, {hi}]"),
+            Allowed::Within(lo, hi) => write!(f, "in [{}, {}]", Num(*lo), Num(*hi)),
+            Allowed::Above(lo, hi) => write!(f, "in ({}, {}]", Num(*lo), Num(*hi)),
             Allowed::Count(lo, hi) if *hi == i64::MAX => write!(f, "≥ {lo}"),
             Allowed::Count(lo, hi) => write!(f, "in {lo}..={hi}"),
         }
@@ -54,7 +55,7 @@ impl Checker<'_> {
         } else {
             Err(self
                 .map
-                .error(v.span(), key, format!("must be {allowed}, got {x}")))
+                .error(v.span(), key, format!("must be {allowed}, got {}", Num(x))))
         }
     }
 

@@ -16,6 +16,7 @@ mod torques;
 mod validate;
 mod write;
 
+use crate::number::Num;
 use std::path::Path;
 
 pub use error::{InputError, ProblemError, SourceMap};
@@ -153,7 +154,6 @@ fn deserialize<T: serde::de::DeserializeOwned>(map: &SourceMap, text: &str) -> R
     deserialize_from(map, de)
 }
 
-/// [`deserialize`] of a parsed document.
 /// The problem of a deserialized file, validated; its name defaults to the
 /// file's stem.
 fn validated(map: SourceMap, raw: raw::RawProblem, path: &Path, text: &str) -> Result<Problem, InputError> {
@@ -161,6 +161,7 @@ fn validated(map: SourceMap, raw: raw::RawProblem, path: &Path, text: &str) -> R
     validate::problem(&check::Checker { map }, raw, stem, path, text)
 }
 
+/// [`deserialize`] of a parsed document.
 fn deserialize_from<T: serde::de::DeserializeOwned>(
     map: &SourceMap,
     de: toml::de::Deserializer<'_>,
@@ -192,6 +193,23 @@ fn deserialize_from<T: serde::de::DeserializeOwned>(
 }
 
 fn located(map: &SourceMap, e: &toml::de::Error, key: String) -> InputError {
-    let message = e.message().trim().to_string();
+    let message = short_floats(e.message().trim());
     map.error(e.span().unwrap_or(0..0), &key, message)
+}
+
+/// serde's message with the float it quotes ("invalid type: floating point
+/// `1e300`, expected i64") shown as [`Num`] shows it: serde prints plain
+/// digits, hundreds of them for 1e300.
+fn short_floats(message: &str) -> String {
+    const QUOTE: &str = "floating point `";
+    let Some(start) = message.find(QUOTE).map(|i| i + QUOTE.len()) else {
+        return message.to_string();
+    };
+    let Some(len) = message[start..].find('`') else {
+        return message.to_string();
+    };
+    match message[start..start + len].parse::<f64>() {
+        Ok(x) => format!("{}{}{}", &message[..start], Num(x), &message[start + len..]),
+        Err(_) => message.to_string(),
+    }
 }

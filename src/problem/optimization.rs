@@ -1,6 +1,7 @@
 //! Validation of `[optimization]` (docs/problem-file.md), including feasibility: the
 //! mass targets must be reachable within the diameter bounds.
 
+use crate::number::Num;
 use toml::Spanned;
 
 use super::check::{Allowed, Checker};
@@ -68,16 +69,21 @@ pub fn settings(
         .find(|&(_, w)| diameter_min_m <= 2.0 * w)
     {
         let msg = format!(
-            "must exceed twice link {}'s tube wall ({} m), got {diameter_min_m}",
+            "must exceed twice link {}'s tube wall ({} m), got {}",
             k + 1,
-            2.0 * wall
+            Num(2.0 * wall),
+            Num(diameter_min_m)
         );
         return Err(c.error(o.diameter_min_m.span(), "optimization.diameter_min_m", msg));
     }
     let max_key = "optimization.diameter_max_m";
     let diameter_max_m = c.real(&o.diameter_max_m, max_key, Allowed::Positive)?;
     if diameter_max_m <= diameter_min_m {
-        let msg = format!("must be > diameter_min_m = {diameter_min_m}, got {diameter_max_m}");
+        let msg = format!(
+            "must be > diameter_min_m = {}, got {}",
+            Num(diameter_min_m),
+            Num(diameter_max_m)
+        );
         return Err(c.error(o.diameter_max_m.span(), max_key, msg));
     }
     let mass = match (&o.mass, &o.mass_max_kg) {
@@ -373,7 +379,7 @@ pub fn pareto(c: &Checker, o: &Spanned<RawOptimization>) -> Result<Option<Pareto
         Allowed::Above(0.0, PARETO_MAX_RATIO),
     )?;
     if to <= from {
-        let msg = format!("must be > mass_from = {from}, got {to}");
+        let msg = format!("must be > mass_from = {}, got {}", Num(from), Num(to));
         return Err(c.error(r.mass_to.span(), "optimization.pareto.mass_to", msg));
     }
     let points = c.count(

@@ -2,6 +2,7 @@
 //! (with the limits that keep a run within the machine), Newmark's
 //! parameters, Rayleigh damping.
 
+use crate::number::Num;
 use toml::Spanned;
 
 use super::check::{Allowed, Checker};
@@ -32,7 +33,7 @@ pub fn simulation(c: &Checker, s: Option<&RawSimulation>, links: usize) -> Resul
         (Some(dt), _) => (dt.span(), dt_key.to_string()),
         (None, Some(end)) => (
             end.span(),
-            format!("{end_key} (with the default {dt_key} = {})", d.time_step_s),
+            format!("{end_key} (with the default {dt_key} = {})", Num(d.time_step_s)),
         ),
         (None, None) => (0..0, dt_key.to_string()),
     };
@@ -40,8 +41,9 @@ pub fn simulation(c: &Checker, s: Option<&RawSimulation>, links: usize) -> Resul
         Some(dt) => c.real(dt, dt_key, Allowed::Within(1e-9, end_time_s))?,
         None if d.time_step_s > end_time_s => {
             let msg = format!(
-                "must be ≥ the time step {} s, got {end_time_s}; set {dt_key} ≤ {end_time_s}",
-                d.time_step_s
+                "must be ≥ the time step {} s, got {end}; set {dt_key} ≤ {end}",
+                Num(d.time_step_s),
+                end = Num(end_time_s)
             );
             return Err(c.error(dt_span, &dt_name, msg));
         }
@@ -83,8 +85,9 @@ pub fn simulation(c: &Checker, s: Option<&RawSimulation>, links: usize) -> Resul
                     .map(Spanned::span)
                     .unwrap_or_default();
                 let msg = format!(
-                    "must be ≥ γ/2 = {} for unconditional stability (2β ≥ γ ≥ ½), got {beta}",
-                    gamma / 2.0
+                    "must be ≥ γ/2 = {} for unconditional stability (2β ≥ γ ≥ ½), got {}",
+                    Num(gamma / 2.0),
+                    Num(beta)
                 );
                 return Err(c.error(span, beta_key, msg));
             }

@@ -4,6 +4,7 @@
 //! file of its own; it is built on demand from its number, so a study of
 //! millions of variants holds none of them in memory.
 
+use crate::number::Num;
 use std::path::{Path, PathBuf};
 
 use toml::{Spanned, Table, Value};
@@ -216,7 +217,7 @@ impl Study {
 pub fn display(v: &Value) -> String {
     match v {
         Value::String(s) => s.clone(),
-        Value::Float(x) => x.to_string(),
+        Value::Float(x) => Num(*x).to_string(),
         other => other.to_string(),
     }
 }
@@ -465,7 +466,11 @@ fn distribution(
     };
     if name == "uniform" {
         if a >= b {
-            return Err(c.error(span, &k, format!("needs low < high, got [{a}, {b}]")));
+            return Err(c.error(
+                span,
+                &k,
+                format!("needs low < high, got [{}, {}]", Num(a), Num(b)),
+            ));
         }
         Ok(Distribution::Uniform { low: a, high: b })
     } else {
@@ -473,7 +478,7 @@ fn distribution(
             return Err(c.error(
                 pair.get_ref()[1].span(),
                 &format!("{k}[2]"),
-                format!("the sd must be > 0, got {b}"),
+                format!("the sd must be > 0, got {}", Num(b)),
             ));
         }
         Ok(Distribution::Normal { mean: a, sd: b })

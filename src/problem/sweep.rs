@@ -1,6 +1,7 @@
 //! `[sweep]` (docs/problem-file.md): one full problem per value, each a
 //! variant of the problem's document (`document.rs`) with the swept key set.
 
+use crate::number::Num;
 use std::path::Path;
 
 use toml::{Spanned, Table, Value};
@@ -51,7 +52,7 @@ pub fn sweep_folder(i: usize, value: &SweepValue) -> String {
 impl std::fmt::Display for SweepValue {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::Number(x) => write!(f, "{x}"),
+            Self::Number(x) => write!(f, "{}", Num(*x)),
             Self::Text(s) => write!(f, "{s}"),
         }
     }

@@ -1,6 +1,7 @@
 //! Validation of `[[torques]]`: one profile per actuator, each in range,
 //! none on a clamped hub or a locked drive.
 
+use crate::number::Num;
 use std::ops::Range;
 
 use toml::Spanned;
@@ -146,8 +147,8 @@ fn table(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<To
     if let Some(i) = (1..times_s.len()).find(|&i| times_s[i] <= times_s[i - 1]) {
         let msg = format!(
             "must be strictly increasing, got {} after {}",
-            times_s[i],
-            times_s[i - 1]
+            Num(times_s[i]),
+            Num(times_s[i - 1])
         );
         return Err(c.error(
             times.get_ref()[i].span(),

@@ -1,6 +1,7 @@
 //! Stage two: raw structs → validated domain types. Every check names the
 //! key with 1-based list indices, the allowed range and the value found.
 
+use crate::number::Num;
 use std::ops::Range;
 
 use toml::Spanned;
@@ -303,7 +304,11 @@ fn section(
                 Some(w) => Err(c.error(
                     v.span(),
                     &format!("{key}.tube_wall_m"),
-                    format!("must be in (0, d/2) with d = {thinnest} m the thinnest nodal diameter, got {w}"),
+                    format!(
+                        "must be in (0, d/2) with d = {} m the thinnest nodal diameter, got {}",
+                        Num(thinnest),
+                        Num(w)
+                    ),
                 )),
                 None => Err(c.error(
                     v.span(),
@@ -376,7 +381,10 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
             .transpose()?,
     };
     if !link.mass_kg().is_finite() {
-        let msg = format!("has a mass of {} kg, beyond double precision", link.mass_kg());
+        let msg = format!(
+            "has a mass of {} kg, beyond double precision",
+            Num(link.mass_kg())
+        );
         return Err(c.error(span, key, msg));
     }
     Ok(link)
@@ -407,7 +415,10 @@ fn hub(c: &Checker, h: &RawHub, span: Range<usize>, total_mass_kg: f64) -> Resul
             let r = c.real(radius, "hub.radius_m", Allowed::Positive)?;
             let j = 0.5 * beta * total_mass_kg * r * r;
             if !j.is_finite() {
-                let msg = format!("gives a hub inertia ½ m r² of {j} kg·m², beyond double precision");
+                let msg = format!(
+                    "gives a hub inertia ½ m r² of {} kg·m², beyond double precision",
+                    Num(j)
+                );
                 return Err(c.error(radius.span(), "hub.radius_m", msg));
             }
             j
@@ -439,7 +450,7 @@ fn lumped(
         (Some(r), None) => {
             let m = c.real(r, &format!("{key}.mass_ratio"), Allowed::NonNegative)? * total_mass_kg;
             if !m.is_finite() {
-                let msg = format!("gives a mass of {m} kg, beyond double precision");
+                let msg = format!("gives a mass of {} kg, beyond double precision", Num(m));
                 return Err(c.error(r.span(), &format!("{key}.mass_ratio"), msg));
             }
             m

@@ -180,7 +180,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "time step",
             format!("{LINK}[simulation]\nend_time_s = 1.0\ntime_step_s = 2.0\n"),
-            "bad.toml:9:15: simulation.time_step_s: must be in [0.000000001, 1], got 2",
+            "bad.toml:9:15: simulation.time_step_s: must be in [1e-9, 1], got 2",
         ),
         (
             "negative damping",

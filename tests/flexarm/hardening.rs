@@ -206,6 +206,45 @@ fn issue_overflowing_derived_inputs_are_located_errors() {
     assert_eq!(e.message, "has a mass of inf kg, beyond double precision");
 }
 
+/// Regression (a mutation run): numbers in messages were printed with
+/// Rust's `{}`, which never uses an exponent: `length_m = -1e300` gave a
+/// 302-character "got -1000…". Each number now reads as typed.
+#[test]
+fn issue_numbers_in_messages_read_as_typed() {
+    let parse_error = |from: &str, to: &str| {
+        let text = LINK.replace(from, to);
+        assert_ne!(text, LINK, "{from} is in the link");
+        Problem::parse(Path::new("p.toml"), &text).unwrap_err().message
+    };
+    assert_eq!(
+        parse_error("length_m = 1.0", "length_m = -1e300"),
+        "must be > 0, got -1e300"
+    );
+    assert_eq!(
+        parse_error("elements = 10", "elements = 1e300"),
+        "invalid type: floating point `1e300`, expected i64"
+    );
+    let text = format!("{LINK}[simulation]\nend_time_s = 1e-300\n");
+    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    assert!(
+        e.message
+            .starts_with("must be ≥ the time step 0.001 s, got 1e-300; "),
+        "{}",
+        e.message
+    );
+    // A range's bounds and an arm built in code.
+    let text = format!("{LINK}[simulation]\nnewmark = {{ beta = 1e300, gamma = 0.5 }}\n");
+    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    assert!(e.message.ends_with("got 1e300"), "{}", e.message);
+    let text = format!("{LINK}[simulation]\nend_time_s = 4.0\ntime_step_s = 5.0\n");
+    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    assert_eq!(e.message, "must be in [1e-9, 4], got 5");
+    let mut arm = Problem::parse(Path::new("p.toml"), LINK).unwrap().arm;
+    arm.links[0].length_m = -2.5e-300;
+    let e = Model::try_new(arm).unwrap_err();
+    assert!(e.to_string().ends_with("got -2.5e-300"), "{e}");
+}
+
 /// Regression (adversarial run): `rayleigh = { alpha = 1e308 }` with
 /// short sine torques panicked in report/plot.rs, leaving a partial
 /// folder. It now either succeeds with finite numbers or fails cleanly.
