@@ -387,6 +387,32 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
         );
         return Err(c.error(span, key, msg));
     }
+    // A section property that underflows (0 or subnormal) or overflows
+    // makes M or K singular or not finite.
+    let mut properties = link.diameters_m.iter().flat_map(|&d| {
+        [
+            (
+                "mass per length",
+                link.section.mass_per_length(density_kg_m3, d),
+                "kg/m",
+                d,
+            ),
+            (
+                "bending stiffness EI",
+                link.section.bending_stiffness(youngs_modulus_pa, d),
+                "N·m²",
+                d,
+            ),
+        ]
+    });
+    if let Some((what, value, unit, d)) = properties.find(|p| !p.1.is_normal()) {
+        let msg = format!(
+            "gives a {what} of {} {unit} at d = {} m, outside the normal range of double precision (2.2e-308 to 1.8e308)",
+            Num(value),
+            Num(d)
+        );
+        return Err(c.error(span, key, msg));
+    }
     Ok(link)
 }
 

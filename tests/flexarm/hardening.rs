@@ -204,6 +204,32 @@ fn issue_overflowing_derived_inputs_are_located_errors() {
     let text = LINK.replace("diameter_m = 0.01", "diameter_m = 1e200");
     let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
     assert_eq!(e.message, "has a mass of inf kg, beyond double precision");
+    // Underflows: M singular (d² → 0) or EI subnormal (d⁴, or a tiny E),
+    // which modal analysis met as "the rigid mass is not positive definite".
+    for (from, to, what) in [
+        (
+            "diameter_m = 0.01",
+            "diameter_m = 1e-300",
+            "a mass per length of 0 kg/m at d = 1e-300 m",
+        ),
+        (
+            "diameter_m = 0.01",
+            "diameter_m = 1e-80",
+            "a bending stiffness EI of 3.38699187247e-311 N·m² at d = 1e-80 m",
+        ),
+        (
+            "youngs_modulus_pa = 69.0e9",
+            "youngs_modulus_pa = 1e-300",
+            "a bending stiffness EI of 4.90873852123406e-310 N·m² at d = 0.01 m",
+        ),
+    ] {
+        let e = Problem::parse(Path::new("p.toml"), &LINK.replace(from, to)).unwrap_err();
+        assert_eq!((e.line, e.key.as_str()), (1, "links[1]"), "{to}");
+        assert_eq!(
+            e.message,
+            format!("gives {what}, outside the normal range of double precision (2.2e-308 to 1.8e308)")
+        );
+    }
 }
 
 /// Regression (a mutation run): numbers in messages were printed with
