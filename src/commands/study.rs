@@ -306,9 +306,9 @@ fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, Stri
 }
 
 /// The summary of one variant computed in memory, as the single command
-/// computes it.
+/// computes it, less the resolved inputs, which no metric reads.
 fn compute(run: StudyRun, problem: Problem, file: &Path) -> Result<Value, CommandError> {
-    let summary = match run {
+    let mut summary = match run {
         StudyRun::Modes => analyze("modes", problem, false)?.summary,
         StudyRun::Simulate => {
             super::simulate::run("simulate", problem, None, &mut |_| {})?
@@ -324,5 +324,6 @@ fn compute(run: StudyRun, problem: Problem, file: &Path) -> Result<Value, Comman
             o.summary
         }
     };
+    summary.inputs = None;
     serde_json::to_value(&summary).map_err(|e| CommandError::Usage(format!("summary.json: {e}")))
 }

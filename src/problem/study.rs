@@ -212,8 +212,8 @@ impl Study {
     }
 }
 
-/// A value as the study shows it: numbers in Rust's shortest round-trip
-/// form, strings unquoted.
+/// A value as the study shows it: numbers in shortest round-trip form
+/// ([`Num`]), strings unquoted.
 pub fn display(v: &Value) -> String {
     match v {
         Value::String(s) => s.clone(),

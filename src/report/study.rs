@@ -361,4 +361,15 @@ mod tests {
         let line = study_row(8, &["1".into()], Err("bad\nthing  here"), &metrics);
         assert_eq!(String::from_utf8(line).unwrap(), "8,1,,,,bad thing here\n");
     }
+
+    /// A study leaves the resolved inputs out of each variant's summary:
+    /// no metric of any run reads them.
+    #[test]
+    fn no_metric_reads_the_inputs() {
+        for set in [MetricSet::Modes, MetricSet::Simulate, MetricSet::Static, MetricSet::Optimize] {
+            for m in study_metrics(set, 3, &[0, 2], &[1, 2]) {
+                assert!(!m.pointer.starts_with("/inputs"), "{set:?}: {}", m.pointer);
+            }
+        }
+    }
 }
