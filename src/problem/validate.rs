@@ -413,7 +413,48 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
         );
         return Err(c.error(span, key, msg));
     }
+    if let Some((what, value)) = out_of_range_scale(&link) {
+        let msg = format!(
+            "gives {what} = {}, outside the normal range of double precision (2.2e-308 to 1.8e308): use other units",
+            Num(value)
+        );
+        return Err(c.error(span, key, msg));
+    }
     Ok(link)
+}
+
+/// The first scale of the link's matrices that leaves the normal range
+/// of double precision, at the extreme of its section properties: the
+/// element stiffness (EI/h³ largest, EI/h smallest), the mass (ρA L³ of
+/// the rigid rotation largest, ρA h³ of the slopes smallest) and the
+/// frequency scale EI/(ρA ℓ⁴) between the element and the link length.
+fn out_of_range_scale(link: &Link) -> Option<(&'static str, f64)> {
+    let (l, h) = (link.length_m, link.element_length_m());
+    let (rho, e) = (link.density_kg_m3, link.youngs_modulus_pa);
+    let extremes = |f: &dyn Fn(f64) -> f64| {
+        link.diameters_m
+            .iter()
+            .map(|&d| f(d))
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)))
+    };
+    let (ra_min, ra_max) = extremes(&|d| link.section.mass_per_length(rho, d));
+    let (ei_min, ei_max) = extremes(&|d| link.section.bending_stiffness(e, d));
+    [
+        ("EI/h³ (element stiffness)", ei_max / h.powi(3)),
+        ("EI/h (element stiffness)", ei_min / h),
+        ("ρA·L³ (rotary inertia)", ra_max * l.powi(3)),
+        ("ρA·h³ (element mass)", ra_min * h.powi(3)),
+        (
+            "EI/(ρA·h⁴) (highest frequency², 1/s²)",
+            ei_max / ra_min / h.powi(4),
+        ),
+        (
+            "EI/(ρA·L⁴) (lowest frequency², 1/s²)",
+            ei_min / ra_max / l.powi(4),
+        ),
+    ]
+    .into_iter()
+    .find(|(_, v)| !v.is_normal())
 }
 
 fn hub(c: &Checker, h: &RawHub, span: Range<usize>, total_mass_kg: f64) -> Result<Hub, InputError> {

@@ -366,7 +366,12 @@ mod tests {
     /// no metric of any run reads them.
     #[test]
     fn no_metric_reads_the_inputs() {
-        for set in [MetricSet::Modes, MetricSet::Simulate, MetricSet::Static, MetricSet::Optimize] {
+        for set in [
+            MetricSet::Modes,
+            MetricSet::Simulate,
+            MetricSet::Static,
+            MetricSet::Optimize,
+        ] {
             for m in study_metrics(set, 3, &[0, 2], &[1, 2]) {
                 assert!(!m.pointer.starts_with("/inputs"), "{set:?}: {}", m.pointer);
             }

@@ -230,6 +230,35 @@ fn issue_overflowing_derived_inputs_are_located_errors() {
             format!("gives {what}, outside the normal range of double precision (2.2e-308 to 1.8e308)")
         );
     }
+    // Lengths whose powers leave the range: modal analysis failed on them
+    // (exit 1, "not finite" or "K + inf·M is not positive definite").
+    for (length, scale) in [
+        ("1e-300", "EI/h³ (element stiffness) = inf"),
+        ("1e-100", "EI/(ρA·h⁴) (highest frequency², 1/s²) = inf"),
+        ("1e200", "EI/h³ (element stiffness) = 0"),
+        ("3e77", "EI/(ρA·L⁴) (lowest frequency², 1/s²) = 0"),
+    ] {
+        let text = LINK.replace("length_m = 1.0", &format!("length_m = {length}"));
+        let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+        assert_eq!(
+            (e.key.as_str(), e.message.as_str()),
+            (
+                "links[1]",
+                format!("gives {scale}, outside the normal range of double precision (2.2e-308 to 1.8e308): use other units").as_str()
+            ),
+            "length_m = {length}"
+        );
+    }
+    // The seed arm's scales, and those of a 1 mm link of 2000 elements, are far inside.
+    Problem::parse(Path::new("p.toml"), LINK).unwrap();
+    let fine = LINK
+        .replace("length_m = 1.0", "length_m = 1e-3")
+        .replace("elements = 10", "elements = 2000");
+    Problem::parse(
+        Path::new("p.toml"),
+        &fine.replace("diameter_m = 0.01", "diameter_m = 1e-5"),
+    )
+    .unwrap();
 }
 
 /// Regression (a mutation run): numbers in messages were printed with
