@@ -1,5 +1,6 @@
 //! What the commands print for a person: aligned tables, numbers in plain
-//! notation (20.022 Hz, 2.10 µm), never exponent notation.
+//! notation (20.022 Hz, 2.10 µm); exponent notation only for magnitudes
+//! that would otherwise be a wall of digits or of zeros.
 
 pub use crate::number::plain;
 
