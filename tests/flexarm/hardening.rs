@@ -103,15 +103,22 @@ fn help_of_help_and_the_generated_references() {
 #[test]
 fn issue_non_finite_results_are_exit_1_with_nothing_written() {
     let sine = "[[torques]]\nprofile = \"sine\"\namplitude_nm = 0.2\n";
+    // E = 1e308 on the 10 mm rod is computed exactly (f₁ = 1.17e150 Hz,
+    // the √E scaling of the seed link); on a 1 m rod EI overflows, which
+    // the input check now refuses (exit 2, located) before any run.
+    let tmp = tempfile::tempdir().unwrap();
+    let overflowing = LINK
+        .replace("69.0e9", "1e308")
+        .replace("diameter_m = 0.01", "diameter_m = 1.0");
+    let o = run_text(tmp.path(), "p.toml", &overflowing, "modes");
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("links[1]: gives a bending stiffness EI of inf"),
+        "{}",
+        stderr(&o)
+    );
+    assert_only(tmp.path(), &["p.toml"]);
     let cases = [
-        // E = 1e308 on the 10 mm rod is computed exactly (f₁ = 1.17e150 Hz,
-        // the √E scaling of the seed link); a 1 m rod makes EI overflow.
-        (
-            "modulus",
-            LINK.replace("69.0e9", "1e308")
-                .replace("diameter_m = 0.01", "diameter_m = 1.0"),
-            "modes",
-        ),
         (
             "stiffness damping",
             format!("{LINK}{sine}[simulation]\nrayleigh = {{ beta = 1e300 }}\n"),
@@ -454,12 +461,13 @@ fn issue_a_results_folder_holds_one_runs_files() {
         "simulate's files are gone"
     );
     assert!(tmp.path().join("out/mode_shapes.csv").is_file());
-    let overflowing = LINK
-        .replace("69.0e9", "1e308")
-        .replace("diameter_m = 0.01", "diameter_m = 1.0");
+    // A run that fails once its folder is staged (the response overflows).
+    let overflowing = format!(
+        "{LINK}[[torques]]\nprofile = \"sine\"\namplitude_nm = 0.2\n[simulation]\nrayleigh = {{ beta = 1e300 }}\n"
+    );
     std::fs::write(tmp.path().join("bad.toml"), overflowing).unwrap();
     assert_eq!(
-        run(tmp.path(), &["modes", "bad.toml", "--out", "out"])
+        run(tmp.path(), &["simulate", "bad.toml", "--out", "out"])
             .status
             .code(),
         Some(1)
