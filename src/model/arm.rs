@@ -131,6 +131,12 @@ pub struct Arm {
 pub const PLAUSIBLE_LINK_MASS_KG: f64 = 1000.0;
 /// Beyond this diameter-to-length ratio a link is no slender beam.
 pub const PLAUSIBLE_SLENDERNESS: f64 = 0.2;
+/// Young's moduli of engineering materials, from soft elastomers and
+/// foams (~1e5 Pa) to diamond (~1.2e12 Pa), Pa: outside, a unit slip.
+pub const PLAUSIBLE_MODULUS_PA: [f64; 2] = [1e5, 2e12];
+/// Densities of structural solids, from stiff foams (~100 kg/m³) to
+/// osmium (22 590 kg/m³), kg/m³: outside, a unit slip.
+pub const PLAUSIBLE_DENSITY_KG_M3: [f64; 2] = [100.0, 25_000.0];
 
 impl Arm {
     /// Legal inputs that are almost certainly mistakes (a unit slip, a
@@ -138,6 +144,24 @@ impl Arm {
     pub fn implausible(&self) -> Vec<String> {
         let mut warnings = Vec::new();
         for (k, l) in self.links.iter().enumerate() {
+            let [e_lo, e_hi] = PLAUSIBLE_MODULUS_PA;
+            if !(e_lo..=e_hi).contains(&l.youngs_modulus_pa) {
+                warnings.push(format!(
+                    "link {}: youngs_modulus_pa = {} Pa is outside the range of engineering materials \
+                     ({e_lo:e} to {e_hi:e} Pa; aluminium 69e9): a unit slip (GPa typed as Pa)?",
+                    k + 1,
+                    Num(l.youngs_modulus_pa)
+                ));
+            }
+            let [rho_lo, rho_hi] = PLAUSIBLE_DENSITY_KG_M3;
+            if !(rho_lo..=rho_hi).contains(&l.density_kg_m3) {
+                warnings.push(format!(
+                    "link {}: density_kg_m3 = {} kg/m³ is outside the range of structural solids \
+                     ({rho_lo} to {rho_hi} kg/m³; aluminium 2700): a unit slip (g/cm³ typed as kg/m³)?",
+                    k + 1,
+                    Num(l.density_kg_m3)
+                ));
+            }
             let mass = l.mass_kg();
             if mass > PLAUSIBLE_LINK_MASS_KG {
                 warnings.push(format!(

@@ -651,6 +651,33 @@ fn implausible_inputs_and_coarse_steps_warn() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("link 1 weighs 1358101 kg, more than a tonne"), "{e}");
     assert!(e.contains("link 2 is thicker than a fifth of its length"), "{e}");
+    // Units slipped on the modulus (GPa typed as Pa) and the density
+    // (g/cm³ as kg/m³) of link 2: legal, computed, and named. The seed's
+    // own link 1 (69 GPa, 2766.7 kg/m³) gives neither warning.
+    let mut slipped = std::fs::read_to_string(format!("{root}/problems/paper_uniform.toml")).unwrap();
+    for (from, to) in [
+        ("youngs_modulus_pa = 69.0e9", "youngs_modulus_pa = 69.0"),
+        ("density_kg_m3 = 2766.7", "density_kg_m3 = 2.7667"),
+    ] {
+        let at = slipped.rfind(from).unwrap();
+        slipped.replace_range(at..at + from.len(), to);
+    }
+    let file = input.path().join("slipped.toml");
+    std::fs::write(&file, slipped).unwrap();
+    let out = run_in(&["modes", file.to_str().unwrap()], tmp.path());
+    assert!(out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains(
+            "link 2: youngs_modulus_pa = 69 Pa is outside the range of engineering materials (1e5 to 2e12 Pa"
+        ),
+        "{e}"
+    );
+    assert!(
+        e.contains("link 2: density_kg_m3 = 2.7667 kg/m³ is outside the range of structural solids (100 to 25000 kg/m³"),
+        "{e}"
+    );
+    assert!(!e.contains("link 1:"), "{e}");
     let coarse = std::fs::read_to_string(format!("{root}/problems/paper_sine.toml"))
         .unwrap()
         .replace("time_step_s = 1.0e-4", "time_step_s = 4.0e-3");
