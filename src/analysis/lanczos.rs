@@ -239,10 +239,13 @@ fn finish(done: Converged, basis: &[f64], n: usize, rigid: DMatrix<f64>, shift: 
 }
 
 /// Steps until the next convergence test, from the q-th residual's rate of
-/// decrease since the last test: the whole steps that rate predicts, 1 to
-/// [`MAX_SKIP`]. Near convergence the rate is steady (0.01–0.04 per step
-/// for the sixth mode of the seed arm), so the test lands on the step that
-/// converges or the one before; a test costs about two Lanczos steps.
+/// decrease since the last test: the steps that rate predicts, rounded up,
+/// 1 to [`MAX_SKIP`]. Near convergence the rate is steady (0.01–0.04 per
+/// step for the sixth mode of the seed arm), so the test lands on the step
+/// that converges or the one after: a step past convergence costs less
+/// than a test that comes one step short (about two steps). The seed arm's
+/// six modes are tested at steps 12, 13 and 17 (rounding down: 12, 13, 16
+/// and 17; 5 % of the solve).
 fn skip(relative: f64, last: &mut Option<(usize, f64)>, steps: usize) -> usize {
     let predicted = match *last {
         Some((at, previous)) if relative < previous && relative.is_finite() => {
@@ -252,7 +255,7 @@ fn skip(relative: f64, last: &mut Option<(usize, f64)>, steps: usize) -> usize {
         _ => 0.0,
     };
     *last = Some((steps, relative));
-    (predicted as usize).clamp(1, MAX_SKIP)
+    (predicted.ceil() as usize).clamp(1, MAX_SKIP)
 }
 
 /// w ← w − Q (MQ)ᵀ w, twice (classical Gram–Schmidt in the M inner
