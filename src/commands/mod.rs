@@ -15,7 +15,6 @@ mod study;
 mod sweep;
 mod text;
 
-use crate::number::Num;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -28,6 +27,8 @@ pub use simulate::{Run, simulate};
 pub use statics::statics;
 pub use study::{StudyFlags, study};
 pub use sweep::{run_variants, sweep};
+
+use crate::number::Num;
 
 /// `flexarm schema`: the JSON Schema of the problem file.
 pub fn schema() -> String {

@@ -1,7 +1,6 @@
 //! `flexarm optimize FILE [--require-gain G]`: shape optimization, then the
 //! dynamics of the initial versus the optimized design.
 
-use crate::number::Num;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
@@ -10,6 +9,7 @@ use super::progress::bar;
 use super::simulate::{Run, run};
 use super::text::{TextTable, plain, si};
 use super::{CommandError, Options, commit, prepare, stdout, write};
+use crate::number::Num;
 use crate::optimize::{
     IterationRecord, OnIteration, OptimizationOutcome, OptimizationSettings, optimize as run_optimizer,
     pareto, status_name,

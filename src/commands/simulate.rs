@@ -1,6 +1,5 @@
 //! `flexarm simulate FILE`: Newmark response to the joint torques.
 
-use crate::number::Num;
 use std::path::Path;
 use std::time::Instant;
 
@@ -11,6 +10,7 @@ use crate::analysis::{
     linear_range_warnings, resolution_warnings,
 };
 use crate::model::stress_rows;
+use crate::number::Num;
 use crate::problem::Problem;
 use crate::report::{BackgroundCsv, OutputDir, ResponseCsv, ResponseTraces, modes_table, response_figure};
 

@@ -1,11 +1,11 @@
 //! `flexarm static FILE`: the equilibrium under gravity with the drives
 //! holding.
 
-use crate::number::Num;
 use std::path::Path;
 
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
 use crate::analysis::{Statics, solve_statics};
+use crate::number::Num;
 use crate::problem::Problem;
 use crate::report::{StaticSummary, deflection_table, statics_figure};
 

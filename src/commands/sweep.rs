@@ -2,7 +2,6 @@
 //! and the optimized design's simulation) per swept value, in parallel;
 //! each run's results in a subfolder, `sweep.csv`, overlays.
 
-use crate::number::Num;
 use std::path::Path;
 use std::time::Instant;
 
@@ -14,6 +13,7 @@ use super::progress::bar;
 use super::simulate::{Run, run, write_run};
 use super::{CommandError, Options, commit, prepare, stdout, write};
 use crate::analysis::ResponseMetrics;
+use crate::number::Num;
 use crate::problem::{Problem, SweepRun, SweepValue, sweep_folder};
 use crate::report::{
     OutputDir, ResponseTraces, Summary, SweepRow, SweptOptimization, metrics_figure, response_figure,

@@ -1,7 +1,6 @@
 //! One shape optimization from start to result: the start design, the
 //! argmin executor with the SCP solver and the history observer.
 
-use crate::number::Num;
 use argmin::core::observers::ObserverMode;
 use argmin::core::{Executor, State as _, TerminationReason};
 
@@ -11,6 +10,7 @@ use super::settings::{Objective, OptimizationSettings};
 use super::solver::{BoundScp, Stop};
 use crate::analysis::{ModalBasis, ModalError};
 use crate::model::{Arm, Model};
+use crate::number::Num;
 
 /// Why an optimization could not run or finish.
 #[derive(Debug, thiserror::Error)]

@@ -16,7 +16,6 @@ mod torques;
 mod validate;
 mod write;
 
-use crate::number::Num;
 use std::path::Path;
 
 pub use error::{InputError, ProblemError, SourceMap};
@@ -29,6 +28,7 @@ pub use write::to_toml;
 
 use crate::analysis::{Actuation, Simulation, TorqueProfile};
 use crate::model::Arm;
+use crate::number::Num;
 use crate::optimize::OptimizationSettings;
 
 /// One validated study.

@@ -1,7 +1,6 @@
 //! Validation of `[optimization]` (docs/problem-file.md), including feasibility: the
 //! mass targets must be reachable within the diameter bounds.
 
-use crate::number::Num;
 use toml::Spanned;
 
 use super::check::{Allowed, Checker};
@@ -9,6 +8,7 @@ use super::error::InputError;
 use super::raw::RawOptimization;
 use super::validate::POSE_LIMIT_RAD;
 use crate::model::{Arm, Link};
+use crate::number::Num;
 use crate::optimize::{
     MassTarget, Objective, OptimizationSettings, Parametrization, ParetoLevels, StaticLimit,
 };

@@ -2,13 +2,13 @@
 //! (with the limits that keep a run within the machine), Newmark's
 //! parameters, Rayleigh damping.
 
-use crate::number::Num;
 use toml::Spanned;
 
 use super::check::{Allowed, Checker};
 use super::error::InputError;
 use super::raw::RawSimulation;
 use crate::analysis::{Equations, Newmark, Rayleigh, Simulation};
+use crate::number::Num;
 
 /// Most steps of a simulation.
 pub const MAX_STEPS: f64 = 1e8;

@@ -4,7 +4,6 @@
 //! file of its own; it is built on demand from its number, so a study of
 //! millions of variants holds none of them in memory.
 
-use crate::number::Num;
 use std::path::{Path, PathBuf};
 
 use toml::{Spanned, Table, Value};
@@ -15,6 +14,7 @@ use super::document::{Document, VariantError, names_a_key, parse_path};
 use super::error::InputError;
 use super::raw::{RawProblem, RawStudy, RawStudyParameter};
 use super::sampling::{normal_quantile, stratum, unit};
+use crate::number::Num;
 
 /// Most variants a study may have: far beyond what one cluster runs in a
 /// day (10⁸ `modes` runs of the seed arm are ~3 CPU-days), small enough

@@ -1,7 +1,6 @@
 //! `[sweep]` (docs/problem-file.md): one full problem per value, each a
 //! variant of the problem's document (`document.rs`) with the swept key set.
 
-use crate::number::Num;
 use std::path::Path;
 
 use toml::{Spanned, Table, Value};
@@ -11,6 +10,7 @@ use super::check::Checker;
 use super::document::{Document, VariantError, parse_path};
 use super::error::InputError;
 use super::raw::RawSweep;
+use crate::number::Num;
 
 /// One swept value as written.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,7 +1,6 @@
 //! Validation of `[[torques]]`: one profile per actuator, each in range,
 //! none on a clamped hub or a locked drive.
 
-use crate::number::Num;
 use std::ops::Range;
 
 use toml::Spanned;
@@ -11,6 +10,7 @@ use super::error::InputError;
 use super::raw::RawTorque;
 use crate::analysis::TorqueProfile;
 use crate::model::{Arm, Hub};
+use crate::number::Num;
 
 pub(super) fn torques(
     c: &Checker,

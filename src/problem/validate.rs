@@ -1,7 +1,6 @@
 //! Stage two: raw structs → validated domain types. Every check names the
 //! key with 1-based list indices, the allowed range and the value found.
 
-use crate::number::Num;
 use std::ops::Range;
 
 use toml::Spanned;
@@ -13,6 +12,7 @@ use super::raw::{RawGravity, RawHub, RawLink, RawLumped, RawProblem};
 use super::torques::torques;
 use crate::analysis::{Equations, TorqueProfile};
 use crate::model::{Arm, Hub, Link, LumpedBody, Section};
+use crate::number::Num;
 
 /// Most elements a link may have: the finest mesh the eigensolver resolves
 /// (see [`crate::analysis::MAX_RESOLVED_ELEMENTS`]).
@@ -407,21 +407,21 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
     });
     if let Some((what, value, unit, d)) = properties.find(|p| !p.1.is_normal()) {
         let msg = format!(
-            "gives a {what} of {} {unit} at d = {} m, outside the normal range of double precision (2.2e-308 to 1.8e308)",
+            "gives a {what} of {} {unit} at d = {} m, {OUTSIDE_DOUBLE}",
             Num(value),
             Num(d)
         );
         return Err(c.error(span, key, msg));
     }
     if let Some((what, value)) = out_of_range_scale(&link) {
-        let msg = format!(
-            "gives {what} = {}, outside the normal range of double precision (2.2e-308 to 1.8e308): use other units",
-            Num(value)
-        );
+        let msg = format!("gives {what} = {}, {OUTSIDE_DOUBLE}: use other units", Num(value));
         return Err(c.error(span, key, msg));
     }
     Ok(link)
 }
+
+/// Where a derived number cannot be computed with.
+const OUTSIDE_DOUBLE: &str = "outside the normal range of double precision (2.2e-308 to 1.8e308)";
 
 /// The first scale of the link's matrices that leaves the normal range
 /// of double precision, at the extreme of its section properties: the
