@@ -80,6 +80,57 @@ impl Link {
             .sum()
     }
 
+    /// The first number of this link's model that leaves the normal range
+    /// of double precision ([`OUTSIDE_DOUBLE`]), in words ("a mass per
+    /// length of 0 kg/m at d = 1e-300 m"): the mass per length and bending
+    /// stiffness at each node, then the scales of the matrices at the
+    /// extremes of those, with h the element length: the element stiffness
+    /// (EI/h³ largest, EI/h smallest), the mass (ρA·L³ of the rigid
+    /// rotation largest, ρA·h³ of the slopes smallest) and the squared
+    /// frequencies EI/(ρA·h⁴) and EI/(ρA·L⁴). Beyond it M or K is singular
+    /// or not finite, whatever the solver.
+    pub fn out_of_range(&self) -> Option<String> {
+        let (rho, e) = (self.density_kg_m3, self.youngs_modulus_pa);
+        let per_length = |d: f64| self.section.mass_per_length(rho, d);
+        let bending = |d: f64| self.section.bending_stiffness(e, d);
+        for &d in &self.diameters_m {
+            for (what, value, unit) in [
+                ("mass per length", per_length(d), "kg/m"),
+                ("bending stiffness EI", bending(d), "N·m²"),
+            ] {
+                if !value.is_normal() {
+                    return Some(format!("a {what} of {} {unit} at d = {} m", Num(value), Num(d)));
+                }
+            }
+        }
+        let extremes = |f: &dyn Fn(f64) -> f64| {
+            self.diameters_m
+                .iter()
+                .map(|&d| f(d))
+                .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)))
+        };
+        let (ra_min, ra_max) = extremes(&per_length);
+        let (ei_min, ei_max) = extremes(&bending);
+        let (l, h) = (self.length_m, self.element_length_m());
+        [
+            ("EI/h³ (element stiffness)", ei_max / h.powi(3)),
+            ("EI/h (element stiffness)", ei_min / h),
+            ("ρA·L³ (rotary inertia)", ra_max * l.powi(3)),
+            ("ρA·h³ (element mass)", ra_min * h.powi(3)),
+            (
+                "EI/(ρA·h⁴) (highest frequency², 1/s²)",
+                ei_max / ra_min / h.powi(4),
+            ),
+            (
+                "EI/(ρA·L⁴) (lowest frequency², 1/s²)",
+                ei_min / ra_max / l.powi(4),
+            ),
+        ]
+        .into_iter()
+        .find(|(_, v)| !v.is_normal())
+        .map(|(what, value)| format!("{what} = {}", Num(value)))
+    }
+
     /// ∂(mass)/∂(nodal diameter), one value per node.
     pub fn mass_gradient_kg_per_m(&self) -> Vec<f64> {
         let h = self.element_length_m();
@@ -126,6 +177,9 @@ pub struct Arm {
     /// empty means the straight arm (all zero).
     pub pose_rad: Vec<f64>,
 }
+
+/// Where a number of the model cannot be computed with (normal doubles).
+pub const OUTSIDE_DOUBLE: &str = "outside the normal range of double precision (2.2e-308 to 1.8e308)";
 
 /// A link heavier than this is almost certainly a unit slip, kg.
 pub const PLAUSIBLE_LINK_MASS_KG: f64 = 1000.0;
@@ -247,6 +301,8 @@ pub enum ArmError {
         wall: f64,
         diameter: f64,
     },
+    #[error("link {link}: gives {what}, {OUTSIDE_DOUBLE}: use other units")]
+    OutOfRange { link: usize, what: String },
     #[error("needs {expected} pose angles (one per actuator) or none, got {found}")]
     Pose { expected: usize, found: usize },
     #[error("pose angle {actuator} must be a finite number, got {}", Num(*.value))]
@@ -305,6 +361,9 @@ impl Arm {
                         diameter,
                     });
                 }
+            }
+            if let Some(what) = l.out_of_range() {
+                return Err(ArmError::OutOfRange { link, what });
             }
         }
         if self.joints.len() + 1 != self.links.len() {

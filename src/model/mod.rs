@@ -17,7 +17,7 @@ mod quadrature;
 mod section;
 mod sensitivity;
 
-pub use arm::{Arm, ArmError, Hub, Link, LumpedBody};
+pub use arm::{Arm, ArmError, Hub, Link, LumpedBody, OUTSIDE_DOUBLE};
 pub use assembly::Model;
 pub use dofs::{DofMap, Kinematics, SparseRow, evaluate};
 pub use drives::Drive;

@@ -11,7 +11,7 @@ use super::error::InputError;
 use super::raw::{RawGravity, RawHub, RawLink, RawLumped, RawProblem};
 use super::torques::torques;
 use crate::analysis::{Equations, TorqueProfile};
-use crate::model::{Arm, Hub, Link, LumpedBody, Section};
+use crate::model::{Arm, Hub, Link, LumpedBody, OUTSIDE_DOUBLE, Section};
 use crate::number::Num;
 
 /// Most elements a link may have: the finest mesh the eigensolver resolves
@@ -387,74 +387,11 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
         );
         return Err(c.error(span, key, msg));
     }
-    // A section property that underflows (0 or subnormal) or overflows
-    // makes M or K singular or not finite.
-    let mut properties = link.diameters_m.iter().flat_map(|&d| {
-        [
-            (
-                "mass per length",
-                link.section.mass_per_length(density_kg_m3, d),
-                "kg/m",
-                d,
-            ),
-            (
-                "bending stiffness EI",
-                link.section.bending_stiffness(youngs_modulus_pa, d),
-                "N·m²",
-                d,
-            ),
-        ]
-    });
-    if let Some((what, value, unit, d)) = properties.find(|p| !p.1.is_normal()) {
-        let msg = format!(
-            "gives a {what} of {} {unit} at d = {} m, {OUTSIDE_DOUBLE}",
-            Num(value),
-            Num(d)
-        );
-        return Err(c.error(span, key, msg));
-    }
-    if let Some((what, value)) = out_of_range_scale(&link) {
-        let msg = format!("gives {what} = {}, {OUTSIDE_DOUBLE}: use other units", Num(value));
+    if let Some(what) = link.out_of_range() {
+        let msg = format!("gives {what}, {OUTSIDE_DOUBLE}: use other units");
         return Err(c.error(span, key, msg));
     }
     Ok(link)
-}
-
-/// Where a derived number cannot be computed with.
-const OUTSIDE_DOUBLE: &str = "outside the normal range of double precision (2.2e-308 to 1.8e308)";
-
-/// The first scale of the link's matrices that leaves the normal range
-/// of double precision, at the extreme of its section properties: the
-/// element stiffness (EI/h³ largest, EI/h smallest), the mass (ρA L³ of
-/// the rigid rotation largest, ρA h³ of the slopes smallest) and the
-/// frequency scale EI/(ρA ℓ⁴) between the element and the link length.
-fn out_of_range_scale(link: &Link) -> Option<(&'static str, f64)> {
-    let (l, h) = (link.length_m, link.element_length_m());
-    let (rho, e) = (link.density_kg_m3, link.youngs_modulus_pa);
-    let extremes = |f: &dyn Fn(f64) -> f64| {
-        link.diameters_m
-            .iter()
-            .map(|&d| f(d))
-            .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)))
-    };
-    let (ra_min, ra_max) = extremes(&|d| link.section.mass_per_length(rho, d));
-    let (ei_min, ei_max) = extremes(&|d| link.section.bending_stiffness(e, d));
-    [
-        ("EI/h³ (element stiffness)", ei_max / h.powi(3)),
-        ("EI/h (element stiffness)", ei_min / h),
-        ("ρA·L³ (rotary inertia)", ra_max * l.powi(3)),
-        ("ρA·h³ (element mass)", ra_min * h.powi(3)),
-        (
-            "EI/(ρA·h⁴) (highest frequency², 1/s²)",
-            ei_max / ra_min / h.powi(4),
-        ),
-        (
-            "EI/(ρA·L⁴) (lowest frequency², 1/s²)",
-            ei_min / ra_max / l.powi(4),
-        ),
-    ]
-    .into_iter()
-    .find(|(_, v)| !v.is_normal())
 }
 
 fn hub(c: &Checker, h: &RawHub, span: Range<usize>, total_mass_kg: f64) -> Result<Hub, InputError> {

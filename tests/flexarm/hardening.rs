@@ -230,11 +230,28 @@ fn issue_overflowing_derived_inputs_are_located_errors() {
             "a bending stiffness EI of 4.90873852123406e-310 N·m² at d = 0.01 m",
         ),
     ] {
-        let e = Problem::parse(Path::new("p.toml"), &LINK.replace(from, to)).unwrap_err();
+        let text = LINK.replace(from, to);
+        let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
         assert_eq!((e.line, e.key.as_str()), (1, "links[1]"), "{to}");
         assert_eq!(
             e.message,
-            format!("gives {what}, outside the normal range of double precision (2.2e-308 to 1.8e308)")
+            format!(
+                "gives {what}, outside the normal range of double precision (2.2e-308 to 1.8e308): use other units"
+            )
+        );
+        // The same arm built in code is refused by the library alike.
+        let mut arm = Problem::parse(Path::new("p.toml"), LINK).unwrap().arm;
+        let link = &mut arm.links[0];
+        match to.split_once(" = ").unwrap() {
+            ("diameter_m", d) => link.diameters_m.iter_mut().for_each(|x| *x = d.parse().unwrap()),
+            (_, e) => link.youngs_modulus_pa = e.parse().unwrap(),
+        }
+        let e = Model::try_new(arm).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "link 1: gives {what}, outside the normal range of double precision (2.2e-308 to 1.8e308): use other units"
+            )
         );
     }
     // Lengths whose powers leave the range: modal analysis failed on them
