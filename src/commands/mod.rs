@@ -62,6 +62,15 @@ pub enum CommandError {
     Problem(#[from] ProblemError),
     #[error("modal analysis failed")]
     Modal(#[from] ModalError),
+    /// Modal analysis failed on an arm with implausible inputs, which
+    /// likely explain it (a unit slip that makes one link 1e19 times
+    /// stiffer than the next is beyond double precision).
+    #[error("modal analysis failed, perhaps because {hints}")]
+    ModalImplausible {
+        hints: String,
+        #[source]
+        source: ModalError,
+    },
     #[error("simulation failed")]
     Simulation(#[from] SimulationError),
     #[error("invalid arm")]
@@ -96,6 +105,7 @@ impl CommandError {
         match self {
             Self::Problem(_) | Self::Arm(_) | Self::Usage(_) | Self::OutputUnusable(_) => 2,
             Self::Modal(_)
+            | Self::ModalImplausible { .. }
             | Self::Static(_)
             | Self::Simulation(_)
             | Self::Optimize(_)
@@ -131,11 +141,18 @@ pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result
     let t0 = Instant::now();
     let model = Model::try_new(problem.arm.clone())?;
     let t1 = Instant::now();
-    let basis = if dynamics {
-        ModalBasis::for_dynamics(&model, problem.mode_count)?
+    let solved = if dynamics {
+        ModalBasis::for_dynamics(&model, problem.mode_count)
     } else {
-        ModalBasis::solve(&model, problem.mode_count)?
+        ModalBasis::solve(&model, problem.mode_count)
     };
+    let basis = solved.map_err(|source| match problem.arm.implausible() {
+        hints if hints.is_empty() => CommandError::Modal(source),
+        hints => CommandError::ModalImplausible {
+            hints: hints.join("; "),
+            source,
+        },
+    })?;
     // The damped modes, or why there are none: they only add to the report,
     // so a failure to resolve them is a warning.
     let rayleigh = &problem.simulation.rayleigh;

@@ -324,6 +324,32 @@ fn issue_numbers_in_messages_read_as_typed() {
     assert!(e.to_string().ends_with("got -2.5e-300"), "{e}");
 }
 
+/// Regression (a mutation run): one link at E = 1e30 (the other at 69 GPa)
+/// is beyond double precision, and the eigensolver's checks refuse it with
+/// exit 1 ("a mode was missed"): the message now names the implausible
+/// input that likely explains it.
+#[test]
+fn issue_a_failed_modal_analysis_names_the_implausible_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = format!("{LINK}{}", LINK.replace("69.0e9", "1e30"));
+    let o = run_text(
+        tmp.path(),
+        "p.toml",
+        &format!("{text}[[joints]]\nmass_ratio = 0.01\n"),
+        "modes",
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.starts_with(
+            "error: modal analysis failed, perhaps because link 2: youngs_modulus_pa = 1e30 Pa is outside the range of engineering materials"
+        ),
+        "{e}"
+    );
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert_only(tmp.path(), &["p.toml"]);
+}
+
 /// Regression (adversarial run): `rayleigh = { alpha = 1e308 }` with
 /// short sine torques panicked in report/plot.rs, leaving a partial
 /// folder. It now either succeeds with finite numbers or fails cleanly.
