@@ -10,7 +10,7 @@ use std::process::{Command, Output, Stdio};
 use flexarm::analysis::{ModalBasis, ModalError};
 use flexarm::model::{Arm, ArmError, Hub, Link, LumpedBody, Model};
 use flexarm::optimize::{OptimizeError, Parametrization, optimize};
-use flexarm::problem::Problem;
+use flexarm::problem::{InputError, Problem};
 
 use crate::optimize::settings;
 
@@ -28,6 +28,16 @@ fn run(dir: &Path, args: &[&str]) -> Output {
 fn run_text(dir: &Path, name: &str, text: &str, command: &str) -> Output {
     std::fs::write(dir.join(name), text).unwrap();
     run(dir, &[command, name, "--out", "out", "--quiet"])
+}
+
+/// The located error of problem text `text` (as file `p.toml`).
+fn refused(text: &str) -> InputError {
+    Problem::parse(Path::new("p.toml"), text).unwrap_err()
+}
+
+/// The arm of [`LINK`], for arms edited in code.
+fn seed_link_arm() -> Arm {
+    Problem::parse(Path::new("p.toml"), LINK).unwrap().arm
 }
 
 fn stderr(o: &Output) -> String {
@@ -203,13 +213,13 @@ fn issue_extreme_damping_ends() {
 #[test]
 fn issue_overflowing_derived_inputs_are_located_errors() {
     let text = format!("{LINK}[hub]\nmass_ratio = 5.0\nradius_m = 1e308\n");
-    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    let e = refused(&text);
     assert_eq!(
         e.to_string().lines().next().unwrap(),
         "p.toml:9:12: hub.radius_m: gives a hub inertia ½ m r² of inf kg·m², beyond double precision"
     );
     let text = LINK.replace("diameter_m = 0.01", "diameter_m = 1e200");
-    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    let e = refused(&text);
     assert_eq!(e.message, "has a mass of inf kg, beyond double precision");
     // Underflows: M singular (d² → 0) or EI subnormal (d⁴, or a tiny E),
     // which modal analysis met as "the rigid mass is not positive definite".
@@ -231,7 +241,7 @@ fn issue_overflowing_derived_inputs_are_located_errors() {
         ),
     ] {
         let text = LINK.replace(from, to);
-        let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+        let e = refused(&text);
         assert_eq!((e.line, e.key.as_str()), (1, "links[1]"), "{to}");
         assert_eq!(
             e.message,
@@ -240,7 +250,7 @@ fn issue_overflowing_derived_inputs_are_located_errors() {
             )
         );
         // The same arm built in code is refused by the library alike.
-        let mut arm = Problem::parse(Path::new("p.toml"), LINK).unwrap().arm;
+        let mut arm = seed_link_arm();
         let link = &mut arm.links[0];
         match to.split_once(" = ").unwrap() {
             ("diameter_m", d) => link.diameters_m.iter_mut().for_each(|x| *x = d.parse().unwrap()),
@@ -263,7 +273,7 @@ fn issue_overflowing_derived_inputs_are_located_errors() {
         ("3e77", "EI/(ρA·L⁴) (lowest frequency², 1/s²) = 0"),
     ] {
         let text = LINK.replace("length_m = 1.0", &format!("length_m = {length}"));
-        let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+        let e = refused(&text);
         assert_eq!(
             (e.key.as_str(), e.message.as_str()),
             (
@@ -293,7 +303,7 @@ fn issue_numbers_in_messages_read_as_typed() {
     let parse_error = |from: &str, to: &str| {
         let text = LINK.replace(from, to);
         assert_ne!(text, LINK, "{from} is in the link");
-        Problem::parse(Path::new("p.toml"), &text).unwrap_err().message
+        refused(&text).message
     };
     assert_eq!(
         parse_error("length_m = 1.0", "length_m = -1e300"),
@@ -304,7 +314,7 @@ fn issue_numbers_in_messages_read_as_typed() {
         "invalid type: floating point `1e300`, expected i64"
     );
     let text = format!("{LINK}[simulation]\nend_time_s = 1e-300\n");
-    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    let e = refused(&text);
     assert!(
         e.message
             .starts_with("must be ≥ the time step 0.001 s, got 1e-300; "),
@@ -313,12 +323,12 @@ fn issue_numbers_in_messages_read_as_typed() {
     );
     // A range's bounds and an arm built in code.
     let text = format!("{LINK}[simulation]\nnewmark = {{ beta = 1e300, gamma = 0.5 }}\n");
-    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    let e = refused(&text);
     assert!(e.message.ends_with("got 1e300"), "{}", e.message);
     let text = format!("{LINK}[simulation]\nend_time_s = 4.0\ntime_step_s = 5.0\n");
-    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    let e = refused(&text);
     assert_eq!(e.message, "must be in [1e-9, 4], got 5");
-    let mut arm = Problem::parse(Path::new("p.toml"), LINK).unwrap().arm;
+    let mut arm = seed_link_arm();
     arm.links[0].length_m = -2.5e-300;
     let e = Model::try_new(arm).unwrap_err();
     assert!(e.to_string().ends_with("got -2.5e-300"), "{e}");
@@ -383,7 +393,7 @@ fn issue_the_default_time_step_is_checked_like_an_explicit_one() {
         ("1e-6", "must be ≥ the time step 0.001 s"),
     ] {
         let text = format!("{LINK}[simulation]\nend_time_s = {end}\n");
-        let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+        let e = refused(&text);
         assert_eq!(
             e.key,
             "simulation.end_time_s (with the default simulation.time_step_s = 0.001)"
@@ -406,14 +416,14 @@ fn issue_names_and_folder_names_are_checked_before_any_run() {
         e.message
     );
     let long = "a".repeat(256);
-    let e = Problem::parse(Path::new("p.toml"), &format!("name = \"{long}\"\n{LINK}")).unwrap_err();
+    let e = refused(&format!("name = \"{long}\"\n{LINK}"));
     assert_eq!(
         e.message,
         "must be at most 200 characters (a folder name), got 256"
     );
     let value = "x".repeat(260);
     let text = format!("{LINK}[sweep]\nparameter = \"description\"\nvalues = [\"{value}\"]\n");
-    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    let e = refused(&text);
     assert_eq!(e.key, "sweep.values[1]");
     assert!(
         e.message.contains("263 bytes long; at most 255 allowed"),
@@ -429,7 +439,7 @@ fn issue_inputs_beyond_the_machine_are_refused_up_front() {
     let twenty: String = (0..20)
         .map(|_| LINK.replace("elements = 10", "elements = 100000"))
         .collect();
-    let e = Problem::parse(Path::new("p.toml"), &twenty).unwrap_err();
+    let e = refused(&twenty);
     assert_eq!(
         e.to_string().lines().next().unwrap(),
         "p.toml:3:12: links[1].elements: must be in 1..=2000, got 100000"
@@ -437,20 +447,20 @@ fn issue_inputs_beyond_the_machine_are_refused_up_front() {
     let many: String = (0..20)
         .map(|_| LINK.replace("elements = 10", "elements = 2000"))
         .collect();
-    let e = Problem::parse(Path::new("p.toml"), &many).unwrap_err();
+    let e = refused(&many);
     assert!(
         e.message.starts_with("give 80020 unknowns in all"),
         "{}",
         e.message
     );
-    let e = Problem::parse(Path::new("p.toml"), &format!("{LINK}[modes]\ncount = 400000\n")).unwrap_err();
+    let e = refused(&format!("{LINK}[modes]\ncount = 400000\n"));
     assert_eq!(e.message, "must be in 1..=20, got 400000");
     let text = format!("{LINK}[simulation]\nend_time_s = 1.1e4\ntime_step_s = 1e-4\n");
-    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    let e = refused(&text);
     assert_eq!(e.key, "simulation.time_step_s");
     assert!(e.message.starts_with("gives 1.100e8 steps"), "{}", e.message);
     let text = format!("{LINK}{LINK}[simulation]\nend_time_s = 9e3\ntime_step_s = 1e-4\n");
-    let e = Problem::parse(Path::new("p.toml"), &text).unwrap_err();
+    let e = refused(&text);
     assert!(
         e.message
             .starts_with("needs 1.3 GiB for the residual tip deflections"),
@@ -471,7 +481,7 @@ fn issue_small_validation_slips() {
     // A clamped hub leaves 2 × elements elastic modes, not one more.
     let clamped = LINK.replace("elements = 10", "elements = 2") + "[hub]\nclamped = true\n";
     assert!(Problem::parse(Path::new("p.toml"), &format!("{clamped}[modes]\ncount = 4\n")).is_ok());
-    let e = Problem::parse(Path::new("p.toml"), &format!("{clamped}[modes]\ncount = 5\n")).unwrap_err();
+    let e = refused(&format!("{clamped}[modes]\ncount = 5\n"));
     assert_eq!(e.message, "must be in 1..=4, got 5");
     // Invalid UTF-8 is located.
     let tmp = tempfile::tempdir().unwrap();
