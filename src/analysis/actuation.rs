@@ -18,7 +18,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::moves::Move;
-use super::torque::TorqueProfile;
+use super::torque::{SineAt, TorqueProfile};
 use crate::model::{Drive, Model};
 
 /// The servo references of a problem: per actuator an optional move and
@@ -162,7 +162,12 @@ impl<'a> Loads<'a> {
     pub fn inputs(&self, t: f64, out: &mut ActuatorInputs) {
         let n = self.gains.len();
         out.applied_nm.clear();
-        out.applied_nm.extend((0..n).map(|k| self.applied_nm(k, t)));
+        let mut sine = SineAt::default();
+        out.applied_nm.extend((0..n).map(|k| {
+            self.torques
+                .get(k)
+                .map_or(0.0, |p| p.torque_sharing_nm(t, &mut sine))
+        }));
         out.reference.clear();
         out.reference.extend((0..n).map(|k| self.reference(k, t)));
         out.feedforward_nm.clear();

@@ -45,6 +45,10 @@ pub enum TorqueProfile {
     },
 }
 
+/// The latest sin(2π t / T_e) of a sine profile, as (t, T_e, value).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SineAt(Option<(f64, f64, f64)>);
+
 impl TorqueProfile {
     /// The profile name as written in problem files.
     pub fn name(&self) -> &'static str {
@@ -60,17 +64,35 @@ impl TorqueProfile {
 
     /// τ(t) in N·m.
     pub fn torque_nm(&self, t: f64) -> f64 {
+        self.torque_sharing_nm(t, &mut SineAt::default())
+    }
+
+    /// τ(t) in N·m, taking sin(2π t / T_e) from `sine` when it holds that
+    /// of the same T_e (profiles of one run share t), else keeping this
+    /// one's there: the same value as [`Self::torque_nm`], bit for bit.
+    pub fn torque_sharing_nm(&self, t: f64, sine: &mut SineAt) -> f64 {
         match *self {
             Self::None => 0.0,
             Self::Sine {
                 amplitude_nm,
                 duration_s,
             } => {
-                if (0.0..=duration_s).contains(&t) {
-                    amplitude_nm * (TAU * t / duration_s).sin()
-                } else {
-                    0.0
+                if !(0.0..=duration_s).contains(&t) {
+                    return 0.0;
                 }
+                let value = match sine.0 {
+                    Some((at, d, value))
+                        if at.to_bits() == t.to_bits() && d.to_bits() == duration_s.to_bits() =>
+                    {
+                        value
+                    }
+                    _ => {
+                        let value = (TAU * t / duration_s).sin();
+                        sine.0 = Some((t, duration_s, value));
+                        value
+                    }
+                };
+                amplitude_nm * value
             }
             Self::BangBang {
                 amplitude_nm,
@@ -175,6 +197,42 @@ fn table(times_s: &[f64], values_nm: &[f64], t: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Profiles sharing one sine memo, as the actuators of a run do: each
+    /// gives the bits of its own evaluation, at any t, whether its
+    /// duration matches the memo's or not.
+    #[test]
+    fn shared_sines_are_the_profiles_own() {
+        let sine = |amplitude_nm, duration_s| TorqueProfile::Sine {
+            amplitude_nm,
+            duration_s,
+        };
+        let profiles = [
+            sine(0.2, 2.0),
+            sine(0.04, 2.0),
+            sine(0.3, 1.5),
+            sine(-0.1, 2.0),
+            TorqueProfile::None,
+        ];
+        for i in 0..5000 {
+            let t = i as f64 * 5e-4 - 0.1;
+            let mut memo = SineAt::default();
+            for p in &profiles {
+                assert_eq!(
+                    p.torque_sharing_nm(t, &mut memo).to_bits(),
+                    p.torque_nm(t).to_bits(),
+                    "t = {t}"
+                );
+            }
+        }
+        let mut memo = SineAt::default();
+        let _ = profiles[0].torque_sharing_nm(0.5, &mut memo);
+        // A memo from another instant is not taken.
+        assert_eq!(
+            profiles[1].torque_sharing_nm(0.7, &mut memo).to_bits(),
+            profiles[1].torque_nm(0.7).to_bits()
+        );
+    }
 
     /// ∫τ dt by the composite midpoint rule on 2·10⁵ intervals: exact for
     /// the piecewise-linear shapes (kinks and jumps fall on interval ends),
