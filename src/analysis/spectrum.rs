@@ -12,9 +12,13 @@ use realfft::num_complex::Complex;
 
 /// Zero-padding factor of the coarse FFT: bins 2× finer than 1/T.
 const PADDING: usize = 2;
-/// Brent's stopping width, relative to the bin spacing: 1e-10 of a bin
-/// (the Hann peak is smooth; its leakage bias, ~1e-4, dominates anyway).
-const REFINE_TOLERANCE: f64 = 1e-10;
+/// Brent's stopping width, relative to the bin spacing: 1e-6 of a bin.
+/// |X| carries a relative roundoff of about 1e-12 (sums and rotations of
+/// 10⁴ samples), and a smooth peak's location is fixed by its values only
+/// to about the square root of that: a narrower stop chases rounding
+/// (1e-10 took 26–34 evaluations on test signals, 1e-6 takes 8–9). The
+/// Hann window's leakage bias, ~1e-4 relative, dominates anyway.
+const REFINE_TOLERANCE: f64 = 1e-6;
 /// Evaluations Brent's method may take; it needs 10–20.
 const REFINE_MAX_EVALUATIONS: usize = 100;
 

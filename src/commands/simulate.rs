@@ -22,6 +22,8 @@ pub struct Run {
     pub analyzed: Analyzed,
     /// The envelopes the response figure is drawn from.
     pub traces: ResponseTraces,
+    /// `response.svg`, when drawn while the spectra were computed.
+    figure: Option<String>,
 }
 
 /// Modes, then the Newmark response, streamed: `response.csv` into `dir`
@@ -53,6 +55,7 @@ pub(crate) fn run(
         metrics = metrics.about((0..links).map(|k| q0[a.model.dofs.tip_deflection(k)]).collect());
     }
     let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s, &tracked);
+    let title = figure_title(&a.problem);
     let csv_path = dir.map(|d| d.path().join("response.csv"));
     let output = |source| CommandError::Output {
         path: csv_path.clone().unwrap_or_default(),
@@ -69,7 +72,7 @@ pub(crate) fn run(
     let t0 = Instant::now();
     // response.csv is formatted and written on a second thread while this
     // one integrates, then computes the spectra while that one finishes.
-    let response = std::thread::scope(|scope| {
+    let (response, figure) = std::thread::scope(|scope| {
         let mut csv = csv.map(|c| BackgroundCsv::spawn(c, links, scope));
         let integrated = integrate(&a.model, &a.basis, &loads, &sim, &mut |s| {
             if let Some(csv) = csv.as_mut() {
@@ -85,12 +88,16 @@ pub(crate) fn run(
             }
             Ok(())
         });
+        // The figure needs only the envelopes: it is drawn beside the spectra.
+        let figure = (dir.is_some() && integrated.is_ok())
+            .then(|| scope.spawn(|| response_figure(&title, &[(String::new(), &traces)]).to_svg()));
         let response = integrated.is_ok().then(|| metrics.finish());
         let written = csv.map(BackgroundCsv::finish).transpose();
+        let figure = figure.and_then(|f| f.join().ok());
         match (integrated, written) {
             (Err(SimulationError::Sink(source)), _) | (Ok(()), Err(source)) => Err(output(source)),
             (Err(e), _) => Err(e.into()),
-            (Ok(()), Ok(_)) => Ok(response),
+            (Ok(()), Ok(_)) => Ok((response, figure)),
         }
     })?;
     a.summary
@@ -109,23 +116,31 @@ pub(crate) fn run(
             .extend(resolution_warnings(metrics, sim.time_step_s));
     }
     a.summary.response = response;
-    Ok(Run { analyzed: a, traces })
+    Ok(Run {
+        analyzed: a,
+        traces,
+        figure,
+    })
 }
 
 /// Writes `response.svg`, `modes.csv` and `summary.json` (`response.csv`
 /// was streamed by [`run`]); returns the summary's JSON.
 pub(crate) fn write_run(dir: &OutputDir, run: &Run) -> Result<String, CommandError> {
     let a = &run.analyzed;
-    let title = format!("{}: response", a.problem.name);
-    write(
-        dir,
-        "response.svg",
-        response_figure(&title, &[(String::new(), &run.traces)]).to_svg(),
-    )?;
+    let figure = match &run.figure {
+        Some(svg) => svg.clone(),
+        None => response_figure(&figure_title(&a.problem), &[(String::new(), &run.traces)]).to_svg(),
+    };
+    write(dir, "response.svg", figure)?;
     write(dir, "modes.csv", modes_table(&a.basis, a.problem.mode_count))?;
     let json = a.summary.to_json();
     write(dir, "summary.json", &json)?;
     Ok(json)
+}
+
+/// The response figure's title.
+fn figure_title(problem: &Problem) -> String {
+    format!("{}: response", problem.name)
 }
 
 pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
