@@ -233,8 +233,7 @@ impl MetricsRecorder {
             self.peak_stress.copy_from_slice(s.peak_stress);
         }
         self.count += 1;
-        // Samples after the window, with a margin for the roundoff of t = kΔt.
-        if s.time_s > self.excitation_end_s + 1e-12 {
+        if self.after_window(s.time_s) {
             for (k, &tip) in s.tip_m.iter().enumerate() {
                 let w = tip - self.equilibrium_m[k];
                 self.residual[k].push(w);
@@ -247,6 +246,26 @@ impl MetricsRecorder {
                 }
             }
         }
+    }
+
+    /// Whether a sample at `t` is after the excitation window (with a
+    /// margin for the roundoff of t = kΔt): one of the residual's.
+    fn after_window(&self, t: f64) -> bool {
+        t > self.excitation_end_s + 1e-12
+    }
+
+    /// How many samples of a run of `steps` steps (t = kΔt, k = 0…steps)
+    /// are after the window: each tip's residual, whose spectrum is taken.
+    pub fn residual_samples(&self, steps: usize) -> usize {
+        let at = |k: usize| k as f64 * self.dt;
+        let mut first = ((self.excitation_end_s / self.dt).max(0.0) as usize).min(steps + 1);
+        while first > 0 && self.after_window(at(first - 1)) {
+            first -= 1;
+        }
+        while first <= steps && !self.after_window(at(first)) {
+            first += 1;
+        }
+        steps + 1 - first
     }
 
     pub fn finish(self) -> ResponseMetrics {
@@ -321,6 +340,43 @@ mod tests {
 #[cfg(test)]
 mod settling_tests {
     use super::*;
+
+    /// The predicted residual length is the number of samples the
+    /// recorder keeps, for windows ending before, on, between and after
+    /// the steps, and for steps whose times carry roundoff (Δt = 0.1).
+    #[test]
+    fn residual_samples_are_those_kept() {
+        for (end, dt, steps) in [
+            (0.0, 1e-4, 1000),
+            (0.05, 1e-4, 1000),
+            (0.3, 0.1, 10),
+            (0.7, 0.1, 10),
+            (0.25, 0.1, 10),
+            (2.0, 0.1, 10),
+            (1.0, 0.1, 10),
+        ] {
+            let mut m = MetricsRecorder::new(1, end, dt, 1e-4, &[]);
+            let predicted = m.residual_samples(steps);
+            for i in 0..=steps {
+                m.push(Sample {
+                    step: i,
+                    time_s: i as f64 * dt,
+                    theta_rad: &[0.0],
+                    tip_m: &[1.0],
+                    y_tip_m: 0.0,
+                    x_tip_m: None,
+                    tau_nm: &[0.0],
+                    theta_ref_rad: &[0.0],
+                    peak_stress: &[],
+                });
+            }
+            assert_eq!(
+                predicted,
+                m.residual[0].len(),
+                "end {end}, dt {dt}, {steps} steps"
+            );
+        }
+    }
 
     /// θ = A sin(ωt): the peak rate Aω, from backward differences whose
     /// error is at most ½Aω²Δt (the second derivative's bound) plus the

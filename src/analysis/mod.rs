@@ -46,7 +46,7 @@ pub use response::{
     simulate_driven,
 };
 pub use settings::{Equations, Newmark, Rayleigh, Simulation};
-pub use spectrum::dominant_frequency_hz;
+pub use spectrum::{Prepared as PreparedSpectrum, dominant_frequency_hz};
 pub use statics::{StaticError, StaticPoint, Statics, solve_statics};
 pub use stress::{PeakStress, StressMax};
 pub use torque::TorqueProfile;

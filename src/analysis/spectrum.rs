@@ -6,9 +6,10 @@
 
 use std::cell::RefCell;
 use std::f64::consts::TAU;
+use std::sync::Arc;
 
-use realfft::RealFftPlanner;
 use realfft::num_complex::Complex;
+use realfft::{RealFftPlanner, RealToComplex};
 
 /// Zero-padding factor of the coarse FFT: bins 2× finer than 1/T.
 const PADDING: usize = 2;
@@ -29,6 +30,8 @@ const REFINE_MAX_EVALUATIONS: usize = 100;
 /// pages, which the kernel clears on every call.
 struct Workspace {
     planner: RealFftPlanner<f64>,
+    /// A plan made on another thread ([`Prepared`]), by its size.
+    adopted: Option<(usize, Arc<dyn RealToComplex<f64>>)>,
     hann: Vec<f64>,
     windowed: Vec<f64>,
     input: Vec<f64>,
@@ -38,11 +41,47 @@ struct Workspace {
 thread_local! {
     static WORKSPACE: RefCell<Workspace> = RefCell::new(Workspace {
         planner: RealFftPlanner::new(),
+        adopted: None,
         hann: Vec::new(),
         windowed: Vec::new(),
         input: Vec::new(),
         spectrum: Vec::new(),
     });
+}
+
+/// What the spectrum of `n` samples needs before any sample is known, the
+/// FFT plan and the Hann window (about 0.6 ms for 2·10⁴ samples, as much
+/// as the spectrum itself): made on any thread, e.g. beside the
+/// integration whose samples it will take, then handed to the thread that
+/// computes the spectra ([`Prepared::adopt`]).
+pub struct Prepared {
+    fft: Arc<dyn RealToComplex<f64>>,
+    hann: Vec<f64>,
+}
+
+impl Prepared {
+    pub fn new(n: usize) -> Self {
+        Self {
+            fft: RealFftPlanner::new().plan_fft_forward(smooth_size(PADDING * n)),
+            hann: hann(n),
+        }
+    }
+
+    /// Makes this thread's spectra of `n` samples use the plan and window.
+    pub fn adopt(self) {
+        WORKSPACE.with(|w| {
+            let w = &mut *w.borrow_mut();
+            w.adopted = Some((self.fft.len(), self.fft));
+            w.hann = self.hann;
+        });
+    }
+}
+
+/// The symmetric Hann window of `n` samples.
+fn hann(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| 0.5 - 0.5 * (TAU * i as f64 / (n - 1) as f64).cos())
+        .collect()
 }
 
 /// Frequency (Hz) of the largest spectral peak of `x` sampled every `dt`
@@ -57,9 +96,7 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
         let w = &mut *w.borrow_mut();
         let mean = x.iter().sum::<f64>() / n as f64;
         if w.hann.len() != n {
-            w.hann = (0..n)
-                .map(|i| 0.5 - 0.5 * (TAU * i as f64 / (n - 1) as f64).cos())
-                .collect();
+            w.hann = hann(n);
         }
         w.windowed.clear();
         w.windowed
@@ -68,7 +105,10 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
             return None;
         }
         let size = smooth_size(PADDING * n);
-        let fft = w.planner.plan_fft_forward(size);
+        let fft = match &w.adopted {
+            Some((len, fft)) if *len == size => fft.clone(),
+            _ => w.planner.plan_fft_forward(size),
+        };
         w.input.clear();
         w.input.extend_from_slice(&w.windowed);
         w.input.resize(size, 0.0);
@@ -214,6 +254,28 @@ fn brent_minimum(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f6
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A plan and window made on another thread and adopted give the
+    /// spectrum's frequency bit for bit.
+    #[test]
+    fn a_prepared_spectrum_gives_the_same_frequency() {
+        let dt = 1e-3;
+        let x: Vec<f64> = (0..3001).map(|i| (TAU * 7.3 * i as f64 * dt).sin()).collect();
+        let expected = std::thread::spawn(move || dominant_frequency_hz(&x, dt))
+            .join()
+            .unwrap();
+        let x: Vec<f64> = (0..3001).map(|i| (TAU * 7.3 * i as f64 * dt).sin()).collect();
+        let prepared = std::thread::spawn(|| Prepared::new(3001)).join().unwrap();
+        let found = std::thread::spawn(move || {
+            prepared.adopt();
+            let adopted = WORKSPACE.with(|w| w.borrow().adopted.as_ref().map(|(len, _)| *len));
+            (dominant_frequency_hz(&x, dt), adopted)
+        })
+        .join()
+        .unwrap();
+        assert_eq!(found.0.map(f64::to_bits), expected.map(f64::to_bits));
+        assert_eq!(found.1, Some(smooth_size(PADDING * 3001)));
+    }
 
     /// A non-integer number of periods of a 7.3 Hz sine plus a weaker
     /// 19 Hz one: the Hann window's leakage bias at 14.6 periods is below

@@ -6,7 +6,7 @@ use std::time::Instant;
 use super::progress::bar;
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
 use crate::analysis::{
-    Equations, Loads, MetricsRecorder, SimulationError, deflection_warnings, integrate,
+    Equations, Loads, MetricsRecorder, PreparedSpectrum, SimulationError, deflection_warnings, integrate,
     linear_range_warnings, resolution_warnings,
 };
 use crate::model::stress_rows;
@@ -73,6 +73,9 @@ pub(crate) fn run(
     // response.csv is formatted and written on a second thread while this
     // one integrates, then computes the spectra while that one finishes.
     let (response, figure) = std::thread::scope(|scope| {
+        // The tips' spectra are planned beside the integration.
+        let residual = metrics.residual_samples(sim.steps());
+        let spectra = scope.spawn(move || PreparedSpectrum::new(residual));
         let mut csv = csv.map(|c| BackgroundCsv::spawn(c, links, scope));
         let integrated = integrate(&a.model, &a.basis, &loads, &sim, &mut |s| {
             if let Some(csv) = csv.as_mut() {
@@ -91,6 +94,9 @@ pub(crate) fn run(
         // The figure needs only the envelopes: it is drawn beside the spectra.
         let figure = (dir.is_some() && integrated.is_ok())
             .then(|| scope.spawn(|| response_figure(&title, &[(String::new(), &traces)]).to_svg()));
+        if let Ok(prepared) = spectra.join() {
+            prepared.adopt();
+        }
         let response = integrated.is_ok().then(|| metrics.finish());
         let written = csv.map(BackgroundCsv::finish).transpose();
         let figure = figure.and_then(|f| f.join().ok());
