@@ -20,7 +20,7 @@ const PADDING: usize = 2;
 /// (1e-10 took 26–34 evaluations on test signals, 1e-6 takes 8–9). The
 /// Hann window's leakage bias, ~1e-4 relative, dominates anyway.
 const REFINE_TOLERANCE: f64 = 1e-6;
-/// Evaluations Brent's method may take; it needs 10–20.
+/// Evaluations Brent's method may take; it needs about 10.
 const REFINE_MAX_EVALUATIONS: usize = 100;
 
 /// What a thread keeps between spectra: the FFT plans by size (planning a
