@@ -7,7 +7,9 @@
 //! a snapshot: its stresses σ_p(η_s) at some earlier step. Since
 //! |σ_p(η)| ≤ |σ_p(η_s)| + Σ_j b_j |η_j − η_s,j|, with b_j the link's largest
 //! |D_pj|, only the points whose snapshot stress plus that drift could beat
-//! the link's peak so far are evaluated, one row each; when they are many,
+//! the link's peak so far are evaluated, one row each (the snapshot keeps
+//! its points by descending stress, so they are the first few, and the
+//! rest are not looked at); when they are many,
 //! the whole link is, and the snapshot moves to this step. The bound is
 //! widened by the rounding error of every sum involved, so no point that
 //! could be the peak is skipped: the peaks are those of evaluating every
@@ -61,8 +63,8 @@ struct Snapshot {
     /// Σ_j b_j |x_j|.
     size: f64,
     stress_pa: Vec<f64>,
-    /// max_p |σ_p| of the snapshot.
-    largest_pa: f64,
+    /// The points (indices into `stress_pa`) by descending |σ_p|.
+    order: Vec<usize>,
 }
 
 /// The running per-link stress maxima of a run.
@@ -131,14 +133,10 @@ impl PeakStress {
             // most the snapshot's size plus the drift.
             let margin = (1.0 + g) * (drift + g * (2.0 * snap.size + drift));
             let beats = |sigma_s: f64, peak: f64| (sigma_s.abs() + margin) * (1.0 + g) > peak;
-            if !beats(snap.largest_pa, p.stress_pa.abs()) {
-                continue;
-            }
-            let candidates = snap
-                .stress_pa
-                .iter()
-                .filter(|s| beats(**s, p.stress_pa.abs()))
-                .count();
+            // The points by descending snapshot stress: those that could
+            // beat the peak come first, and the first that cannot ends them.
+            let could = |r: &&usize| beats(snap.stress_pa[**r], p.stress_pa.abs());
+            let candidates = snap.order.iter().take_while(could).count();
             if candidates == 0 {
                 continue;
             }
@@ -146,11 +144,13 @@ impl PeakStress {
                 evaluate_all(link, x, time_s, peak, &mut self.values);
                 continue;
             }
-            for (r, &sigma_s) in snap.stress_pa.iter().enumerate() {
+            for &r in &snap.order[..candidates] {
                 let current = peak.map_or(0.0, |p| p.stress_pa.abs());
-                if beats(sigma_s, current) {
-                    raise(peak, singles.apply_one(r, x), time_s, link.points.start + r);
+                // The peak only grows, so no later point beats it either.
+                if !beats(snap.stress_pa[r], current) {
+                    break;
                 }
+                raise(peak, singles.apply_one(r, x), time_s, link.points.start + r);
             }
         }
     }
@@ -180,14 +180,17 @@ fn evaluate_all(
             x: Vec::new(),
             size: 0.0,
             stress_pa: Vec::new(),
-            largest_pa: 0.0,
+            order: Vec::new(),
         });
         snap.x.clear();
         snap.x.extend_from_slice(x);
         snap.size = b.bound.iter().zip(x).map(|(b, v)| b * v.abs()).sum();
         snap.stress_pa.clear();
         snap.stress_pa.extend_from_slice(values);
-        snap.largest_pa = values.iter().fold(0.0, |m, v| m.max(v.abs()));
+        snap.order.clear();
+        snap.order.extend(0..values.len());
+        snap.order
+            .sort_by(|&a, &b| values[b].abs().total_cmp(&values[a].abs()));
     }
 }
 
@@ -212,14 +215,40 @@ fn drift(b: &[f64], x: &[f64], s: &[f64]) -> f64 {
     drift.iter().sum()
 }
 
-/// Makes σ at `point` the peak when it is larger in magnitude (the first
-/// of equal ones is kept).
+/// Makes σ at `point` the peak when it is larger in magnitude; of equal
+/// ones the earliest is kept, and within a step the first point, whatever
+/// the order the points are evaluated in.
 fn raise(peak: &mut Option<StressMax>, sigma: f64, time_s: f64, point: usize) {
-    if peak.is_none_or(|p| sigma.abs() > p.stress_pa.abs()) {
+    let tie_before = |p: &StressMax| {
+        sigma.abs().to_bits() == p.stress_pa.abs().to_bits()
+            && time_s.to_bits() == p.time_s.to_bits()
+            && point < p.point
+    };
+    if peak.is_none_or(|p| sigma.abs() > p.stress_pa.abs() || tie_before(&p)) {
         *peak = Some(StressMax {
             stress_pa: sigma,
             time_s,
             point,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Of equal magnitudes the earliest step wins, and within one step the
+    /// lowest point whatever order the points come in.
+    #[test]
+    fn ties_keep_the_earliest_step_and_the_first_point() {
+        let mut peak = None;
+        raise(&mut peak, 2.0, 0.1, 7);
+        raise(&mut peak, -2.0, 0.1, 3);
+        raise(&mut peak, 2.0, 0.1, 5);
+        assert_eq!(peak.map(|p| (p.stress_pa, p.point)), Some((-2.0, 3)));
+        raise(&mut peak, 2.0, 0.2, 1);
+        assert_eq!(peak.map(|p| (p.time_s, p.point)), Some((0.1, 3)));
+        raise(&mut peak, 2.5, 0.2, 9);
+        assert_eq!(peak.map(|p| (p.stress_pa, p.point)), Some((2.5, 9)));
     }
 }
