@@ -32,6 +32,8 @@ struct Workspace {
     planner: RealFftPlanner<f64>,
     /// A plan made on another thread ([`Prepared`]), by its size.
     adopted: Option<(usize, Arc<dyn RealToComplex<f64>>)>,
+    /// The sizes this thread has plans for (in the planner or adopted).
+    planned: Vec<usize>,
     hann: Vec<f64>,
     windowed: Vec<f64>,
     input: Vec<f64>,
@@ -42,6 +44,7 @@ thread_local! {
     static WORKSPACE: RefCell<Workspace> = RefCell::new(Workspace {
         planner: RealFftPlanner::new(),
         adopted: None,
+        planned: Vec::new(),
         hann: Vec::new(),
         windowed: Vec::new(),
         input: Vec::new(),
@@ -60,6 +63,12 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// Whether this thread lacks the plan for spectra of `n` samples (a
+    /// sweep's or a study's later runs on a thread reuse the first one's).
+    pub fn wanted(n: usize) -> bool {
+        WORKSPACE.with(|w| !w.borrow().planned.contains(&smooth_size(PADDING * n)))
+    }
+
     pub fn new(n: usize) -> Self {
         Self {
             fft: RealFftPlanner::new().plan_fft_forward(smooth_size(PADDING * n)),
@@ -71,6 +80,7 @@ impl Prepared {
     pub fn adopt(self) {
         WORKSPACE.with(|w| {
             let w = &mut *w.borrow_mut();
+            w.planned.push(self.fft.len());
             w.adopted = Some((self.fft.len(), self.fft));
             w.hann = self.hann;
         });
@@ -109,6 +119,9 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
             Some((len, fft)) if *len == size => fft.clone(),
             _ => w.planner.plan_fft_forward(size),
         };
+        if !w.planned.contains(&size) {
+            w.planned.push(size);
+        }
         w.input.clear();
         w.input.extend_from_slice(&w.windowed);
         w.input.resize(size, 0.0);
@@ -275,6 +288,16 @@ mod tests {
         .unwrap();
         assert_eq!(found.0.map(f64::to_bits), expected.map(f64::to_bits));
         assert_eq!(found.1, Some(smooth_size(PADDING * 3001)));
+        // A thread that has taken a spectrum of that length needs no plan.
+        let wanted = std::thread::spawn(move || {
+            let before = Prepared::wanted(3001);
+            let x: Vec<f64> = (0..3001).map(|i| (TAU * 7.3 * i as f64 * dt).sin()).collect();
+            let _ = dominant_frequency_hz(&x, dt);
+            (before, Prepared::wanted(3001), Prepared::wanted(4001))
+        })
+        .join()
+        .unwrap();
+        assert_eq!(wanted, (true, false, true));
     }
 
     /// A non-integer number of periods of a 7.3 Hz sine plus a weaker

@@ -73,9 +73,11 @@ pub(crate) fn run(
     // response.csv is formatted and written on a second thread while this
     // one integrates, then computes the spectra while that one finishes.
     let (response, figure) = std::thread::scope(|scope| {
-        // The tips' spectra are planned beside the integration.
+        // The tips' spectra are planned beside the integration (unless an
+        // earlier run on this thread, of a sweep or study, planned them).
         let residual = metrics.residual_samples(sim.steps());
-        let spectra = scope.spawn(move || PreparedSpectrum::new(residual));
+        let spectra =
+            PreparedSpectrum::wanted(residual).then(|| scope.spawn(move || PreparedSpectrum::new(residual)));
         let mut csv = csv.map(|c| BackgroundCsv::spawn(c, links, scope));
         let integrated = integrate(&a.model, &a.basis, &loads, &sim, &mut |s| {
             if let Some(csv) = csv.as_mut() {
@@ -94,7 +96,7 @@ pub(crate) fn run(
         // The figure needs only the envelopes: it is drawn beside the spectra.
         let figure = (dir.is_some() && integrated.is_ok())
             .then(|| scope.spawn(|| response_figure(&title, &[(String::new(), &traces)]).to_svg()));
-        if let Ok(prepared) = spectra.join() {
+        if let Some(Ok(prepared)) = spectra.map(|s| s.join()) {
             prepared.adopt();
         }
         let response = integrated.is_ok().then(|| metrics.finish());
