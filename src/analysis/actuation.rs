@@ -149,7 +149,12 @@ impl<'a> Loads<'a> {
 
     /// τ_k(t) of `[[torques]]`.
     pub fn applied_nm(&self, k: usize, t: f64) -> f64 {
-        self.torques.get(k).map_or(0.0, |p| p.torque_nm(t))
+        self.applied_sharing_nm(k, t, &mut SineAt::default())
+    }
+
+    /// [`Self::applied_nm`], sharing the sine of equal durations at t.
+    fn applied_sharing_nm(&self, k: usize, t: f64, sine: &mut SineAt) -> f64 {
+        self.torques.get(k).map_or(0.0, |p| p.torque_sharing_nm(t, sine))
     }
 
     /// (θ_ref, θ̇_ref, θ̈_ref) of actuator k (a hold at 0 without a move).
@@ -163,11 +168,8 @@ impl<'a> Loads<'a> {
         let n = self.gains.len();
         out.applied_nm.clear();
         let mut sine = SineAt::default();
-        out.applied_nm.extend((0..n).map(|k| {
-            self.torques
-                .get(k)
-                .map_or(0.0, |p| p.torque_sharing_nm(t, &mut sine))
-        }));
+        out.applied_nm
+            .extend((0..n).map(|k| self.applied_sharing_nm(k, t, &mut sine)));
         out.reference.clear();
         out.reference.extend((0..n).map(|k| self.reference(k, t)));
         out.feedforward_nm.clear();

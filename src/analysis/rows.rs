@@ -23,11 +23,7 @@ pub(super) struct Rows {
 enum Dense {
     /// Group g's coefficient of row 4g + l on coordinate j at
     /// `(g · n + j) · GROUP + l` (rows past the last are zero).
-    Grouped {
-        coefficients: Vec<f64>,
-        n: usize,
-        rows: usize,
-    },
+    Grouped { coefficients: Vec<f64>, n: usize },
     /// rows × n, column-major.
     ByColumns(DMatrix<f64>),
 }
@@ -63,11 +59,7 @@ impl Rows {
                     coefficients[((r / GROUP) * n + j) * GROUP + r % GROUP] = o[(r, j)];
                 }
             }
-            Dense::Grouped {
-                coefficients,
-                n,
-                rows: rows.len(),
-            }
+            Dense::Grouped { coefficients, n }
         });
         Self { dense, sparse: rows }
     }
@@ -80,7 +72,7 @@ impl Rows {
         Some(match self.dense.as_ref()? {
             Dense::ByColumns(dense) => dense.column_iter().map(|c| of(&mut c.iter())).collect(),
             // The padding rows are zeros, which leave the maxima alone.
-            Dense::Grouped { coefficients, n, .. } => (0..*n)
+            Dense::Grouped { coefficients, n } => (0..*n)
                 .map(|j| {
                     let groups = coefficients.chunks_exact(n * GROUP);
                     of(&mut groups.flat_map(|g| &g[j * GROUP..(j + 1) * GROUP]))
@@ -99,7 +91,7 @@ impl Rows {
                     }
                 }
             }
-            Some(Dense::Grouped { coefficients, n, .. }) => {
+            Some(Dense::Grouped { coefficients, n }) => {
                 for (values, group) in out.chunks_mut(GROUP).zip(coefficients.chunks_exact(n * GROUP)) {
                     let sums = grouped(group, x);
                     values.copy_from_slice(&sums[..values.len()]);
@@ -118,12 +110,7 @@ impl Rows {
     pub(super) fn apply_one(&self, r: usize, x: &[f64]) -> f64 {
         match &self.dense {
             Some(Dense::ByColumns(dense)) => dense.row(r).iter().zip(x).fold(0.0, |v, (c, xj)| v + c * xj),
-            Some(Dense::Grouped {
-                coefficients,
-                n,
-                rows,
-            }) => {
-                debug_assert!(r < *rows);
+            Some(Dense::Grouped { coefficients, n }) => {
                 let group = &coefficients[(r / GROUP) * n * GROUP..(r / GROUP + 1) * n * GROUP];
                 let lane = r % GROUP;
                 let (mut even, mut odd) = (0.0, 0.0);

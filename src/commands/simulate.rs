@@ -135,11 +135,14 @@ pub(crate) fn run(
 /// was streamed by [`run`]); returns the summary's JSON.
 pub(crate) fn write_run(dir: &OutputDir, run: &Run) -> Result<String, CommandError> {
     let a = &run.analyzed;
-    let figure = match &run.figure {
-        Some(svg) => svg.clone(),
-        None => response_figure(&figure_title(&a.problem), &[(String::new(), &run.traces)]).to_svg(),
-    };
-    write(dir, "response.svg", figure)?;
+    match &run.figure {
+        Some(svg) => write(dir, "response.svg", svg)?,
+        None => write(
+            dir,
+            "response.svg",
+            response_figure(&figure_title(&a.problem), &[(String::new(), &run.traces)]).to_svg(),
+        )?,
+    }
     write(dir, "modes.csv", modes_table(&a.basis, a.problem.mode_count))?;
     let json = a.summary.to_json();
     write(dir, "summary.json", &json)?;
