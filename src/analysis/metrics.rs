@@ -268,6 +268,14 @@ impl MetricsRecorder {
         steps + 1 - first
     }
 
+    /// Makes room for `samples` residual samples per tip (see
+    /// [`Self::residual_samples`]): the window is then not copied as it grows.
+    pub fn reserve_residual(&mut self, samples: usize) {
+        for r in &mut self.residual {
+            r.reserve_exact(samples);
+        }
+    }
+
     pub fn finish(self) -> ResponseMetrics {
         ResponseMetrics {
             final_theta_rad: self.final_theta_rad,

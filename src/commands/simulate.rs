@@ -76,6 +76,7 @@ pub(crate) fn run(
         // The tips' spectra are planned beside the integration (unless an
         // earlier run on this thread, of a sweep or study, planned them).
         let residual = metrics.residual_samples(sim.steps());
+        metrics.reserve_residual(residual);
         let spectra =
             PreparedSpectrum::wanted(residual).then(|| scope.spawn(move || PreparedSpectrum::new(residual)));
         let mut csv = csv.map(|c| BackgroundCsv::spawn(c, links, scope));

@@ -5,19 +5,23 @@
 //! script reads back the exact f64 the tool computed; text cells are quoted
 //! by the `csv` crate where they need it.
 
-use std::io::{self, BufWriter, Write};
+use std::io::{self, Write};
 
-/// Bytes buffered before a write to the file: rows of a long run reach the
+/// Bytes gathered before a write to `W`: rows of a long run reach the
 /// kernel in few large writes.
 const BUFFER_BYTES: usize = 1 << 18;
+/// Room for one number and its separator: Żmij writes at most 24 bytes.
+const CELL_BYTES: usize = 32;
+/// Numbers formatted before any is copied into the row.
+const ROW_CHUNK: usize = 8;
 
 /// A CSV table streamed to `W`.
 pub struct CsvStream<W: Write> {
     columns: usize,
-    out: BufWriter<W>,
-    number: zmij::Buffer,
-    /// The row being formatted, written to `out` in one piece.
-    line: Vec<u8>,
+    out: W,
+    numbers: [zmij::Buffer; ROW_CHUNK],
+    /// Rows not yet written to `out`.
+    pending: Vec<u8>,
 }
 
 impl<W: Write> CsvStream<W> {
@@ -25,9 +29,9 @@ impl<W: Write> CsvStream<W> {
     pub fn new<S: AsRef<str>>(w: W, header: &[S]) -> io::Result<Self> {
         let mut s = Self {
             columns: header.len(),
-            out: BufWriter::with_capacity(BUFFER_BYTES, w),
-            number: zmij::Buffer::new(),
-            line: Vec::new(),
+            out: w,
+            numbers: std::array::from_fn(|_| zmij::Buffer::new()),
+            pending: Vec::with_capacity(BUFFER_BYTES + 64 * CELL_BYTES),
         };
         s.text(header)?;
         Ok(s)
@@ -49,27 +53,75 @@ impl<W: Write> CsvStream<W> {
             .write_record(cells.iter().map(AsRef::as_ref))
             .map_err(io::Error::other)?;
         let bytes = record.into_inner().map_err(|e| io::Error::other(e.to_string()))?;
-        self.out.write_all(&bytes)
+        self.pending.extend_from_slice(&bytes);
+        self.written()
     }
 
     /// Appends a row of numbers, each in shortest round-trip form (digits,
     /// sign, point and exponent only: no cell needs quoting).
     pub fn numbers(&mut self, cells: &[f64]) -> io::Result<()> {
         debug_assert_eq!(cells.len(), self.columns, "row width must match the header");
-        self.line.clear();
-        for &c in cells {
-            self.line.extend_from_slice(self.number.format(c).as_bytes());
-            self.line.push(b',');
+        if cells.is_empty() {
+            return Ok(());
         }
-        if let Some(last) = self.line.last_mut() {
-            *last = b'\n';
+        let start = self.pending.len();
+        self.pending.resize(start + cells.len() * CELL_BYTES, 0);
+        let mut end = start;
+        for chunk in cells.chunks(ROW_CHUNK) {
+            let mut digits: [&[u8]; ROW_CHUNK] = [&[]; ROW_CHUNK];
+            for ((d, b), &c) in digits.iter_mut().zip(self.numbers.iter_mut()).zip(chunk) {
+                *d = b.format(c).as_bytes();
+            }
+            for d in &digits[..chunk.len()] {
+                copy_short(&mut self.pending[end..end + CELL_BYTES], d);
+                end += d.len();
+                self.pending[end] = b',';
+                end += 1;
+            }
         }
-        self.out.write_all(&self.line)
+        self.pending[end - 1] = b'\n';
+        self.pending.truncate(end);
+        self.written()
     }
 
-    /// Flushes and returns the writer.
-    pub fn finish(self) -> io::Result<W> {
-        self.out.into_inner().map_err(io::IntoInnerError::into_error)
+    /// Writes the pending rows once they fill the buffer.
+    fn written(&mut self) -> io::Result<()> {
+        if self.pending.len() >= BUFFER_BYTES {
+            self.out.write_all(&self.pending)?;
+            self.pending.clear();
+        }
+        Ok(())
+    }
+
+    /// Writes what is pending, flushes and returns the writer.
+    pub fn finish(mut self) -> io::Result<W> {
+        self.out.write_all(&self.pending)?;
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+/// Copies `s` (a number, at most 24 bytes) to the front of `dst` (at
+/// least 24 bytes) by two overlapping fixed-size copies, which compile to
+/// a few moves: a call to `memcpy` per cell cost as much as formatting the
+/// number.
+fn copy_short(dst: &mut [u8], s: &[u8]) {
+    let n = s.len();
+    debug_assert!(n <= 24 && dst.len() >= 24, "a formatted number fits its cell");
+    if n >= 16 {
+        dst[..16].copy_from_slice(&s[..16]);
+        dst[n - 16..n].copy_from_slice(&s[n - 16..]);
+    } else if n >= 8 {
+        dst[..8].copy_from_slice(&s[..8]);
+        dst[n - 8..n].copy_from_slice(&s[n - 8..]);
+    } else if n >= 4 {
+        dst[..4].copy_from_slice(&s[..4]);
+        dst[n - 4..n].copy_from_slice(&s[n - 4..]);
+    } else if n > 0 {
+        // 1 to 3 bytes: the first, the middle and the last.
+        dst[0] = s[0];
+        dst[n / 2] = s[n / 2];
+        dst[n - 1] = s[n - 1];
     }
 }
 
@@ -80,9 +132,9 @@ impl Table {
     pub fn new<S: AsRef<str>>(header: &[S]) -> Self {
         let mut s = CsvStream {
             columns: header.len(),
-            out: BufWriter::new(Vec::new()),
-            number: zmij::Buffer::new(),
-            line: Vec::new(),
+            out: Vec::new(),
+            numbers: std::array::from_fn(|_| zmij::Buffer::new()),
+            pending: Vec::new(),
         };
         let _ = s.text(header);
         Self(s)
@@ -119,6 +171,55 @@ mod tests {
         let rec = r.records().next().unwrap().unwrap();
         assert_eq!(rec.len(), 2);
         assert_eq!(&rec[0], "a, \"b\"\nc");
+    }
+
+    /// Every length a number can have is copied whole, and nothing past it.
+    #[test]
+    fn short_copies_are_exact() {
+        let source: Vec<u8> = (b'a'..=b'x').collect();
+        for n in 0..=24 {
+            let mut dst = [b'#'; CELL_BYTES];
+            copy_short(&mut dst, &source[..n]);
+            assert_eq!(&dst[..n], &source[..n], "length {n}");
+            assert!(
+                dst[n..].iter().all(|&b| b == b'#'),
+                "length {n} wrote past its end"
+            );
+        }
+    }
+
+    /// Rows of numbers of every printed length, streamed through a small
+    /// writer, are the numbers' own digits joined by commas.
+    #[test]
+    fn streamed_rows_are_the_digits() {
+        let cells = [
+            0.0,
+            -0.0,
+            1.0,
+            5.0e-324,
+            -1.7976931348623157e308,
+            0.1 + 0.2,
+            123.456,
+            -2.5e-7,
+            1e22,
+            3.0,
+        ];
+        let mut stream = CsvStream::new(Vec::new(), &["a"; 10]).unwrap();
+        let rows = 2 * BUFFER_BYTES / 100;
+        for _ in 0..rows {
+            stream.numbers(&cells).unwrap();
+        }
+        let text = String::from_utf8(stream.finish().unwrap()).unwrap();
+        let mut buffer = zmij::Buffer::new();
+        let expected: Vec<String> = cells.iter().map(|&c| buffer.format(c).to_string()).collect();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("a,a,a,a,a,a,a,a,a,a"));
+        let mut count = 0;
+        for line in lines {
+            assert_eq!(line, expected.join(","));
+            count += 1;
+        }
+        assert_eq!(count, rows);
     }
 
     #[test]
