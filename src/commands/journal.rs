@@ -135,16 +135,12 @@ impl Journal {
         let (mut rows, _) = complete_rows(&path, 2).map_err(io_at(&path))?;
         rows.sort_by_key(|r| r.variant);
         rows.dedup_by_key(|r| r.variant);
-        let mut source = File::open(&path).map_err(io_at(&path))?;
-        let mut line = Vec::new();
+        let mut source = Window::new(File::open(&path).map_err(io_at(&path))?);
         atomic_write_with(&self.dir, TABLE, |w| {
             let copied = (|| -> io::Result<()> {
                 w.write_all(&self.header)?;
                 for r in rows {
-                    line.resize(r.len, 0);
-                    source.seek(SeekFrom::Start(r.offset))?;
-                    source.read_exact(&mut line)?;
-                    w.write_all(&line)?;
+                    w.write_all(source.bytes(r.offset, r.len)?)?;
                 }
                 Ok(())
             })();
@@ -152,6 +148,48 @@ impl Journal {
         })?;
         std::fs::remove_file(&path).map_err(io_at(&path))?;
         Ok(self.dir.join(TABLE))
+    }
+}
+
+/// Bytes read from the journal at a time when its rows are gathered.
+const WINDOW_BYTES: usize = 1 << 16;
+
+/// Ranges of a file read through a window of it: the journal's rows are
+/// nearly in variant order (each worker's rows are in order), so most come
+/// from the window already read, one read per window where a seek and a
+/// read per row took 40,000 system calls for 20,000 variants.
+struct Window {
+    file: File,
+    /// The file offset of `buffer[0]`.
+    start: u64,
+    buffer: Vec<u8>,
+}
+
+impl Window {
+    fn new(file: File) -> Self {
+        Self {
+            file,
+            start: 0,
+            buffer: Vec::new(),
+        }
+    }
+
+    /// The `len` bytes at `offset`.
+    fn bytes(&mut self, offset: u64, len: usize) -> io::Result<&[u8]> {
+        let end = offset + len as u64;
+        if offset < self.start || end > self.start + self.buffer.len() as u64 {
+            self.file.seek(SeekFrom::Start(offset))?;
+            self.buffer.clear();
+            (&mut self.file)
+                .take(WINDOW_BYTES.max(len) as u64)
+                .read_to_end(&mut self.buffer)?;
+            self.start = offset;
+            if self.buffer.len() < len {
+                return Err(io::ErrorKind::UnexpectedEof.into());
+            }
+        }
+        let at = (offset - self.start) as usize;
+        Ok(&self.buffer[at..at + len])
     }
 }
 
@@ -213,4 +251,33 @@ pub fn atomic_write(dir: &Path, name: &str, contents: &[u8]) -> Result<(), Comma
     atomic_write_with(dir, name, |w| {
         w.write_all(contents).map_err(io_at(&dir.join(name)))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Ranges in any order, within one window, across windows and longer
+    /// than one, read as the file holds them; a range past the end fails.
+    #[test]
+    fn window_reads_any_range() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f");
+        let data: Vec<u8> = (0..3 * WINDOW_BYTES + 123).map(|i| (i * 7 % 251) as u8).collect();
+        std::fs::write(&path, &data).unwrap();
+        let mut w = Window::new(File::open(&path).unwrap());
+        let ranges = [
+            (10, 5),
+            (12, 40),
+            (WINDOW_BYTES - 3, 9),
+            (5, 1),
+            (2 * WINDOW_BYTES, WINDOW_BYTES + 100),
+            (0, data.len()),
+            (data.len() - 1, 1),
+        ];
+        for (offset, len) in ranges {
+            assert_eq!(w.bytes(offset as u64, len).unwrap(), &data[offset..offset + len]);
+        }
+        assert!(w.bytes(data.len() as u64 - 2, 3).is_err());
+    }
 }
