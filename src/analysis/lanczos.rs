@@ -29,7 +29,7 @@ use nalgebra::{DMatrix, DMatrixView, DVector};
 use super::modal::ModalError;
 use super::subspace::{SHIFT_START, rigid_modes, seeded_vectors, shifted_factor};
 use super::tridiagonal;
-use crate::model::Model;
+use crate::model::{Model, dot};
 
 /// Relative residual of a wanted Ritz pair of Op, |β_m s_mi| / θ_i, at
 /// which it is accepted. The Ritz vector's error is this over the relative
@@ -75,15 +75,17 @@ pub(super) fn lowest(model: &Model, q: usize) -> Result<Lanczos, ModalError> {
     let m_rigid: Vec<Vec<f64>> = (0..r)
         .map(|j| model.mass.mul(rigid.column(j).as_slice()))
         .collect();
+    // The rigid modes are nonzero on the free joint angles only.
+    let angles = model.rigid_coordinates();
     let deflate = |w: &mut [f64]| {
         for (j, mr) in m_rigid.iter().enumerate() {
             let c = dot(mr, w);
-            w.iter_mut()
-                .zip(rigid.column(j).iter())
-                .for_each(|(a, b)| *a -= c * b);
+            for &i in &angles {
+                w[i] -= c * rigid[(i, j)];
+            }
         }
     };
-    let mut work = Vec::new();
+    let (mut work, mut coefficients) = (Vec::new(), Vec::new());
     let shift = SHIFT_START * top;
     let factor = shifted_factor(model, shift)?;
     // Lanczos vectors (columns of Q) and M times each, column-major.
@@ -92,26 +94,27 @@ pub(super) fn lowest(model: &Model, q: usize) -> Result<Lanczos, ModalError> {
     let (mut alpha, mut beta) = (Vec::new(), Vec::new());
     let (mut w, mut mw) = (DVector::zeros(n), vec![0.0; n]);
     let mut fresh = 0u64;
-    let mut push_start = |basis: &mut Vec<f64>, m_basis: &mut Vec<f64>, work: &mut Vec<f64>| {
-        // A pseudo-random start, deflated, M-orthonormal to what is built.
-        for _ in 0..4 {
-            let mut v = DVector::from_iterator(n, seeded_vectors(n, 1, fresh).iter().copied());
-            fresh += 1;
-            deflate(v.as_mut_slice());
-            reorthogonalize(&mut v, basis, m_basis);
-            deflate(v.as_mut_slice());
-            let mut mv = vec![0.0; n];
-            model.mass.mul_into(v.as_slice(), &mut mv, work);
-            let norm = dot(v.as_slice(), &mv).sqrt();
-            if norm.is_finite() && norm > 0.0 {
-                basis.extend(v.iter().map(|x| x / norm));
-                m_basis.extend(mv.iter().map(|x| x / norm));
-                return true;
+    let mut push_start =
+        |basis: &mut Vec<f64>, m_basis: &mut Vec<f64>, work: &mut Vec<f64>, c: &mut Vec<f64>| {
+            // A pseudo-random start, deflated, M-orthonormal to what is built.
+            for _ in 0..4 {
+                let mut v = DVector::from_iterator(n, seeded_vectors(n, 1, fresh).iter().copied());
+                fresh += 1;
+                deflate(v.as_mut_slice());
+                reorthogonalize(v.as_mut_slice(), basis, m_basis, c);
+                deflate(v.as_mut_slice());
+                let mut mv = vec![0.0; n];
+                model.mass.mul_into(v.as_slice(), &mut mv, work);
+                let norm = dot(v.as_slice(), &mv).sqrt();
+                if norm.is_finite() && norm > 0.0 {
+                    basis.extend(v.iter().map(|x| x / norm));
+                    m_basis.extend(mv.iter().map(|x| x / norm));
+                    return true;
+                }
             }
-        }
-        false
-    };
-    if !push_start(&mut basis, &mut m_basis, &mut work) {
+            false
+        };
+    if !push_start(&mut basis, &mut m_basis, &mut work, &mut coefficients) {
         return Err(ModalError::NonFinite {
             what: "Lanczos start vectors",
         });
@@ -132,7 +135,7 @@ pub(super) fn lowest(model: &Model, q: usize) -> Result<Lanczos, ModalError> {
             });
         }
         alpha.push(a);
-        reorthogonalize(&mut w, &basis, &m_basis);
+        reorthogonalize(w.as_mut_slice(), &basis, &m_basis, &mut coefficients);
         deflate(w.as_mut_slice());
         model.mass.mul_into(w.as_slice(), &mut mw, &mut work);
         let b = dot(w.as_slice(), &mw).sqrt();
@@ -154,7 +157,7 @@ pub(super) fn lowest(model: &Model, q: usize) -> Result<Lanczos, ModalError> {
         }
         if broke {
             beta.push(0.0);
-            if !push_start(&mut basis, &mut m_basis, &mut work) {
+            if !push_start(&mut basis, &mut m_basis, &mut work, &mut coefficients) {
                 break;
             }
         } else {
@@ -259,20 +262,14 @@ fn skip(relative: f64, last: &mut Option<(usize, f64)>, steps: usize) -> usize {
 }
 
 /// w ← w − Q (MQ)ᵀ w, twice (classical Gram–Schmidt in the M inner
-/// product: "twice is enough", Giraud et al. 2005).
-fn reorthogonalize(w: &mut DVector<f64>, basis: &[f64], m_basis: &[f64]) {
+/// product: "twice is enough", Giraud et al. 2005); `c` is scratch.
+fn reorthogonalize(w: &mut [f64], basis: &[f64], m_basis: &[f64], c: &mut Vec<f64>) {
     let n = w.len();
-    let k = basis.len() / n;
-    let (q, mq) = (
-        DMatrixView::from_slice(basis, n, k),
-        DMatrixView::from_slice(m_basis, n, k),
-    );
     for _ in 0..2 {
-        let c = mq.tr_mul(w);
-        w.gemv(-1.0, &q, &c, 1.0);
+        c.clear();
+        c.extend(m_basis.chunks_exact(n).map(|mq| dot(mq, w)));
+        for (q, &ck) in basis.chunks_exact(n).zip(c.iter()) {
+            w.iter_mut().zip(q).for_each(|(a, b)| *a -= ck * b);
+        }
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

@@ -7,7 +7,7 @@
 use nalgebra::DMatrix;
 
 use super::modal::{ModalError, symmetric_eigen};
-use crate::model::{Model, ProfileCholesky, energy_matrices};
+use crate::model::{Model, ProfileCholesky, dot, energy_matrices};
 
 /// The first shift, relative to the largest diagonal ratio K_ii/M_ii (an
 /// estimate of the top of the spectrum): small enough to converge on the
@@ -124,10 +124,6 @@ pub(super) fn m_orthonormalize(model: &Model, rigid: &DMatrix<f64>, z: &mut DMat
     for (j, (col, _)) in done.iter().enumerate() {
         z.set_column(j, &nalgebra::DVector::from_column_slice(col));
     }
-}
-
-pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Rayleigh–Ritz on the columns of z: ascending Ritz values and

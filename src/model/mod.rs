@@ -5,6 +5,7 @@
 mod arm;
 mod assembly;
 mod dofs;
+mod dot;
 mod drives;
 mod element;
 mod energy;
@@ -20,6 +21,7 @@ mod sensitivity;
 pub use arm::{Arm, ArmError, Hub, Link, LumpedBody, OUTSIDE_DOUBLE};
 pub use assembly::Model;
 pub use dofs::{DofMap, Kinematics, SparseRow, evaluate};
+pub use dot::dot;
 pub use drives::Drive;
 pub use element::{ElementMatrices, element_matrices};
 pub use energy::{energy_matrices, kinetic_energy, rayleigh_quotient, strain_energy};
