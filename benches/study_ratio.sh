@@ -3,7 +3,8 @@
 # run on this machine: peak memory of 2,000 and 20,000 `modes` variants of
 # the seed arm (GNU time's maximum resident set size) and the throughput
 # against a plain Python loop over the same variants with NumPy/SciPy
-# (benches/study_python_loop.py, which also checks every frequency).
+# (benches/study_python_loop.py, which also checks every frequency),
+# alternated five times, medians.
 #
 #     bash benches/study_ratio.sh
 set -euo pipefail
@@ -18,12 +19,20 @@ for n in 2000 20000; do
   read -r secs kb < "$work/time$n"
   echo "flexarm study, $n modes variants: $secs s wall, peak RSS $((kb / 1024)) MB"
 done
-python_line=$(python3 benches/study_python_loop.py "$work/out2000/study.csv")
-echo "python loop: $python_line"
-python3 - "$work/time20000" "$python_line" <<'PY'
-import re, sys
-secs = float(open(sys.argv[1]).read().split()[0])
-per_python = float(re.search(r"\(([0-9.]+) µs each\)", sys.argv[2]).group(1)) * 1e-6
-per_flexarm = secs / 20000
-print(f"throughput ratio flexarm / python loop: {per_python / per_flexarm:.1f}x (goal 50x)")
+# Throughput: 20,000 variants of flexarm and the Python loop over 2,000
+# of them, alternated five times (both see the same machine load); medians.
+python3 - "$work" <<'PY'
+import re, statistics, subprocess, sys, time
+work = sys.argv[1]
+ours, theirs = [], []
+for _ in range(5):
+    t = time.perf_counter()
+    subprocess.run(["target/release/flexarm", "study", f"{work}/s20000.toml", "--out", f"{work}/out20000", "--quiet"], check=True)
+    ours.append((time.perf_counter() - t) / 20000)
+    line = subprocess.run(["python3", "benches/study_python_loop.py", f"{work}/out2000/study.csv"], check=True, capture_output=True, text=True).stdout
+    theirs.append(float(re.search(r"\(([0-9.]+) µs each\)", line).group(1)) * 1e-6)
+print(f"python loop: {line.strip()}")
+a, b = statistics.median(ours), statistics.median(theirs)
+print(f"medians of 5: flexarm {a * 1e6:.1f} µs per variant, python loop {b * 1e6:.0f} µs")
+print(f"throughput ratio flexarm / python loop: {b / a:.1f}x (goal 50x)")
 PY
