@@ -94,27 +94,27 @@ pub(super) fn lowest(model: &Model, q: usize) -> Result<Lanczos, ModalError> {
     let (mut alpha, mut beta) = (Vec::new(), Vec::new());
     let (mut w, mut mw) = (DVector::zeros(n), vec![0.0; n]);
     let mut fresh = 0u64;
-    let mut push_start =
-        |basis: &mut Vec<f64>, m_basis: &mut Vec<f64>, work: &mut Vec<f64>, c: &mut Vec<f64>| {
-            // A pseudo-random start, deflated, M-orthonormal to what is built.
-            for _ in 0..4 {
-                let mut v = DVector::from_iterator(n, seeded_vectors(n, 1, fresh).iter().copied());
-                fresh += 1;
-                deflate(v.as_mut_slice());
-                reorthogonalize(v.as_mut_slice(), basis, m_basis, c);
-                deflate(v.as_mut_slice());
-                let mut mv = vec![0.0; n];
-                model.mass.mul_into(v.as_slice(), &mut mv, work);
-                let norm = dot(v.as_slice(), &mv).sqrt();
-                if norm.is_finite() && norm > 0.0 {
-                    basis.extend(v.iter().map(|x| x / norm));
-                    m_basis.extend(mv.iter().map(|x| x / norm));
-                    return true;
-                }
+    let mut push_start = |basis: &mut Vec<f64>, m_basis: &mut Vec<f64>, work: &mut Vec<f64>| {
+        // A pseudo-random start, deflated, M-orthonormal to what is built.
+        let mut c = Vec::new();
+        for _ in 0..4 {
+            let mut v = DVector::from_iterator(n, seeded_vectors(n, 1, fresh).iter().copied());
+            fresh += 1;
+            deflate(v.as_mut_slice());
+            reorthogonalize(v.as_mut_slice(), basis, m_basis, &mut c);
+            deflate(v.as_mut_slice());
+            let mut mv = vec![0.0; n];
+            model.mass.mul_into(v.as_slice(), &mut mv, work);
+            let norm = dot(v.as_slice(), &mv).sqrt();
+            if norm.is_finite() && norm > 0.0 {
+                basis.extend(v.iter().map(|x| x / norm));
+                m_basis.extend(mv.iter().map(|x| x / norm));
+                return true;
             }
-            false
-        };
-    if !push_start(&mut basis, &mut m_basis, &mut work, &mut coefficients) {
+        }
+        false
+    };
+    if !push_start(&mut basis, &mut m_basis, &mut work) {
         return Err(ModalError::NonFinite {
             what: "Lanczos start vectors",
         });
@@ -157,7 +157,7 @@ pub(super) fn lowest(model: &Model, q: usize) -> Result<Lanczos, ModalError> {
         }
         if broke {
             beta.push(0.0);
-            if !push_start(&mut basis, &mut m_basis, &mut work, &mut coefficients) {
+            if !push_start(&mut basis, &mut m_basis, &mut work) {
                 break;
             }
         } else {
