@@ -5,6 +5,8 @@
 //! few extreme pairs of a T that grows by one row per step: O(m) per count
 //! and per solve, where a full eigendecomposition is O(m³) every step.
 
+use crate::model::dot;
+
 /// Absolute accuracy of the bisection, relative to T's spectral radius.
 /// The caller polishes θ by a Rayleigh quotient of the inverse-iteration
 /// vector; the bisection only has to isolate θ from its neighbours (beam
@@ -113,18 +115,18 @@ pub(super) fn eigenvector(alpha: &[f64], beta: &[f64], theta: f64, previous: &[V
     let mut x: Vec<f64> = (0..m).map(|i| 1.0 + ((i * 7 + 3) % 11) as f64 / 11.0).collect();
     for _ in 0..3 {
         for p in previous {
-            let c: f64 = p.iter().zip(&x).map(|(a, b)| a * b).sum();
+            let c = dot(p, &x);
             x.iter_mut().zip(p).for_each(|(a, b)| *a -= c * b);
         }
-        let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let norm = dot(&x, &x).sqrt();
         x.iter_mut().for_each(|v| *v /= norm);
         lu.solve(&mut x);
     }
     for p in previous {
-        let c: f64 = p.iter().zip(&x).map(|(a, b)| a * b).sum();
+        let c = dot(p, &x);
         x.iter_mut().zip(p).for_each(|(a, b)| *a -= c * b);
     }
-    let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let norm = dot(&x, &x).sqrt();
     x.iter_mut().for_each(|v| *v /= norm);
     x
 }
