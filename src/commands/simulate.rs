@@ -55,7 +55,6 @@ pub(crate) fn run(
         metrics = metrics.about((0..links).map(|k| q0[a.model.dofs.tip_deflection(k)]).collect());
     }
     let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s, &tracked);
-    let title = figure_title(&a.problem);
     let csv_path = dir.map(|d| d.path().join("response.csv"));
     let output = |source| CommandError::Output {
         path: csv_path.clone().unwrap_or_default(),
@@ -95,8 +94,8 @@ pub(crate) fn run(
             Ok(())
         });
         // The figure needs only the envelopes: it is drawn beside the spectra.
-        let figure = (dir.is_some() && integrated.is_ok())
-            .then(|| scope.spawn(|| response_figure(&title, &[(String::new(), &traces)]).to_svg()));
+        let figure =
+            (dir.is_some() && integrated.is_ok()).then(|| scope.spawn(|| figure_svg(&a.problem, &traces)));
         if let Some(Ok(prepared)) = spectra.map(|s| s.join()) {
             prepared.adopt();
         }
@@ -138,11 +137,7 @@ pub(crate) fn write_run(dir: &OutputDir, run: &Run) -> Result<String, CommandErr
     let a = &run.analyzed;
     match &run.figure {
         Some(svg) => write(dir, "response.svg", svg)?,
-        None => write(
-            dir,
-            "response.svg",
-            response_figure(&figure_title(&a.problem), &[(String::new(), &run.traces)]).to_svg(),
-        )?,
+        None => write(dir, "response.svg", figure_svg(&a.problem, &run.traces))?,
     }
     write(dir, "modes.csv", modes_table(&a.basis, a.problem.mode_count))?;
     let json = a.summary.to_json();
@@ -150,9 +145,10 @@ pub(crate) fn write_run(dir: &OutputDir, run: &Run) -> Result<String, CommandErr
     Ok(json)
 }
 
-/// The response figure's title.
-fn figure_title(problem: &Problem) -> String {
-    format!("{}: response", problem.name)
+/// `response.svg` of one run.
+fn figure_svg(problem: &Problem, traces: &ResponseTraces) -> String {
+    let title = format!("{}: response", problem.name);
+    response_figure(&title, &[(String::new(), traces)]).to_svg()
 }
 
 pub fn simulate(path: &Path, opts: &Options) -> Result<String, CommandError> {
