@@ -1,6 +1,8 @@
 //! Range checks on spanned values, each failing with a located error that
 //! names the key, the allowed range and the value found.
 
+use std::fmt::Display;
+
 use toml::Spanned;
 
 use super::error::{InputError, SourceMap};
@@ -32,6 +34,27 @@ impl std::fmt::Display for Allowed {
     }
 }
 
+/// The key `parent.name`, written out only when an error names it: the
+/// checks of a valid file (every variant of a study) format no keys.
+#[derive(Debug, Clone, Copy)]
+pub struct Dotted<'a, P>(pub P, pub &'a str);
+
+impl<P: Display> Display for Dotted<'_, P> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}.{}", self.0, self.1)
+    }
+}
+
+/// The key `parent[index]` (1-based), written out only when an error names it.
+#[derive(Debug, Clone, Copy)]
+pub struct Indexed<P>(pub P, pub usize);
+
+impl<P: Display> Display for Indexed<P> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}[{}]", self.0, self.1)
+    }
+}
+
 /// The context of one file's checks.
 pub struct Checker<'a> {
     pub map: SourceMap<'a>,
@@ -39,7 +62,7 @@ pub struct Checker<'a> {
 
 impl Checker<'_> {
     /// A finite number within `allowed`.
-    pub fn real(&self, v: &Spanned<f64>, key: &str, allowed: Allowed) -> Result<f64, InputError> {
+    pub fn real(&self, v: &Spanned<f64>, key: impl Display, allowed: Allowed) -> Result<f64, InputError> {
         let x = *v.get_ref();
         let ok = x.is_finite()
             && match allowed {
@@ -53,9 +76,11 @@ impl Checker<'_> {
         if ok {
             Ok(x)
         } else {
-            Err(self
-                .map
-                .error(v.span(), key, format!("must be {allowed}, got {}", Num(x))))
+            Err(self.map.error(
+                v.span(),
+                &key.to_string(),
+                format!("must be {allowed}, got {}", Num(x)),
+            ))
         }
     }
 
@@ -63,7 +88,7 @@ impl Checker<'_> {
     pub fn real_or(
         &self,
         v: &Option<Spanned<f64>>,
-        key: &str,
+        key: impl Display,
         allowed: Allowed,
         default: f64,
     ) -> Result<f64, InputError> {
@@ -71,7 +96,7 @@ impl Checker<'_> {
     }
 
     /// An integer within `allowed` (a `Count`).
-    pub fn count(&self, v: &Spanned<i64>, key: &str, allowed: Allowed) -> Result<usize, InputError> {
+    pub fn count(&self, v: &Spanned<i64>, key: impl Display, allowed: Allowed) -> Result<usize, InputError> {
         let (lo, hi) = match allowed {
             Allowed::Count(lo, hi) => (lo, hi),
             _ => (i64::MIN, i64::MAX),
@@ -82,7 +107,7 @@ impl Checker<'_> {
         } else {
             Err(self
                 .map
-                .error(v.span(), key, format!("must be {allowed}, got {x}")))
+                .error(v.span(), &key.to_string(), format!("must be {allowed}, got {x}")))
         }
     }
 
@@ -90,13 +115,13 @@ impl Checker<'_> {
     pub fn reals(
         &self,
         v: &Spanned<Vec<Spanned<f64>>>,
-        key: &str,
+        key: impl Display,
         allowed: Allowed,
     ) -> Result<Vec<f64>, InputError> {
         v.get_ref()
             .iter()
             .enumerate()
-            .map(|(i, x)| self.real(x, &format!("{key}[{}]", i + 1), allowed))
+            .map(|(i, x)| self.real(x, Indexed(&key, i + 1), allowed))
             .collect()
     }
 
@@ -117,7 +142,12 @@ impl Checker<'_> {
     }
 
     /// An error at `span` about `key`.
-    pub fn error(&self, span: std::ops::Range<usize>, key: &str, message: impl Into<String>) -> InputError {
-        self.map.error(span, key, message)
+    pub fn error(
+        &self,
+        span: std::ops::Range<usize>,
+        key: impl Display,
+        message: impl Into<String>,
+    ) -> InputError {
+        self.map.error(span, &key.to_string(), message)
     }
 }

@@ -3,7 +3,7 @@
 
 use toml::Spanned;
 
-use super::check::{Allowed, Checker};
+use super::check::{Allowed, Checker, Dotted};
 use super::error::InputError;
 use super::raw::{RawDrive, RawMove};
 use crate::analysis::{Actuation, Move, MoveShape};
@@ -35,7 +35,7 @@ pub fn drives(
         let only_servo = |s: std::ops::Range<usize>, name: &str| {
             c.error(
                 s,
-                &format!("{key}.{name}"),
+                format!("{key}.{name}"),
                 format!("applies to servo drives only, not \"{}\"", drive.name()),
             )
         };
@@ -52,7 +52,7 @@ pub fn drives(
                 other => {
                     return Err(c.error(
                         f.span(),
-                        &format!("{key}.feedforward"),
+                        format!("{key}.feedforward"),
                         format!("must be one of none, rigid; got {other:?}"),
                     ));
                 }
@@ -67,13 +67,13 @@ pub fn drives(
 }
 
 fn motion(c: &Checker, m: &Spanned<RawMove>, key: &str) -> Result<Move, InputError> {
-    let k = |name: &str| format!("{key}.{name}");
+    let k = |name: &'static str| Dotted(key, name);
     let r = m.get_ref();
     let shape_name = r.shape.as_ref().map_or("cycloidal", |s| s.get_ref().as_str());
     if let (Some(f), false) = (&r.ramp_fraction, shape_name == "trapezoidal") {
         return Err(c.error(
             f.span(),
-            &k("ramp_fraction"),
+            k("ramp_fraction"),
             format!("applies to shape \"trapezoidal\" only, not \"{shape_name}\""),
         ));
     }
@@ -83,7 +83,7 @@ fn motion(c: &Checker, m: &Spanned<RawMove>, key: &str) -> Result<Move, InputErr
         "trapezoidal" => MoveShape::Trapezoidal {
             ramp_fraction: c.real_or(
                 &r.ramp_fraction,
-                &k("ramp_fraction"),
+                k("ramp_fraction"),
                 Allowed::Above(0.0, 0.5),
                 0.25,
             )?,
@@ -92,21 +92,21 @@ fn motion(c: &Checker, m: &Spanned<RawMove>, key: &str) -> Result<Move, InputErr
             let s = r.shape.as_ref().map(Spanned::span).unwrap_or(m.span());
             return Err(c.error(
                 s,
-                &k("shape"),
+                k("shape"),
                 format!("must be one of cycloidal, quintic, trapezoidal; got {other:?}"),
             ));
         }
     };
     Ok(Move {
-        angle_rad: c.real(&r.angle_rad, &k("angle_rad"), Allowed::Within(-100.0, 100.0))?,
-        duration_s: c.real(&r.duration_s, &k("duration_s"), Allowed::Positive)?,
-        start_s: c.real_or(&r.start_s, &k("start_s"), Allowed::NonNegative, 0.0)?,
+        angle_rad: c.real(&r.angle_rad, k("angle_rad"), Allowed::Within(-100.0, 100.0))?,
+        duration_s: c.real(&r.duration_s, k("duration_s"), Allowed::Positive)?,
+        start_s: c.real_or(&r.start_s, k("start_s"), Allowed::NonNegative, 0.0)?,
         shape,
     })
 }
 
 fn drive(c: &Checker, d: &RawDrive, span: std::ops::Range<usize>, key: &str) -> Result<Drive, InputError> {
-    let k = |name: &str| format!("{key}.{name}");
+    let k = |name: &'static str| Dotted(key, name);
     let kind = d.kind.as_ref().map_or("free", |s| s.get_ref().as_str());
     let servo_only = [
         ("stiffness_nm_rad", d.stiffness_nm_rad.as_ref().map(Spanned::span)),
@@ -117,7 +117,7 @@ fn drive(c: &Checker, d: &RawDrive, span: std::ops::Range<usize>, key: &str) -> 
             if let Some((name, Some(s))) = servo_only.iter().find(|(_, s)| s.is_some()) {
                 return Err(c.error(
                     s.clone(),
-                    &k(name),
+                    k(name),
                     format!("applies to servo drives only, not \"{kind}\""),
                 ));
             }
@@ -131,15 +131,15 @@ fn drive(c: &Checker, d: &RawDrive, span: std::ops::Range<usize>, key: &str) -> 
             let Some(kp) = &d.stiffness_nm_rad else {
                 return Err(c.error(
                     span,
-                    &k("stiffness_nm_rad"),
+                    k("stiffness_nm_rad"),
                     "a servo needs its proportional gain k_p > 0",
                 ));
             };
             Ok(Drive::Servo {
-                stiffness_nm_rad: c.real(kp, &k("stiffness_nm_rad"), Allowed::Above(0.0, MAX_GAIN))?,
+                stiffness_nm_rad: c.real(kp, k("stiffness_nm_rad"), Allowed::Above(0.0, MAX_GAIN))?,
                 damping_nms_rad: c.real_or(
                     &d.damping_nms_rad,
-                    &k("damping_nms_rad"),
+                    k("damping_nms_rad"),
                     Allowed::Within(0.0, MAX_GAIN),
                     0.0,
                 )?,
@@ -149,7 +149,7 @@ fn drive(c: &Checker, d: &RawDrive, span: std::ops::Range<usize>, key: &str) -> 
             let s = d.kind.as_ref().map(Spanned::span).unwrap_or(span);
             Err(c.error(
                 s,
-                &k("kind"),
+                k("kind"),
                 format!("must be one of free, servo, locked; got {other:?}"),
             ))
         }

@@ -31,13 +31,13 @@ pub fn settings(
             for (i, l) in ls.get_ref().iter().enumerate() {
                 let k = c.count(
                     l,
-                    &format!("optimization.links[{}]", i + 1),
+                    format!("optimization.links[{}]", i + 1),
                     Allowed::Count(1, n as i64),
                 )? - 1;
                 if links.contains(&k) {
                     return Err(c.error(
                         l.span(),
-                        &format!("optimization.links[{}]", i + 1),
+                        format!("optimization.links[{}]", i + 1),
                         format!("link {} is listed twice", k + 1),
                     ));
                 }
@@ -227,7 +227,7 @@ fn objective(
     ];
     if let Some((key, Some(at))) = chosen.into_iter().find(|(_, s)| s.is_some()) {
         let msg = "does not apply to objective = \"min-mass\", which chooses the designed links' masses";
-        return Err(c.error(at, &format!("optimization.{key}"), msg));
+        return Err(c.error(at, format!("optimization.{key}"), msg));
     }
     Ok(Objective::MinMass { fundamental_min_hz })
 }
@@ -283,12 +283,12 @@ fn parametrization(
                 Some(k) if (2..=fewest as i64).contains(&k) => Ok(Parametrization::Bspline(k as usize)),
                 Some(k) => Err(c.error(
                     p.span(),
-                    &format!("{key}.bspline"),
+                    format!("{key}.bspline"),
                     format!("must be in 2..={fewest} (control points ≤ nodes), got {k}"),
                 )),
                 None => Err(c.error(
                     p.span(),
-                    &format!("{key}.bspline"),
+                    format!("{key}.bspline"),
                     format!("must be an integer, got {}", t["bspline"]),
                 )),
             }

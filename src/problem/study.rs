@@ -377,7 +377,7 @@ fn distribution(
                 "`{name}` is for a grid; a sampled design takes `uniform = [low, high]` or `normal = [mean, sd]`"
             )
         };
-        Err(c.error(span, &format!("{key}.{name}"), msg))
+        Err(c.error(span, format!("{key}.{name}"), msg))
     };
     if let Some(v) = &p.values {
         if !grid {
@@ -387,7 +387,7 @@ fn distribution(
         if list.is_empty() {
             return Err(c.error(
                 v.span(),
-                &format!("{key}.values"),
+                format!("{key}.values"),
                 "needs at least one value, got none",
             ));
         }
@@ -402,7 +402,7 @@ fn distribution(
                     "must be a finite number, a string or a boolean, got {}",
                     x.get_ref()
                 );
-                return Err(c.error(x.span(), &format!("{key}.values[{}]", i + 1), msg));
+                return Err(c.error(x.span(), format!("{key}.values[{}]", i + 1), msg));
             }
         }
         return Ok(Distribution::Values(
@@ -420,13 +420,13 @@ fn distribution(
             Value::Float(x) if x.is_finite() => Ok((*x, false)),
             other => Err(c.error(
                 v.span(),
-                &format!("{rk}.{name}"),
+                format!("{rk}.{name}"),
                 format!("must be a finite number, got {other}"),
             )),
         };
         let (from, int_from) = number(&g.from, "from")?;
         let (to, int_to) = number(&g.to, "to")?;
-        let steps = c.count(&g.steps, &format!("{rk}.steps"), Allowed::Count(2, MAX_STEPS))?;
+        let steps = c.count(&g.steps, format!("{rk}.steps"), Allowed::Count(2, MAX_STEPS))?;
         let last = (steps - 1) as f64;
         // Integer ends with an integer spacing stay integers (element counts).
         let integers = int_from && int_to && ((to - from) / last).fract() == 0.0;
@@ -477,7 +477,7 @@ fn distribution(
         if b <= 0.0 {
             return Err(c.error(
                 pair.get_ref()[1].span(),
-                &format!("{k}[2]"),
+                format!("{k}[2]"),
                 format!("the sd must be > 0, got {}", Num(b)),
             ));
         }

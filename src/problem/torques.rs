@@ -5,7 +5,7 @@ use std::ops::Range;
 
 use toml::Spanned;
 
-use super::check::{Allowed, Checker};
+use super::check::{Allowed, Checker, Dotted};
 use super::error::InputError;
 use super::raw::RawTorque;
 use crate::analysis::TorqueProfile;
@@ -39,7 +39,7 @@ pub(super) fn torques(
         let t = &ts.get_ref()[k];
         return Err(c.error(
             t.span(),
-            &format!("torques[{}]", k + 1),
+            format!("torques[{}]", k + 1),
             "a locked drive holds its joint: profile must be \"none\"",
         ));
     }
@@ -47,7 +47,7 @@ pub(super) fn torques(
 }
 
 fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<TorqueProfile, InputError> {
-    let k = |name: &str| format!("{key}.{name}");
+    let k = |name: &'static str| Dotted(key, name);
     let profile = t.profile.as_ref().map_or("none", |p| p.get_ref().as_str());
     let only = |allowed: &[&str]| -> Result<(), InputError> {
         let present = [
@@ -60,7 +60,7 @@ fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<T
         match present.iter().find(|(name, p)| *p && !allowed.contains(name)) {
             Some((name, _)) => Err(c.error(
                 span.clone(),
-                &k(name),
+                k(name),
                 format!("does not apply to profile \"{profile}\""),
             )),
             None => Ok(()),
@@ -69,12 +69,12 @@ fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<T
     let amplitude = || {
         c.real_or(
             &t.amplitude_nm,
-            &k("amplitude_nm"),
+            k("amplitude_nm"),
             Allowed::Within(-1e12, 1e12),
             0.0,
         )
     };
-    let duration = || c.real_or(&t.duration_s, &k("duration_s"), Allowed::Positive, 2.0);
+    let duration = || c.real_or(&t.duration_s, k("duration_s"), Allowed::Positive, 2.0);
     let shaped = ["amplitude_nm", "duration_s"];
     Ok(match profile {
         "none" => {
@@ -106,7 +106,7 @@ fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<T
             only(&["amplitude_nm", "duration_s", "ramp_fraction"])?;
             let ramp_fraction = c.real_or(
                 &t.ramp_fraction,
-                &k("ramp_fraction"),
+                k("ramp_fraction"),
                 Allowed::Above(0.0, 0.5),
                 0.25,
             )?;
@@ -125,7 +125,7 @@ fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<T
                 "must be one of sine, bang-bang, triangular, trapezoidal, table, none; got {other:?}"
             );
             let at = t.profile.as_ref().map_or(span, |p| p.span());
-            return Err(c.error(at, &k("profile"), msg));
+            return Err(c.error(at, k("profile"), msg));
         }
     })
 }
@@ -134,15 +134,15 @@ fn table(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<To
     let (Some(times), Some(values)) = (&t.times_s, &t.values_nm) else {
         return Err(c.error(span, key, "profile \"table\" needs times_s and values_nm"));
     };
-    let times_s = c.reals(times, &format!("{key}.times_s"), Allowed::NonNegative)?;
-    let values_nm = c.reals(values, &format!("{key}.values_nm"), Allowed::Within(-1e12, 1e12))?;
+    let times_s = c.reals(times, format!("{key}.times_s"), Allowed::NonNegative)?;
+    let values_nm = c.reals(values, format!("{key}.values_nm"), Allowed::Within(-1e12, 1e12))?;
     if times_s.len() < 2 || times_s.len() != values_nm.len() {
         let msg = format!(
             "needs as many values as times_s ({}, at least 2), got {}",
             times_s.len(),
             values_nm.len()
         );
-        return Err(c.error(values.span(), &format!("{key}.values_nm"), msg));
+        return Err(c.error(values.span(), format!("{key}.values_nm"), msg));
     }
     if let Some(i) = (1..times_s.len()).find(|&i| times_s[i] <= times_s[i - 1]) {
         let msg = format!(
@@ -152,7 +152,7 @@ fn table(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<To
         );
         return Err(c.error(
             times.get_ref()[i].span(),
-            &format!("{key}.times_s[{}]", i + 1),
+            format!("{key}.times_s[{}]", i + 1),
             msg,
         ));
     }

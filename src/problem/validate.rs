@@ -6,7 +6,7 @@ use std::ops::Range;
 use toml::Spanned;
 
 use super::Problem;
-use super::check::{Allowed, Checker};
+use super::check::{Allowed, Checker, Dotted};
 use super::error::InputError;
 use super::raw::{RawGravity, RawHub, RawLink, RawLumped, RawProblem};
 use super::torques::torques;
@@ -288,7 +288,7 @@ fn checked_name(c: &Checker, s: &str, span: Range<usize>) -> Result<String, Inpu
 fn section(
     c: &Checker,
     v: &Spanned<toml::Value>,
-    key: &str,
+    key: impl std::fmt::Display,
     diameters_m: &[f64],
 ) -> Result<Section, InputError> {
     let expected = "must be \"solid\" or { tube_wall_m = t }";
@@ -303,7 +303,7 @@ fn section(
                 Some(w) if w.is_finite() && w > 0.0 && 2.0 * w < thinnest => Ok(Section::Tube { wall_m: w }),
                 Some(w) => Err(c.error(
                     v.span(),
-                    &format!("{key}.tube_wall_m"),
+                    format!("{key}.tube_wall_m"),
                     format!(
                         "must be in (0, d/2) with d = {} m the thinnest nodal diameter, got {}",
                         Num(thinnest),
@@ -312,7 +312,7 @@ fn section(
                 )),
                 None => Err(c.error(
                     v.span(),
-                    &format!("{key}.tube_wall_m"),
+                    format!("{key}.tube_wall_m"),
                     format!("must be a number, got {}", t["tube_wall_m"]),
                 )),
             }
@@ -322,11 +322,11 @@ fn section(
 }
 
 fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link, InputError> {
-    let k = |name: &str| format!("{key}.{name}");
-    let length_m = c.real(&l.length_m, &k("length_m"), Allowed::Positive)?;
-    let elements = c.count(&l.elements, &k("elements"), Allowed::Count(1, MAX_ELEMENTS))?;
-    let youngs_modulus_pa = c.real(&l.youngs_modulus_pa, &k("youngs_modulus_pa"), Allowed::Positive)?;
-    let density_kg_m3 = c.real(&l.density_kg_m3, &k("density_kg_m3"), Allowed::Positive)?;
+    let k = |name: &'static str| Dotted(key, name);
+    let length_m = c.real(&l.length_m, k("length_m"), Allowed::Positive)?;
+    let elements = c.count(&l.elements, k("elements"), Allowed::Count(1, MAX_ELEMENTS))?;
+    let youngs_modulus_pa = c.real(&l.youngs_modulus_pa, k("youngs_modulus_pa"), Allowed::Positive)?;
+    let density_kg_m3 = c.real(&l.density_kg_m3, k("density_kg_m3"), Allowed::Positive)?;
     let given = [l.diameter_m.is_some(), l.diameters_m.is_some(), l.taper.is_some()];
     let diameters_m = match (&l.diameter_m, &l.diameters_m, &l.taper) {
         _ if given.iter().filter(|&&g| g).count() > 1 => {
@@ -336,22 +336,22 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
                 "give exactly one of diameter_m, diameters_m, taper; got more than one",
             ));
         }
-        (Some(d), _, _) => vec![c.real(d, &k("diameter_m"), Allowed::Positive)?; elements + 1],
+        (Some(d), _, _) => vec![c.real(d, k("diameter_m"), Allowed::Positive)?; elements + 1],
         (_, Some(ds), _) => {
-            let values = c.reals(ds, &k("diameters_m"), Allowed::Positive)?;
+            let values = c.reals(ds, k("diameters_m"), Allowed::Positive)?;
             if values.len() != elements + 1 {
                 let msg = format!(
                     "needs elements + 1 = {} nodal values, got {}",
                     elements + 1,
                     values.len()
                 );
-                return Err(c.error(ds.span(), &k("diameters_m"), msg));
+                return Err(c.error(ds.span(), k("diameters_m"), msg));
             }
             values
         }
         (_, _, Some(t)) => {
-            let root = c.real(&t.get_ref().root_m, &k("taper.root_m"), Allowed::Positive)?;
-            let tip = c.real(&t.get_ref().tip_m, &k("taper.tip_m"), Allowed::Positive)?;
+            let root = c.real(&t.get_ref().root_m, k("taper.root_m"), Allowed::Positive)?;
+            let tip = c.real(&t.get_ref().tip_m, k("taper.tip_m"), Allowed::Positive)?;
             (0..=elements)
                 .map(|i| root + (tip - root) * i as f64 / elements as f64)
                 .collect()
@@ -366,7 +366,7 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
     };
     let section = match &l.section {
         None => Section::Solid,
-        Some(v) => section(c, v, &k("section"), &diameters_m)?,
+        Some(v) => section(c, v, k("section"), &diameters_m)?,
     };
     let link = Link {
         length_m,
@@ -377,7 +377,7 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
         yield_strength_pa: l
             .yield_strength_pa
             .as_ref()
-            .map(|y| c.real(y, &k("yield_strength_pa"), Allowed::Positive))
+            .map(|y| c.real(y, k("yield_strength_pa"), Allowed::Positive))
             .transpose()?,
     };
     if !link.mass_kg().is_finite() {
@@ -452,19 +452,19 @@ fn lumped(
             return Err(c.error(span, key, "give either mass_ratio or mass_kg, not both"));
         }
         (Some(r), None) => {
-            let m = c.real(r, &format!("{key}.mass_ratio"), Allowed::NonNegative)? * total_mass_kg;
+            let m = c.real(r, Dotted(key, "mass_ratio"), Allowed::NonNegative)? * total_mass_kg;
             if !m.is_finite() {
                 let msg = format!("gives a mass of {} kg, beyond double precision", Num(m));
-                return Err(c.error(r.span(), &format!("{key}.mass_ratio"), msg));
+                return Err(c.error(r.span(), format!("{key}.mass_ratio"), msg));
             }
             m
         }
-        (None, Some(m)) => c.real(m, &format!("{key}.mass_kg"), Allowed::NonNegative)?,
+        (None, Some(m)) => c.real(m, Dotted(key, "mass_kg"), Allowed::NonNegative)?,
         (None, None) => 0.0,
     };
     let inertia_kg_m2 = c.real_or(
         &b.inertia_kg_m2,
-        &format!("{key}.inertia_kg_m2"),
+        Dotted(key, "inertia_kg_m2"),
         Allowed::NonNegative,
         0.0,
     )?;
