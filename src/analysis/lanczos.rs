@@ -89,10 +89,13 @@ pub(super) fn lowest(model: &Model, q: usize) -> Result<Lanczos, ModalError> {
     let (mut work, mut coefficients) = (Vec::new(), Vec::new());
     let shift = SHIFT_START * top;
     let factor = shifted_factor(model, shift)?;
-    // Lanczos vectors (columns of Q) and M times each, column-major.
-    let mut basis: Vec<f64> = Vec::with_capacity(n * (q + 8));
-    let mut m_basis: Vec<f64> = Vec::with_capacity(n * (q + 8));
-    let (mut alpha, mut beta) = (Vec::new(), Vec::new());
+    // Lanczos vectors (columns of Q) and M times each, column-major, sized
+    // for the steps convergence takes (17 for six modes of the seed arm).
+    let room = (2 * q + 8).min(dimension);
+    let mut basis: Vec<f64> = Vec::with_capacity(n * (room + 1));
+    let mut m_basis: Vec<f64> = Vec::with_capacity(n * (room + 1));
+    let (mut alpha, mut beta) = (Vec::with_capacity(room), Vec::with_capacity(room));
+    coefficients.reserve(room);
     let (mut w, mut mw) = (DVector::zeros(n), vec![0.0; n]);
     let mut fresh = 0u64;
     let mut push_start = |basis: &mut Vec<f64>, m_basis: &mut Vec<f64>, work: &mut Vec<f64>| {

@@ -29,24 +29,21 @@ pub(super) fn eigenvalues(alpha: &[f64], beta: &[f64], ks: std::ops::Range<usize
         high = high.max(alpha[i] + r);
     }
     let width = BISECTION_WIDTH * low.abs().max(high.abs());
-    let squares: Vec<f64> = (0..m)
-        .map(|i| if i == 0 { 0.0 } else { beta[i - 1] * beta[i - 1] })
-        .collect();
     let mut out = Vec::with_capacity(ks.len());
-    let ks: Vec<usize> = ks.collect();
-    for chunk in ks.chunks(LANES) {
-        let c = chunk.len();
+    let mut chunk = ks.start;
+    while chunk < ks.end {
+        let c = (ks.end - chunk).min(LANES);
         let points = LANES / c;
         // Eigenvalue e is the smallest x with more than below[e] eigenvalues below it.
-        let below: Vec<usize> = chunk.iter().map(|&k| m - 1 - k).collect();
-        let (mut lo, mut hi) = (vec![low; c], vec![high; c]);
+        let below: [usize; LANES] = std::array::from_fn(|e| m - 1 - (chunk + e).min(m - 1));
+        let (mut lo, mut hi) = ([low; LANES], [high; LANES]);
         while (0..c).any(|e| hi[e] - lo[e] > width) {
             let mut x = [lo[0]; LANES];
             for (l, x) in x.iter_mut().take(c * points).enumerate() {
                 let (e, j) = (l / points, l % points);
                 *x = lo[e] + (hi[e] - lo[e]) * (j + 1) as f64 / (points + 1) as f64;
             }
-            let count = sturm_counts(alpha, &squares, &x);
+            let count = sturm_counts(alpha, beta, &x);
             for e in 0..c {
                 for j in 0..points {
                     let l = e * points + j;
@@ -59,21 +56,23 @@ pub(super) fn eigenvalues(alpha: &[f64], beta: &[f64], ks: std::ops::Range<usize
             }
         }
         out.extend((0..c).map(|e| 0.5 * (lo[e] + hi[e])));
+        chunk += c;
     }
     out
 }
 
 /// The number of eigenvalues of T below each x (the negative pivots of the
-/// LDLᵀ factorization of T − xI, by Sylvester's law of inertia), from T's
-/// diagonal and squared off-diagonal (`squares[i]` = β²_{i−1}). A zero
+/// LDLᵀ factorization of T − xI, by Sylvester's law of inertia). A zero
 /// pivot is replaced by a tiny negative one, which counts x itself as
 /// above an eigenvalue at x: the count is then that of x + 0.
-fn sturm_counts(alpha: &[f64], squares: &[f64], x: &[f64; LANES]) -> [usize; LANES] {
+fn sturm_counts(alpha: &[f64], beta: &[f64], x: &[f64; LANES]) -> [usize; LANES] {
     let tiny = f64::MIN_POSITIVE / f64::EPSILON;
     let mut d = [1.0; LANES];
     // Counted in floating point so that the lanes stay in vector registers.
     let mut count = [0.0f64; LANES];
-    for (&a, &b2) in alpha.iter().zip(squares) {
+    // β²_{i−1} of row i; row 0 has none.
+    let squares = std::iter::once(0.0).chain(beta.iter().map(|b| b * b));
+    for (&a, b2) in alpha.iter().zip(squares) {
         for l in 0..LANES {
             let v = (a - x[l]) - b2 / d[l];
             d[l] = if v == 0.0 { -tiny } else { v };
@@ -132,20 +131,26 @@ pub(super) fn eigenvector(alpha: &[f64], beta: &[f64], theta: f64, previous: &[V
 }
 
 /// P (T − θI) = L U with partial pivoting: U has two superdiagonals.
+/// One row of each factor per entry (one allocation per factorization).
 struct TridiagonalLu {
+    rows: Vec<LuRow>,
+}
+
+struct LuRow {
     /// U's diagonal and two superdiagonals.
-    u: Vec<[f64; 3]>,
+    u: [f64; 3],
     /// 1 / U_ii: the back substitution multiplies.
-    inverse: Vec<f64>,
-    /// Multipliers, and whether rows i and i+1 were swapped.
-    l: Vec<(f64, bool)>,
+    inverse: f64,
+    /// The multiplier of row i + 1, and whether rows i and i+1 were
+    /// swapped (none in the last row).
+    factor: f64,
+    swapped: bool,
 }
 
 impl TridiagonalLu {
     fn new(alpha: &[f64], beta: &[f64], theta: f64, floor: f64) -> Self {
         let m = alpha.len();
-        let mut u = Vec::with_capacity(m);
-        let mut l = Vec::with_capacity(m.saturating_sub(1));
+        let mut rows = Vec::with_capacity(m);
         // The current row, from its diagonal on: [d, e, f].
         let mut row = [alpha[0] - theta, beta.first().copied().unwrap_or(0.0), 0.0];
         for i in 0..m {
@@ -153,7 +158,12 @@ impl TridiagonalLu {
                 if row[0].abs() < floor {
                     row[0] = floor;
                 }
-                u.push(row);
+                rows.push(LuRow {
+                    u: row,
+                    inverse: 1.0 / row[0],
+                    factor: 0.0,
+                    swapped: false,
+                });
                 break;
             }
             let below = [
@@ -161,35 +171,37 @@ impl TridiagonalLu {
                 alpha[i + 1] - theta,
                 beta.get(i + 1).copied().unwrap_or(0.0),
             ];
-            let (pivot, other, swapped) = if below[0].abs() > row[0].abs() {
-                ([below[0], below[1], below[2]], [row[0], row[1], row[2]], true)
+            let (mut pivot, other, swapped) = if below[0].abs() > row[0].abs() {
+                (below, row, true)
             } else {
                 (row, below, false)
             };
-            let mut pivot = pivot;
             if pivot[0].abs() < floor {
                 pivot[0] = floor;
             }
             let factor = other[0] / pivot[0];
-            u.push(pivot);
-            l.push((factor, swapped));
+            rows.push(LuRow {
+                u: pivot,
+                inverse: 1.0 / pivot[0],
+                factor,
+                swapped,
+            });
             row = [other[1] - factor * pivot[1], other[2] - factor * pivot[2], 0.0];
         }
-        let inverse = u.iter().map(|r| 1.0 / r[0]).collect();
-        Self { u, inverse, l }
+        Self { rows }
     }
 
     /// x ← (T − θI)⁻¹ x.
     fn solve(&self, x: &mut [f64]) {
         let m = x.len();
-        for (i, &(factor, swapped)) in self.l.iter().enumerate() {
-            if swapped {
+        for (i, r) in self.rows[..m.saturating_sub(1)].iter().enumerate() {
+            if r.swapped {
                 x.swap(i, i + 1);
             }
-            x[i + 1] -= factor * x[i];
+            x[i + 1] -= r.factor * x[i];
         }
-        for i in (0..m).rev() {
-            let [_, e, f] = self.u[i];
+        for (i, r) in self.rows.iter().enumerate().rev() {
+            let [_, e, f] = r.u;
             let mut s = x[i];
             if i + 1 < m {
                 s -= e * x[i + 1];
@@ -197,7 +209,7 @@ impl TridiagonalLu {
             if i + 2 < m {
                 s -= f * x[i + 2];
             }
-            x[i] = s * self.inverse[i];
+            x[i] = s * r.inverse;
         }
     }
 }
@@ -284,10 +296,9 @@ mod tests {
     #[test]
     fn counts_are_the_eigenvalues_below() {
         let (alpha, beta) = ([4.0, -1.0, 2.0, 0.5], [1.0, 0.3, -2.0]);
-        let squares = [0.0, 1.0, 0.09, 4.0];
         let eig = dense(&alpha, &beta).symmetric_eigen().eigenvalues;
         let x = [-10.0, -1.5, 0.0, 1.0, 2.5, 4.2, 10.0, 3.0];
-        let counts = sturm_counts(&alpha, &squares, &x);
+        let counts = sturm_counts(&alpha, &beta, &x);
         for (x, count) in x.iter().zip(counts) {
             assert_eq!(count, eig.iter().filter(|&&l| l < *x).count(), "x = {x}");
         }

@@ -44,10 +44,8 @@ impl Model {
         debug_assert_eq!(arm.validate(), Ok(()));
         let dofs = DofMap::new(&arm);
         let kinematics = Kinematics::new(&arm, &dofs);
-        let pattern = ProfileMatrix::new(
-            fill_free_order(&arm, &dofs),
-            &coupled_groups(&arm, &dofs, &kinematics),
-        );
+        let groups = CoupledGroups::new(&arm, &dofs, &kinematics);
+        let pattern = ProfileMatrix::new(fill_free_order(&arm, &dofs), groups.iter());
         let mut mass = pattern.zeros_like();
         let mut stiffness = pattern;
         for (k, link) in arm.links.iter().enumerate() {
@@ -139,27 +137,45 @@ fn fill_free_order(arm: &Arm, dofs: &DofMap) -> Vec<usize> {
     order
 }
 
-/// Sets of coordinates coupled by one element or one lumped body.
-fn coupled_groups(arm: &Arm, dofs: &DofMap, kin: &Kinematics) -> Vec<Vec<usize>> {
-    let ids = |rows: &[&[(usize, f64)]]| {
-        rows.iter()
-            .flat_map(|r| r.iter().map(|&(i, _)| i))
-            .collect::<Vec<_>>()
-    };
-    let mut groups = Vec::new();
-    let mut units = Units::default();
-    for (k, link) in arm.links.iter().enumerate() {
-        for e in 0..link.elements() {
-            groups.push(ids(&element_rows(dofs, kin, k, e, &mut units)));
+/// Sets of coordinates coupled by one element or one lumped body, all in
+/// one list (two allocations for the whole arm, not one per element).
+struct CoupledGroups {
+    ids: Vec<usize>,
+    /// End of each group in `ids`.
+    ends: Vec<usize>,
+}
+
+impl CoupledGroups {
+    fn new(arm: &Arm, dofs: &DofMap, kin: &Kinematics) -> Self {
+        let mut groups = Self {
+            ids: Vec::new(),
+            ends: Vec::new(),
+        };
+        let mut push = |rows: &[&[(usize, f64)]]| {
+            groups
+                .ids
+                .extend(rows.iter().flat_map(|r| r.iter().map(|&(i, _)| i)));
+            groups.ends.push(groups.ids.len());
+        };
+        let mut units = Units::default();
+        for (k, link) in arm.links.iter().enumerate() {
+            for e in 0..link.elements() {
+                push(&element_rows(dofs, kin, k, e, &mut units));
+            }
         }
+        for k in 0..arm.joints.len() {
+            push(&[&kin.tip_position[k]]);
+            push(&[&kin.base_angle[k + 1]]);
+        }
+        let last = arm.links.len() - 1;
+        push(&[&kin.tip_position[last], &kin.tip_slope[last]]);
+        groups
     }
-    for k in 0..arm.joints.len() {
-        groups.push(ids(&[&kin.tip_position[k]]));
-        groups.push(ids(&[&kin.base_angle[k + 1]]));
+
+    fn iter(&self) -> impl Iterator<Item = &[usize]> {
+        let starts = std::iter::once(0).chain(self.ends.iter().copied());
+        starts.zip(&self.ends).map(|(a, &b)| &self.ids[a..b])
     }
-    let last = arm.links.len() - 1;
-    groups.push(ids(&[&kin.tip_position[last], &kin.tip_slope[last]]));
-    groups
 }
 
 /// The unit rows of an element's four nodal coordinates (empty where the

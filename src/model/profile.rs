@@ -32,7 +32,7 @@ impl ProfileMatrix {
     /// A zero matrix whose profile holds every pair of `groups` (each a set
     /// of caller indices that couple), stored in `order` (storage position →
     /// caller index).
-    pub fn new(order: Vec<usize>, groups: &[Vec<usize>]) -> Self {
+    pub fn new<'g>(order: Vec<usize>, groups: impl IntoIterator<Item = &'g [usize]>) -> Self {
         let n = order.len();
         let mut position = vec![0; n];
         for (p, &i) in order.iter().enumerate() {
@@ -360,7 +360,7 @@ mod tests {
         let order: Vec<usize> = vec![3, 0, 7, 1, 5, 8, 2, 6, 4];
         let mut groups: Vec<Vec<usize>> = (0..n - 2).map(|p| vec![order[p], order[p + 1]]).collect();
         groups.push(order.clone());
-        let mut a = ProfileMatrix::new(order.clone(), &groups);
+        let mut a = ProfileMatrix::new(order.clone(), groups.iter().map(Vec::as_slice));
         for p in 0..n - 1 {
             a.add(order[p], order[p], 4.0 + p as f64);
             if p + 2 < n {
