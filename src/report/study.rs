@@ -228,14 +228,18 @@ pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Res
         .map(String::from)
         .collect();
     let error_col = header.len() - 1;
+    // One record reused for every row of every pass (no allocation per row).
+    let mut rec = csv::ByteRecord::new();
     let (mut rows, mut failed, mut failures) = (0, 0, Vec::new());
-    for rec in reader()?.records() {
-        let rec = rec.map_err(io::Error::other)?;
+    let mut table = reader()?;
+    while table.read_byte_record(&mut rec).map_err(io::Error::other)? {
         rows += 1;
         if !rec[error_col].is_empty() {
             failed += 1;
             if failures.len() < FAILURES_LISTED {
-                failures.push((rec[0].parse().unwrap_or(0), rec[error_col].to_string()));
+                let variant = std::str::from_utf8(&rec[0]).ok().and_then(|v| v.parse().ok());
+                let error = String::from_utf8_lossy(&rec[error_col]).into_owned();
+                failures.push((variant.unwrap_or(0), error));
             }
         }
     }
@@ -244,18 +248,18 @@ pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Res
         let Some(col) = header.iter().position(|h| *h == m.name) else {
             continue;
         };
-        let mut xs = Vec::new();
+        let mut xs = Vec::with_capacity(rows);
         let mut numeric = true;
-        for rec in reader()?.records() {
-            let rec = rec.map_err(io::Error::other)?;
+        let mut table = reader()?;
+        while table.read_byte_record(&mut rec).map_err(io::Error::other)? {
             let cell = &rec[col];
             if cell.is_empty() {
                 continue;
             }
-            match cell.parse::<f64>() {
-                Ok(x) if x.is_finite() => xs.push(x),
-                Ok(_) => {}
-                Err(_) => {
+            match std::str::from_utf8(cell).ok().map(str::parse::<f64>) {
+                Some(Ok(x)) if x.is_finite() => xs.push(x),
+                Some(Ok(_)) => {}
+                _ => {
                     numeric = false;
                     break;
                 }
