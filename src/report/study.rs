@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use std::io::{self, BufRead};
 use std::path::Path;
 
+use rayon::prelude::*;
 use serde::Serialize;
 use serde_json::Value;
 
@@ -215,8 +216,9 @@ const QUANTILES: [(&str, f64); 5] = [
     ("p95", 0.95),
 ];
 
-/// Reads `study.csv` once per numeric metric, so memory holds one column
-/// (8 bytes per variant), never the table.
+/// Reads `study.csv` once per numeric metric, the metrics in parallel, so
+/// memory holds one column (8 bytes per variant) per thread, never the
+/// table.
 pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Result<StudyTotals> {
     let reader = || -> io::Result<csv::Reader<std::fs::File>> {
         Ok(csv::Reader::from_reader(std::fs::File::open(path)?))
@@ -228,10 +230,33 @@ pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Res
         .map(String::from)
         .collect();
     let error_col = header.len() - 1;
-    // One record reused for every row of every pass (no allocation per row).
+    // The row count and the failures beside one metric per thread, each
+    // pass holding its own column.
+    let (totals, stats) = rayon::join(
+        || reader().and_then(|table| row_counts(table, error_col)),
+        || {
+            metrics
+                .par_iter()
+                .filter_map(|m| {
+                    let col = header.iter().position(|h| *h == m.name)?;
+                    let column = reader().and_then(|table| column_statistics(table, col, quantiles));
+                    column.transpose().map(|s| s.map(|s| (m.name.clone(), s)))
+                })
+                .collect::<io::Result<BTreeMap<_, _>>>()
+        },
+    );
+    Ok(StudyTotals {
+        metrics: stats?,
+        ..totals?
+    })
+}
+
+/// The rows of `table`, the failed ones (an error in column `error_col`)
+/// and the first [`FAILURES_LISTED`] failures; no metrics.
+fn row_counts(mut table: csv::Reader<std::fs::File>, error_col: usize) -> io::Result<StudyTotals> {
+    // One record reused for every row (no allocation per row).
     let mut rec = csv::ByteRecord::new();
     let (mut rows, mut failed, mut failures) = (0, 0, Vec::new());
-    let mut table = reader()?;
     while table.read_byte_record(&mut rec).map_err(io::Error::other)? {
         rows += 1;
         if !rec[error_col].is_empty() {
@@ -243,56 +268,52 @@ pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Res
             }
         }
     }
-    let mut stats = BTreeMap::new();
-    for m in metrics {
-        let Some(col) = header.iter().position(|h| *h == m.name) else {
-            continue;
-        };
-        let mut xs = Vec::with_capacity(rows);
-        let mut numeric = true;
-        let mut table = reader()?;
-        while table.read_byte_record(&mut rec).map_err(io::Error::other)? {
-            let cell = &rec[col];
-            if cell.is_empty() {
-                continue;
-            }
-            match std::str::from_utf8(cell).ok().map(str::parse::<f64>) {
-                Some(Ok(x)) if x.is_finite() => xs.push(x),
-                Some(Ok(_)) => {}
-                _ => {
-                    numeric = false;
-                    break;
-                }
-            }
-        }
-        if !numeric || xs.is_empty() {
-            continue;
-        }
-        xs.sort_by(f64::total_cmp);
-        let n = xs.len();
-        let q = |p: f64| {
-            let h = p * (n - 1) as f64;
-            let (lo, frac) = (h.floor() as usize, h.fract());
-            xs[lo] + frac * (xs[(lo + 1).min(n - 1)] - xs[lo])
-        };
-        stats.insert(
-            m.name.clone(),
-            MetricStatistics {
-                count: n,
-                min: xs[0],
-                mean: xs.iter().sum::<f64>() / n as f64,
-                max: xs[n - 1],
-                quantiles: quantiles.then(|| QUANTILES.iter().map(|(k, p)| (k.to_string(), q(*p))).collect()),
-            },
-        );
-    }
     Ok(StudyTotals {
         rows,
         completed: rows - failed,
         failed,
         failures,
-        metrics: stats,
+        metrics: BTreeMap::new(),
     })
+}
+
+/// The statistics of column `col` of `table`, or `None` when it holds no
+/// finite number or is not numeric.
+fn column_statistics(
+    mut table: csv::Reader<std::fs::File>,
+    col: usize,
+    quantiles: bool,
+) -> io::Result<Option<MetricStatistics>> {
+    let mut rec = csv::ByteRecord::new();
+    let mut xs = Vec::new();
+    while table.read_byte_record(&mut rec).map_err(io::Error::other)? {
+        let cell = &rec[col];
+        if cell.is_empty() {
+            continue;
+        }
+        match std::str::from_utf8(cell).ok().map(str::parse::<f64>) {
+            Some(Ok(x)) if x.is_finite() => xs.push(x),
+            Some(Ok(_)) => {}
+            _ => return Ok(None),
+        }
+    }
+    if xs.is_empty() {
+        return Ok(None);
+    }
+    xs.sort_by(f64::total_cmp);
+    let n = xs.len();
+    let q = |p: f64| {
+        let h = p * (n - 1) as f64;
+        let (lo, frac) = (h.floor() as usize, h.fract());
+        xs[lo] + frac * (xs[(lo + 1).min(n - 1)] - xs[lo])
+    };
+    Ok(Some(MetricStatistics {
+        count: n,
+        min: xs[0],
+        mean: xs.iter().sum::<f64>() / n as f64,
+        max: xs[n - 1],
+        quantiles: quantiles.then(|| QUANTILES.iter().map(|(k, p)| (k.to_string(), q(*p))).collect()),
+    }))
 }
 
 /// Where one row lies in a journal or table.
