@@ -402,4 +402,45 @@ mod tests {
             }
         }
     }
+
+    /// The statistics of a small table by hand: counts and failures, a
+    /// metric's min / mean / max and interpolated quantiles over its finite
+    /// cells (an empty and an infinite one left out), no statistics for a
+    /// text column or one absent from the table.
+    #[test]
+    fn totals_are_the_statistics_of_the_table() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("study.csv");
+        let table = "variant,p,f,note,error\n\
+                     0,1,4.0,a,\n\
+                     1,2,,b,\n\
+                     2,3,1.0,c,\n\
+                     3,4,inf,d,\n\
+                     4,5,2.0,e,\n\
+                     5,6,,f,\"failed, here\"\n\
+                     6,7,3.0,g,\n";
+        std::fs::write(&path, table).unwrap();
+        let metrics = [
+            Metric::new("f", "/f"),
+            Metric::new("note", "/note"),
+            Metric::new("absent", "/x"),
+        ];
+        let totals = study_totals(&path, &metrics, true).unwrap();
+        assert_eq!((totals.rows, totals.completed, totals.failed), (7, 6, 1));
+        assert_eq!(totals.failures, vec![(5, "failed, here".to_string())]);
+        assert_eq!(totals.metrics.keys().collect::<Vec<_>>(), ["f"]);
+        let f = &totals.metrics["f"];
+        assert_eq!((f.count, f.min, f.max), (4, 1.0, 4.0));
+        assert!((f.mean - 2.5).abs() < 1e-15);
+        // Sorted 1, 2, 3, 4: p25 at position 0.75, p95 at 2.85.
+        let q = f.quantiles.as_ref().unwrap();
+        assert!((q["p25"] - 1.75).abs() < 1e-15, "{}", q["p25"]);
+        assert!((q["p50"] - 2.5).abs() < 1e-15, "{}", q["p50"]);
+        assert!((q["p95"] - 3.85).abs() < 1e-15, "{}", q["p95"]);
+        assert!(
+            study_totals(&path, &metrics, false).unwrap().metrics["f"]
+                .quantiles
+                .is_none()
+        );
+    }
 }
