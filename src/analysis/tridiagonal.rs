@@ -35,7 +35,8 @@ pub(super) fn eigenvalues(alpha: &[f64], beta: &[f64], ks: std::ops::Range<usize
         let c = (ks.end - chunk).min(LANES);
         let points = LANES / c;
         // Eigenvalue e is the smallest x with more than below[e] eigenvalues below it.
-        let below: [usize; LANES] = std::array::from_fn(|e| m - 1 - (chunk + e).min(m - 1));
+        // (Lanes past the chunk's c are unused.)
+        let below: [usize; LANES] = std::array::from_fn(|e| (m - 1).saturating_sub(chunk + e));
         let (mut lo, mut hi) = ([low; LANES], [high; LANES]);
         while (0..c).any(|e| hi[e] - lo[e] > width) {
             let mut x = [lo[0]; LANES];
@@ -113,21 +114,22 @@ pub(super) fn eigenvector(alpha: &[f64], beta: &[f64], theta: f64, previous: &[V
     let lu = TridiagonalLu::new(alpha, beta, theta, floor);
     let mut x: Vec<f64> = (0..m).map(|i| 1.0 + ((i * 7 + 3) % 11) as f64 / 11.0).collect();
     for _ in 0..3 {
-        for p in previous {
-            let c = dot(p, &x);
-            x.iter_mut().zip(p).for_each(|(a, b)| *a -= c * b);
-        }
-        let norm = dot(&x, &x).sqrt();
-        x.iter_mut().for_each(|v| *v /= norm);
+        orthonormalize(&mut x, previous);
         lu.solve(&mut x);
     }
+    orthonormalize(&mut x, previous);
+    x
+}
+
+/// x ← x without its components along the unit vectors `previous` (one
+/// Gram–Schmidt pass, in order), scaled to unit length.
+fn orthonormalize(x: &mut [f64], previous: &[Vec<f64>]) {
     for p in previous {
-        let c = dot(p, &x);
+        let c = dot(p, x);
         x.iter_mut().zip(p).for_each(|(a, b)| *a -= c * b);
     }
-    let norm = dot(&x, &x).sqrt();
+    let norm = dot(x, x).sqrt();
     x.iter_mut().for_each(|v| *v /= norm);
-    x
 }
 
 /// P (T − θI) = L U with partial pivoting: U has two superdiagonals.
