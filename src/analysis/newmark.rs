@@ -203,23 +203,16 @@ impl<'a> ModalNewmark<'a> {
             self.advance_coupled();
             return;
         }
-        // The same products as in the formulas above, grouped once per run.
         let (dt, b, g) = (self.dt, self.beta, self.gamma);
-        let (c_eta, c_v, c_a, c_va) = (dt * dt * (0.5 - b), dt * (1.0 - g), b * dt * dt, g * dt);
-        let state = self.eta.iter_mut().zip(&mut self.eta_dot).zip(&mut self.eta_ddot);
-        let modes = self
-            .force
-            .iter()
-            .zip(&self.damping)
-            .zip(self.basis.eigenvalues.iter().zip(&self.inverse_effective));
-        for (((eta, eta_dot), eta_ddot), ((&f, &c), (&l, &inv))) in state.zip(modes) {
-            let eta_p = *eta + dt * *eta_dot + c_eta * *eta_ddot;
-            let v_p = *eta_dot + c_v * *eta_ddot;
-            let a = (f - c * v_p - l * eta_p) * inv;
-            *eta = eta_p + c_a * a;
-            *eta_dot = v_p + c_va * a;
-            *eta_ddot = a;
-        }
+        // The same products as in the formulas above, grouped once per run.
+        let c = [dt, dt * dt * (0.5 - b), dt * (1.0 - g), b * dt * dt, g * dt];
+        let modes = [
+            &self.force[..],
+            &self.damping,
+            &self.basis.eigenvalues,
+            &self.inverse_effective,
+        ];
+        step_uncoupled(&mut self.eta, &mut self.eta_dot, &mut self.eta_ddot, modes, c);
     }
 
     /// A step with the servo dampers' coupling: the same predictor and
@@ -264,6 +257,31 @@ impl<'a> ModalNewmark<'a> {
         let q = phi * nalgebra::DVector::from_column_slice(&self.eta);
         let v = phi * nalgebra::DVector::from_column_slice(&self.eta_dot);
         (q.iter().copied().collect(), v.iter().copied().collect())
+    }
+}
+
+/// One step of uncoupled modes η, η̇, η̈, given `modes` = (f, c, λ, 1/e) per
+/// mode and `c` = (Δt, Δt²(½ − β), Δt(1 − γ), βΔt², γΔt). The state is three
+/// exclusive borrows, which the compiler knows do not overlap anything: the
+/// loop vectorizes without run-time overlap checks.
+fn step_uncoupled(
+    eta: &mut [f64],
+    eta_dot: &mut [f64],
+    eta_ddot: &mut [f64],
+    modes: [&[f64]; 4],
+    c: [f64; 5],
+) {
+    let n = eta.len();
+    let (eta_dot, eta_ddot) = (&mut eta_dot[..n], &mut eta_ddot[..n]);
+    let [f, damping, lambda, inverse] = modes.map(|m| &m[..n]);
+    let [dt, c_eta, c_v, c_a, c_va] = c;
+    for i in 0..n {
+        let eta_p = eta[i] + dt * eta_dot[i] + c_eta * eta_ddot[i];
+        let v_p = eta_dot[i] + c_v * eta_ddot[i];
+        let a = (f[i] - damping[i] * v_p - lambda[i] * eta_p) * inverse[i];
+        eta[i] = eta_p + c_a * a;
+        eta_dot[i] = v_p + c_va * a;
+        eta_ddot[i] = a;
     }
 }
 

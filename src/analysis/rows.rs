@@ -93,8 +93,12 @@ impl Rows {
             }
             Some(Dense::Grouped { coefficients, n }) => {
                 for (values, group) in out.chunks_mut(GROUP).zip(coefficients.chunks_exact(n * GROUP)) {
-                    let sums = grouped(group, x);
-                    values.copy_from_slice(&sums[..values.len()]);
+                    // A last group of one or two rows is summed in as many lanes.
+                    match values.len() {
+                        1 => values.copy_from_slice(&grouped::<1>(group, x, 0)),
+                        2 => values.copy_from_slice(&grouped::<2>(group, x, 0)),
+                        rows => values.copy_from_slice(&grouped::<GROUP>(group, x, 0)[..rows]),
+                    }
                 }
             }
             None => {
@@ -112,39 +116,32 @@ impl Rows {
             Some(Dense::ByColumns(dense)) => dense.row(r).iter().zip(x).fold(0.0, |v, (c, xj)| v + c * xj),
             Some(Dense::Grouped { coefficients, n }) => {
                 let group = &coefficients[(r / GROUP) * n * GROUP..(r / GROUP + 1) * n * GROUP];
-                let lane = r % GROUP;
-                let (mut even, mut odd) = (0.0, 0.0);
-                let pairs = group.chunks_exact(2 * GROUP).zip(x.chunks_exact(2));
-                for (c, x) in pairs {
-                    even += c[lane] * x[0];
-                    odd += c[GROUP + lane] * x[1];
-                }
-                if n % 2 == 1 {
-                    even += group[(n - 1) * GROUP + lane] * x[n - 1];
-                }
-                even + odd
+                grouped::<1>(group, x, r % GROUP)[0]
             }
             None => self.sparse[r].iter().map(|&(i, c)| c * x[i]).sum(),
         }
     }
 }
 
-/// The [`GROUP`] rows of `group` applied to `x`: per row, the sums over the
-/// even and over the odd coordinates, in order, then their sum (two
-/// independent chains per row, so the additions' latency overlaps).
-fn grouped(group: &[f64], x: &[f64]) -> [f64; GROUP] {
-    let (mut even, mut odd) = ([0.0; GROUP], [0.0; GROUP]);
+/// Rows `first..first + L` of `group` applied to `x`: per row, the sums
+/// over the even and over the odd coordinates, in order, then their sum
+/// (two independent chains per row, so the additions' latency overlaps).
+/// Each row's sum is the same, bit for bit, whatever `L` and `first`.
+fn grouped<const L: usize>(group: &[f64], x: &[f64], first: usize) -> [f64; L] {
+    debug_assert!(first + L <= GROUP);
+    let (mut even, mut odd) = ([0.0; L], [0.0; L]);
     let pairs = group.chunks_exact(2 * GROUP).zip(x.chunks_exact(2));
     for (c, x) in pairs {
-        for l in 0..GROUP {
-            even[l] += c[l] * x[0];
-            odd[l] += c[GROUP + l] * x[1];
+        let (c_even, c_odd) = (&c[first..first + L], &c[GROUP + first..GROUP + first + L]);
+        for l in 0..L {
+            even[l] += c_even[l] * x[0];
+            odd[l] += c_odd[l] * x[1];
         }
     }
     let n = x.len();
     if n % 2 == 1 {
-        let c = &group[(n - 1) * GROUP..n * GROUP];
-        for l in 0..GROUP {
+        let c = &group[(n - 1) * GROUP + first..(n - 1) * GROUP + first + L];
+        for l in 0..L {
             even[l] += c[l] * x[n - 1];
         }
     }

@@ -199,18 +199,19 @@ fn evaluate_all(
 fn drift(b: &[f64], x: &[f64], s: &[f64]) -> f64 {
     const LANES: usize = 4;
     let mut drift = [0.0; LANES];
-    let chunks = b
-        .chunks_exact(LANES)
-        .zip(x.chunks_exact(LANES))
-        .zip(s.chunks_exact(LANES));
-    for ((b, x), s) in chunks {
+    let n = b.len();
+    let ((b4, b_tail), (x4, x_tail), (s4, s_tail)) = (
+        b.as_chunks::<LANES>(),
+        x[..n].as_chunks::<LANES>(),
+        s[..n].as_chunks::<LANES>(),
+    );
+    for ((b, x), s) in b4.iter().zip(x4).zip(s4) {
         for i in 0..LANES {
             drift[i] += b[i] * (x[i] - s[i]).abs();
         }
     }
-    let tail = b.len() - b.len() % LANES;
-    for i in tail..b.len() {
-        drift[0] += b[i] * (x[i] - s[i]).abs();
+    for ((b, x), s) in b_tail.iter().zip(x_tail).zip(s_tail) {
+        drift[0] += b * (x - s).abs();
     }
     drift.iter().sum()
 }

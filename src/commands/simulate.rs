@@ -93,6 +93,8 @@ pub(crate) fn run(
             }
             Ok(())
         });
+        // The last rows are written while the spectra are computed.
+        let ended = csv.as_mut().map(BackgroundCsv::end).transpose();
         // The figure needs only the envelopes: it is drawn beside the spectra.
         let figure =
             (dir.is_some() && integrated.is_ok()).then(|| scope.spawn(|| figure_svg(&a.problem, &traces)));
@@ -100,7 +102,7 @@ pub(crate) fn run(
             prepared.adopt();
         }
         let response = integrated.is_ok().then(|| metrics.finish());
-        let written = csv.map(BackgroundCsv::finish).transpose();
+        let written = ended.and_then(|_| csv.map(BackgroundCsv::finish).transpose());
         let figure = figure.and_then(|f| f.join().ok());
         match (integrated, written) {
             (Err(SimulationError::Sink(source)), _) | (Ok(()), Err(source)) => Err(output(source)),

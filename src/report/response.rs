@@ -179,12 +179,19 @@ impl<'scope, W: Write + Send + 'scope> BackgroundCsv<'scope, W> {
         }
     }
 
-    /// Writes the last rows and waits for the thread.
-    pub fn finish(mut self) -> io::Result<W> {
+    /// Hands over the last rows and tells the thread there are no more, so
+    /// that it writes them while the caller goes on.
+    pub fn end(&mut self) -> io::Result<()> {
         if !self.batch.is_empty() {
             self.send()?;
         }
         self.sender = None;
+        Ok(())
+    }
+
+    /// Ends the rows ([`Self::end`]) and waits for the thread.
+    pub fn finish(mut self) -> io::Result<W> {
+        self.end()?;
         self.join()
     }
 }
@@ -257,8 +264,9 @@ impl Trace {
     }
 
     fn bucket(&mut self, t: f64, v: f64) {
-        let i = ((t - self.start_s) * self.per_second) as usize;
-        let b = &mut self.buckets[i.min(BUCKETS - 1)];
+        // t is in the window: the cheaper signed conversion serves.
+        let i = ((t - self.start_s) * self.per_second) as i64;
+        let b = &mut self.buckets[(i.max(0) as usize).min(BUCKETS - 1)];
         *b = (b.0.min(v), b.1.max(v));
     }
 

@@ -22,8 +22,11 @@ pub struct CsvStream<W: Write> {
     columns: usize,
     out: W,
     numbers: [zmij::Buffer; ROW_CHUNK],
-    /// Rows not yet written to `out`.
+    /// Rows not yet written to `out`: its first `used` bytes. The rest is
+    /// room for the next row, zeroed once as the buffer first grows, not
+    /// for every row.
     pending: Vec<u8>,
+    used: usize,
 }
 
 impl<W: Write> CsvStream<W> {
@@ -35,6 +38,7 @@ impl<W: Write> CsvStream<W> {
             numbers: std::array::from_fn(|_| zmij::Buffer::new()),
             // A full buffer and one more row of up to 64 numbers.
             pending: Vec::with_capacity(BUFFER_BYTES + 64 * CELL_BYTES),
+            used: 0,
         };
         s.text(header)?;
         Ok(s)
@@ -56,7 +60,9 @@ impl<W: Write> CsvStream<W> {
             .write_record(cells.iter().map(AsRef::as_ref))
             .map_err(io::Error::other)?;
         let bytes = record.into_inner().map_err(|e| io::Error::other(e.to_string()))?;
+        self.pending.truncate(self.used);
         self.pending.extend_from_slice(&bytes);
+        self.used = self.pending.len();
         self.written()
     }
 
@@ -67,9 +73,11 @@ impl<W: Write> CsvStream<W> {
         if cells.is_empty() {
             return Ok(());
         }
-        let start = self.pending.len();
-        self.pending.resize(start + cells.len() * CELL_BYTES, 0);
-        let mut end = start;
+        let room = self.used + cells.len() * CELL_BYTES;
+        if self.pending.len() < room {
+            self.pending.resize(room, 0);
+        }
+        let mut end = self.used;
         for chunk in cells.chunks(ROW_CHUNK) {
             let mut digits: [&[u8]; ROW_CHUNK] = [&[]; ROW_CHUNK];
             for ((d, b), &c) in digits.iter_mut().zip(self.numbers.iter_mut()).zip(chunk) {
@@ -83,22 +91,22 @@ impl<W: Write> CsvStream<W> {
             }
         }
         self.pending[end - 1] = b'\n';
-        self.pending.truncate(end);
+        self.used = end;
         self.written()
     }
 
     /// Writes the pending rows once they fill the buffer.
     fn written(&mut self) -> io::Result<()> {
-        if self.pending.len() >= BUFFER_BYTES {
-            self.out.write_all(&self.pending)?;
-            self.pending.clear();
+        if self.used >= BUFFER_BYTES {
+            self.out.write_all(&self.pending[..self.used])?;
+            self.used = 0;
         }
         Ok(())
     }
 
     /// Writes what is pending, flushes and returns the writer.
     pub fn finish(mut self) -> io::Result<W> {
-        self.out.write_all(&self.pending)?;
+        self.out.write_all(&self.pending[..self.used])?;
         self.out.flush()?;
         Ok(self.out)
     }
@@ -138,6 +146,7 @@ impl Table {
             out: Vec::new(),
             numbers: std::array::from_fn(|_| zmij::Buffer::new()),
             pending: Vec::new(),
+            used: 0,
         };
         let _ = s.text(header);
         Self(s)
