@@ -6,6 +6,7 @@
 # (benches/study_python_loop.py, which also checks every frequency),
 # alternated five times, medians.
 #
+#     pip install -r benches/requirements.txt   # the NumPy and SciPy of docs/studies.md
 #     bash benches/study_ratio.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
