@@ -234,6 +234,29 @@ mod tests {
         assert_eq!(count, rows);
     }
 
+    /// Text rows between rows of numbers, across many writes of the
+    /// buffer: each row as it was given, nothing of a longer row before it
+    /// left behind.
+    #[test]
+    fn text_and_number_rows_interleave() {
+        let mut stream = CsvStream::new(Vec::new(), &["a", "b", "c"]).unwrap();
+        let long = [-1.7976931348623157e308, 2.5e-7, 123456.789];
+        let mut expected = String::from("a,b,c\n");
+        for i in 0..3 * BUFFER_BYTES / 40 {
+            if i % 7 == 3 {
+                stream.row(&["x, y", "1", "2"]).unwrap();
+                expected.push_str("\"x, y\",1,2\n");
+            } else if i % 2 == 0 {
+                stream.numbers(&long).unwrap();
+                expected.push_str("-1.7976931348623157e+308,2.5e-7,123456.789\n");
+            } else {
+                stream.numbers(&[0.0, 1.0, i as f64]).unwrap();
+                expected.push_str(&format!("0.0,1.0,{}.0\n", i));
+            }
+        }
+        assert_eq!(String::from_utf8(stream.finish().unwrap()).unwrap(), expected);
+    }
+
     #[test]
     fn numbers_round_trip() {
         let mut t = Table::new(&["a", "b"]);
