@@ -318,23 +318,36 @@ impl Panel {
     }
 }
 
-/// A pixel coordinate with two decimals, as `{:.2}` writes it, from
-/// integer arithmetic (path data holds thousands of them).
-struct Px(f64);
-
-impl std::fmt::Display for Px {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        /// Beyond this, hundredths no longer fit an i64 exactly.
-        const EXACT: f64 = 1e15;
-        let hundredths = (self.0 * 100.0).round();
-        if hundredths.is_nan() || hundredths.abs() >= EXACT {
-            return write!(f, "{:.2}", self.0);
-        }
-        let h = hundredths as i64;
-        let sign = if h < 0 { "-" } else { "" };
-        let h = h.unsigned_abs();
-        write!(f, "{sign}{}.{:02}", h / 100, h % 100)
+/// Writes a pixel coordinate with two decimals, as `{:.2}` writes it, from
+/// integer arithmetic (path data holds thousands of them), piece by piece:
+/// into a `String` this skips the formatting machinery, which cost ~700
+/// instructions per number.
+fn write_px(w: &mut impl std::fmt::Write, v: f64) -> std::fmt::Result {
+    /// Beyond this, hundredths no longer fit an i64 exactly.
+    const EXACT: f64 = 1e15;
+    let hundredths = (v * 100.0).round();
+    if hundredths.is_nan() || hundredths.abs() >= EXACT {
+        return write!(w, "{v:.2}");
     }
+    let h = hundredths as i64;
+    if h < 0 {
+        w.write_char('-')?;
+    }
+    let h = h.unsigned_abs();
+    w.write_str(itoa::Buffer::new().format(h / 100))?;
+    let cents = (h % 100) as u8;
+    w.write_char('.')?;
+    w.write_char(char::from(b'0' + cents / 10))?;
+    w.write_char(char::from(b'0' + cents % 10))
+}
+
+/// Appends the path command `command` to the point (x, y) and a space.
+fn push_point(d: &mut String, command: &str, x: f64, y: f64) {
+    d.push_str(command);
+    let _ = write_px(d, x);
+    d.push(',');
+    let _ = write_px(d, y);
+    d.push(' ');
 }
 
 /// SVG path data of a polyline; non-finite points start a new piece.
@@ -343,13 +356,7 @@ fn path(points: &[(f64, f64)], px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64) -> f64)
     let mut pen_down = false;
     for &(x, y) in points {
         if x.is_finite() && y.is_finite() {
-            let _ = write!(
-                d,
-                "{}{},{} ",
-                if pen_down { "L" } else { "M" },
-                Px(px(x)),
-                Px(py(y))
-            );
+            push_point(&mut d, if pen_down { "L" } else { "M" }, px(x), py(y));
             pen_down = true;
         } else {
             pen_down = false;
@@ -367,16 +374,10 @@ fn band_path(band: &[(f64, f64, f64)], px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64)
         .filter(|p| !p.is_empty())
     {
         for (i, &(x, _, hi)) in piece.iter().enumerate() {
-            let _ = write!(
-                d,
-                "{}{},{} ",
-                if i == 0 { "M" } else { "L" },
-                Px(px(x)),
-                Px(py(hi))
-            );
+            push_point(&mut d, if i == 0 { "M" } else { "L" }, px(x), py(hi));
         }
         for &(x, lo, _) in piece.iter().rev() {
-            let _ = write!(d, "L{},{} ", Px(px(x)), Px(py(lo)));
+            push_point(&mut d, "L", px(x), py(lo));
         }
         d.push_str("Z ");
     }
@@ -428,7 +429,13 @@ fn escape(text: &str) -> String {
 mod tests {
     use super::*;
 
-    /// `Px` writes what `{:.2}` writes, away from exact ties (where the
+    fn px(v: f64) -> String {
+        let mut s = String::new();
+        write_px(&mut s, v).unwrap();
+        s
+    }
+
+    /// `write_px` writes what `{:.2}` writes, away from exact ties (where the
     /// two roundings may pick different neighbours, 0.01 px apart).
     #[test]
     fn pixel_coordinates_match_the_standard_formatting() {
@@ -441,15 +448,17 @@ mod tests {
             if (scaled - scaled.floor() - 0.5).abs() < 1e-6 {
                 continue;
             }
-            let ours = Px(v).to_string();
+            let ours = px(v);
             let std = format!("{v:.2}");
             assert!(
                 ours == std || std == "-0.00" && ours == "0.00",
                 "{v}: {ours} vs {std}"
             );
         }
-        assert_eq!(Px(1e300).to_string(), format!("{:.2}", 1e300));
-        assert_eq!(Px(f64::NAN).to_string(), "NaN");
+        assert_eq!(px(1e300), format!("{:.2}", 1e300));
+        assert_eq!(px(f64::NAN), "NaN");
+        assert_eq!(px(-12.345_6), "-12.35");
+        assert_eq!(px(0.004), "0.00");
     }
 
     #[test]
