@@ -205,14 +205,20 @@ impl<'a> ModalNewmark<'a> {
         }
         let (dt, b, g) = (self.dt, self.beta, self.gamma);
         // The same products as in the formulas above, grouped once per run.
-        let c = [dt, dt * dt * (0.5 - b), dt * (1.0 - g), b * dt * dt, g * dt];
+        let products = [dt, dt * dt * (0.5 - b), dt * (1.0 - g), b * dt * dt, g * dt];
         let modes = [
             &self.force[..],
             &self.damping,
             &self.basis.eigenvalues,
             &self.inverse_effective,
         ];
-        step_uncoupled(&mut self.eta, &mut self.eta_dot, &mut self.eta_ddot, modes, c);
+        step_uncoupled(
+            &mut self.eta,
+            &mut self.eta_dot,
+            &mut self.eta_ddot,
+            modes,
+            products,
+        );
     }
 
     /// A step with the servo dampers' coupling: the same predictor and
@@ -261,7 +267,7 @@ impl<'a> ModalNewmark<'a> {
 }
 
 /// One step of uncoupled modes η, η̇, η̈, given `modes` = (f, c, λ, 1/e) per
-/// mode and `c` = (Δt, Δt²(½ − β), Δt(1 − γ), βΔt², γΔt). The state is three
+/// mode and `products` = (Δt, Δt²(½ − β), Δt(1 − γ), βΔt², γΔt). The state is three
 /// exclusive borrows, which the compiler knows do not overlap anything: the
 /// loop vectorizes without run-time overlap checks.
 fn step_uncoupled(
@@ -269,12 +275,12 @@ fn step_uncoupled(
     eta_dot: &mut [f64],
     eta_ddot: &mut [f64],
     modes: [&[f64]; 4],
-    c: [f64; 5],
+    products: [f64; 5],
 ) {
     let n = eta.len();
     let (eta_dot, eta_ddot) = (&mut eta_dot[..n], &mut eta_ddot[..n]);
     let [f, damping, lambda, inverse] = modes.map(|m| &m[..n]);
-    let [dt, c_eta, c_v, c_a, c_va] = c;
+    let [dt, c_eta, c_v, c_a, c_va] = products;
     for i in 0..n {
         let eta_p = eta[i] + dt * eta_dot[i] + c_eta * eta_ddot[i];
         let v_p = eta_dot[i] + c_v * eta_ddot[i];
