@@ -27,6 +27,7 @@ use super::subspace::{
     start_vectors,
 };
 use crate::model::{Model, rayleigh_quotient};
+use crate::number::plain;
 
 /// Failures of the eigen solver, one per matrix or test that failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -50,7 +51,8 @@ pub enum ModalError {
     #[error("mode {mode} is not an eigenpair: backward error {error:e} > {tolerance:e}")]
     Residual { mode: usize, error: f64, tolerance: f64 },
     #[error(
-        "the Sturm sequence check counts {counted} eigenvalues below {bound_hz:.6e} Hz where the solver found {found}: a mode was missed"
+        "the Sturm sequence check counts {counted} eigenvalues below {} Hz where the solver found {found}: a mode was missed",
+        plain(*.bound_hz, 7)
     )]
     MissedMode {
         counted: usize,
@@ -66,7 +68,8 @@ pub enum ModalError {
         limit: usize,
     },
     #[error(
-        "the Sturm sequence check at {bound_hz:.6e} Hz is inconclusive (a zero pivot in the LDLᵀ factorization of K − σM)"
+        "the Sturm sequence check at {} Hz is inconclusive (a zero pivot in the LDLᵀ factorization of K − σM)",
+        plain(*.bound_hz, 7)
     )]
     SturmInconclusive { bound_hz: f64 },
 }

@@ -10,7 +10,7 @@ use super::settings::{Objective, OptimizationSettings};
 use super::solver::{BoundScp, Stop};
 use crate::analysis::{ModalBasis, ModalError};
 use crate::model::{Arm, Model};
-use crate::number::Num;
+use crate::number::{Num, plain};
 
 /// Why an optimization could not run or finish.
 #[derive(Debug, thiserror::Error)]
@@ -80,17 +80,18 @@ fn unmet(settings: &OptimizationSettings, end: &super::design::Evaluation) -> St
         && end.fundamental_hz() < fundamental_min_hz * (1.0 - FEASIBILITY_TOLERANCE)
     {
         missed.push(format!(
-            "fundamental_min_hz = {} Hz is not reached (best {:.6} Hz)",
+            "fundamental_min_hz = {} Hz is not reached (best {} Hz)",
             Num(fundamental_min_hz),
-            end.fundamental_hz()
+            plain(end.fundamental_hz(), 7)
         ));
     }
     if let (Some(limit), Some((w, _))) = (settings.static_limit, &end.static_deflection)
         && w.abs() > limit.tip_deflection_max_m * (1.0 + FEASIBILITY_TOLERANCE)
     {
         missed.push(format!(
-            "static_tip_deflection_max_m = {} m is exceeded ({w:.6e} m)",
-            Num(limit.tip_deflection_max_m)
+            "static_tip_deflection_max_m = {} m is exceeded ({} m)",
+            Num(limit.tip_deflection_max_m),
+            plain(*w, 7)
         ));
     }
     format!(

@@ -803,12 +803,29 @@ fn min_mass_designs_meet_their_requirements_end_to_end() {
     let dir = tmp.path().join("d");
     let out = run_in(&["optimize", file.to_str().unwrap()], &dir);
     assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("fundamental_min_hz = 100 Hz is not reached"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("fundamental_min_hz = 100 Hz is not reached"),
+        "{stderr}"
+    );
     let s = summary(&dir);
     assert!(
         s["optimization"]["unmet"]
             .as_str()
             .unwrap()
             .contains("is not reached")
+    );
+    // The best frequency in plain notation, to 7 significant digits of
+    // the one in summary.json.
+    let best = stderr
+        .split_once("(best ")
+        .and_then(|(_, rest)| rest.split_once(" Hz)"))
+        .map(|(number, _)| number)
+        .unwrap_or_else(|| panic!("{stderr}"));
+    assert!(!best.contains('e'), "{best}");
+    let f = s["optimization"]["optimized_fundamental_hz"].as_f64().unwrap();
+    assert!(
+        (best.parse::<f64>().unwrap() / f - 1.0).abs() <= 5e-7,
+        "{best} vs {f}"
     );
 }
