@@ -142,21 +142,32 @@ impl Design {
     }
 
     /// The relative violation of the soft requirements at `eval` (0 when
-    /// met): the frequency target of min-mass, 1 − λ₁/λ*, and the static
-    /// deflection limit, |w|/w_max − 1; the larger of the two.
+    /// met): the larger of [`Self::frequency_violation`] and
+    /// [`Self::deflection_violation`].
     pub fn soft_violation(&self, eval: &Evaluation) -> f64 {
-        let frequency = match self.settings.objective {
+        self.frequency_violation(eval)
+            .max(self.deflection_violation(eval))
+    }
+
+    /// How far `eval` falls short of min-mass's frequency target, 1 − λ₁/λ*
+    /// (0 when it is met, or when the objective has none).
+    pub fn frequency_violation(&self, eval: &Evaluation) -> f64 {
+        match self.settings.objective {
             Objective::MinMass { fundamental_min_hz } => {
                 let target = (std::f64::consts::TAU * fundamental_min_hz).powi(2);
-                1.0 - eval.eigenvalues[0] / target
+                (1.0 - eval.eigenvalues[0] / target).max(0.0)
             }
             Objective::MaxFundamental => 0.0,
-        };
-        let deflection = match (self.settings.static_limit, &eval.static_deflection) {
-            (Some(limit), Some((w, _))) => w.abs() / limit.tip_deflection_max_m - 1.0,
+        }
+    }
+
+    /// How far `eval` exceeds the static deflection limit, |w|/w_max − 1
+    /// (0 when it holds, or when there is none).
+    pub fn deflection_violation(&self, eval: &Evaluation) -> f64 {
+        match (self.settings.static_limit, &eval.static_deflection) {
+            (Some(limit), Some((w, _))) => (w.abs() / limit.tip_deflection_max_m - 1.0).max(0.0),
             _ => 0.0,
-        };
-        frequency.max(deflection).max(0.0)
+        }
     }
 
     /// Largest violation of the nodal bounds, m (0 when inside).

@@ -4,7 +4,7 @@
 use argmin::core::observers::ObserverMode;
 use argmin::core::{Executor, State as _, TerminationReason};
 
-use super::design::{Design, FEASIBILITY_TOLERANCE};
+use super::design::{Design, Evaluation, FEASIBILITY_TOLERANCE};
 use super::history::{self, IterationRecord, OnIteration, Progress};
 use super::settings::{Objective, OptimizationSettings};
 use super::solver::{BoundScp, Stop};
@@ -73,11 +73,14 @@ impl OptimizationOutcome {
     }
 }
 
-/// What the optimum misses, in words.
-fn unmet(settings: &OptimizationSettings, end: &super::design::Evaluation) -> String {
+/// What the design at `end` misses, in words (`None` when it meets every
+/// requirement to [`FEASIBILITY_TOLERANCE`]). The same tests as the
+/// solver's ([`Design::soft_violation`]), so a failed run always says why.
+fn unmet(design: &Design, end: &Evaluation) -> Option<String> {
+    let settings = &design.settings;
     let mut missed = Vec::new();
     if let Objective::MinMass { fundamental_min_hz } = settings.objective
-        && end.fundamental_hz() < fundamental_min_hz * (1.0 - FEASIBILITY_TOLERANCE)
+        && design.frequency_violation(end) > FEASIBILITY_TOLERANCE
     {
         missed.push(format!(
             "fundamental_min_hz = {} Hz is not reached (best {} Hz)",
@@ -86,7 +89,7 @@ fn unmet(settings: &OptimizationSettings, end: &super::design::Evaluation) -> St
         ));
     }
     if let (Some(limit), Some((w, _))) = (settings.static_limit, &end.static_deflection)
-        && w.abs() > limit.tip_deflection_max_m * (1.0 + FEASIBILITY_TOLERANCE)
+        && design.deflection_violation(end) > FEASIBILITY_TOLERANCE
     {
         missed.push(format!(
             "static_tip_deflection_max_m = {} m is exceeded ({} m)",
@@ -94,10 +97,12 @@ fn unmet(settings: &OptimizationSettings, end: &super::design::Evaluation) -> St
             plain(*w, 7)
         ));
     }
-    format!(
-        "{} within the diameter bounds: the returned design is the closest the optimizer found",
-        missed.join(" and ")
-    )
+    (!missed.is_empty()).then(|| {
+        format!(
+            "{} within the diameter bounds: the returned design is the closest the optimizer found",
+            missed.join(" and ")
+        )
+    })
 }
 
 /// The lowest fundamental frequency (Hz) of `arm` over the poses of
@@ -187,7 +192,7 @@ pub fn optimize(
         (Some((a, _)), Some((b, _))) => Some((*a, *b)),
         _ => None,
     };
-    let unmet = (design.soft_violation(&end) > FEASIBILITY_TOLERANCE).then(|| unmet(settings, &end));
+    let unmet = unmet(&design, &end);
     Ok(OptimizationOutcome {
         objective: settings.objective,
         static_tip_deflection_m,
@@ -206,4 +211,81 @@ pub fn optimize(
         start_note,
         history: history::take(&records),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Hub, Link, LumpedBody};
+    use crate::optimize::{MassTarget, Parametrization, StaticLimit};
+
+    /// A min-mass cantilever design for 25 Hz with a 1 mm deflection limit.
+    fn design() -> Design {
+        let arm = Arm {
+            links: vec![Link::uniform(1.0, 4, 69e9, 2766.7, 0.01)],
+            hub: Hub::Clamped,
+            joints: vec![],
+            payload: LumpedBody::default(),
+            drives: vec![],
+            pose_rad: Vec::new(),
+        };
+        let settings = OptimizationSettings {
+            objective: Objective::MinMass {
+                fundamental_min_hz: 25.0,
+            },
+            static_limit: Some(StaticLimit {
+                tip_deflection_max_m: 1e-3,
+                gravity_m_s2: 9.81,
+            }),
+            links: vec![0],
+            parametrization: Parametrization::Nodal,
+            diameter_min_m: 0.005,
+            diameter_max_m: 0.02,
+            mass: MassTarget::Initial,
+            modes_in_bound: 1,
+            max_iterations: 10,
+            move_limit: 0.1,
+            tolerance: 1e-6,
+            poses_rad: Vec::new(),
+        };
+        Design::new(arm, settings)
+    }
+
+    fn evaluation(lambda: f64, w: f64) -> Evaluation {
+        Evaluation {
+            eigenvalues: vec![lambda],
+            eigenvalue_gradients: vec![vec![0.0; 5]],
+            shapes: vec![vec![]],
+            masses: vec![0.2],
+            mass_gradients: vec![vec![0.0; 5]],
+            static_deflection: Some((w, vec![0.0; 5])),
+        }
+    }
+
+    /// Regression (adversarial run): λ₁ short of λ* by 1.5e-6 relative is
+    /// f short of 25 Hz by only 7.5e-7, which the message tested in Hz
+    /// against the tolerance while the solver tests λ: the run failed with
+    /// an empty reason. Every violation the solver sees is now named, and
+    /// one below the tolerance is none.
+    #[test]
+    fn a_failed_design_says_which_requirement_it_misses() {
+        let d = design();
+        let target = (std::f64::consts::TAU * 25.0).powi(2);
+        let short = evaluation(target * (1.0 - 1.5e-6), -1e-3);
+        assert!(d.soft_violation(&short) > FEASIBILITY_TOLERANCE);
+        let why = unmet(&d, &short).expect("the solver counts it as failed");
+        assert!(
+            why.starts_with("fundamental_min_hz = 25 Hz is not reached (best 24.99998 Hz) within"),
+            "{why}"
+        );
+        let sags = evaluation(target, -1e-3 * (1.0 + 2e-6));
+        let why = unmet(&d, &sags).expect("the solver counts it as failed");
+        assert!(
+            why.starts_with("static_tip_deflection_max_m = 0.001 m is exceeded (-0.001000002 m) within"),
+            "{why}"
+        );
+        let met = evaluation(target * (1.0 - 0.5e-6), 1e-3 * (1.0 + 0.5e-6));
+        assert!(d.soft_violation(&met) <= FEASIBILITY_TOLERANCE);
+        assert_eq!(unmet(&d, &met), None);
+    }
 }
