@@ -71,6 +71,16 @@ impl Shard {
         (self.k - 1..variants).step_by(self.count as usize)
     }
 
+    /// How many variants of a study of `variants` this shard runs.
+    pub fn len(&self, variants: u64) -> u64 {
+        variants.saturating_sub(self.k - 1).div_ceil(self.count)
+    }
+
+    /// The `p`-th variant (0-based) of this shard.
+    pub fn variant(&self, p: u64) -> u64 {
+        self.k - 1 + p * self.count
+    }
+
     pub fn is_whole(&self) -> bool {
         self.count == 1
     }
@@ -122,15 +132,29 @@ mod tests {
         }
     }
 
-    /// The shards of any layout partition the variants.
+    /// The shards of any layout partition the variants; each shard's
+    /// count and p-th variant are those of its list.
     #[test]
     fn shards_partition_the_variants() {
-        for count in 1..6 {
-            let mut all: Vec<u64> = (1..=count)
-                .flat_map(|k| Shard { k, count }.variants(17))
-                .collect();
-            all.sort();
-            assert_eq!(all, (0..17).collect::<Vec<_>>());
+        for variants in [0, 1, 2, 16, 17, 18] {
+            for count in 1..6 {
+                let mut all = Vec::new();
+                for k in 1..=count {
+                    let shard = Shard { k, count };
+                    let list: Vec<u64> = shard.variants(variants).collect();
+                    assert_eq!(
+                        shard.len(variants),
+                        list.len() as u64,
+                        "{k}/{count} of {variants}"
+                    );
+                    for (p, &i) in list.iter().enumerate() {
+                        assert_eq!(shard.variant(p as u64), i);
+                    }
+                    all.extend(list);
+                }
+                all.sort();
+                assert_eq!(all, (0..variants).collect::<Vec<_>>());
+            }
         }
     }
 }

@@ -13,7 +13,7 @@ use serde_json::Value;
 use super::journal::{Journal, TABLE, atomic_write};
 use super::progress::rate_bar;
 use super::shard::Shard;
-use super::{CommandError, Options, analyze, stdout};
+use super::{CommandError, Options, analyze, stdout, warn};
 use crate::problem::{Design, Distribution, Problem, Study, StudyRun, display};
 use crate::report::{
     Metric, MetricSet, StudyTotals, csv_line, study_header, study_metrics, study_row, study_totals,
@@ -179,19 +179,32 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
         .unwrap_or_else(|| default_folder(&problem.name, shard));
     let (header, metrics) = columns(&problem, &study);
     let (journal, done) = Journal::open(&dir, &bytes, study.variants(), shard, header, flags.resume)?;
-    let pending: Vec<u64> = shard
-        .variants(study.variants())
-        .filter(|i| done.binary_search(i).is_err())
-        .collect();
+    // The variants to run, lazily: memory does not grow with their number.
+    let pending = || {
+        (0..shard.len(study.variants()))
+            .into_par_iter()
+            .map(|p| shard.variant(p))
+            .filter(|i| done.binary_search(i).is_err())
+    };
     let skipped = done.len();
-    drop(done);
-    // Every variant is validated before any runs; only the failures are kept.
-    let invalid: std::collections::BTreeMap<u64, String> = pending
-        .par_iter()
-        .filter_map(|&i| study.variant(i).err().map(|e| (i, e)))
-        .collect();
+    let to_run = shard.len(study.variants()).saturating_sub(skipped as u64);
+    // Every variant is validated before any runs, so that invalid ones are
+    // reported at once. Nothing is kept per variant: their rows find the
+    // errors again.
+    let invalid = pending()
+        .filter_map(|i| study.variant(i).err().map(|e| (1, Some((i, e)))))
+        .reduce(|| (0, None), tally);
+    if let (count, Some((i, e))) = invalid {
+        warn(
+            opts,
+            "study: ",
+            &[format!(
+                "{count} of {to_run} variants are not valid problems and get rows with their errors (the first, variant {i}: {e}); the others run"
+            )],
+        );
+    }
     let t1 = Instant::now();
-    let progress = rate_bar(pending.len() as u64, opts.quiet || opts.json, "study");
+    let progress = rate_bar(to_run, opts.quiet || opts.json, "study");
     let runs_dir = dir.join("runs");
     if flags.keep_runs {
         std::fs::create_dir_all(&runs_dir).map_err(|source| CommandError::Output {
@@ -200,15 +213,10 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
         })?;
     }
     let width = study.variants().saturating_sub(1).to_string().len();
-    pending.par_iter().try_for_each(|&i| {
+    pending().try_for_each(|i| {
         let values: Vec<String> = study.values(i).iter().map(display).collect();
-        let outcome = match invalid.get(&i) {
-            Some(e) => Err(e.clone()),
-            None => {
-                let keep = flags.keep_runs.then(|| runs_dir.join(format!("{i:0width$}")));
-                run_variant(&study, i, keep.as_deref())
-            }
-        };
+        let keep = flags.keep_runs.then(|| runs_dir.join(format!("{i:0width$}")));
+        let outcome = run_variant(&study, i, keep.as_deref());
         journal.append(&study_row(
             i,
             &values,
@@ -230,7 +238,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     let failed = totals.failed;
     let mut summary = StudySummary::new(&problem, &study, shard, totals);
     summary.skipped = skipped;
-    summary.ran = pending.len();
+    summary.ran = to_run as usize;
     summary
         .timings_s
         .insert("validate".into(), (t1 - t0).as_secs_f64());
@@ -252,7 +260,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
             "{}: {} variants ({} run, {} kept from before) of {} in {:.3} s\nresults in {}\n",
             problem.name,
             summary.rows,
-            pending.len(),
+            to_run,
             skipped,
             study.run.name(),
             (t2 - t1).as_secs_f64(),
@@ -261,35 +269,46 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     }))
 }
 
+/// Invalid variants: how many, and the first (by index) with its error.
+type Invalid = (u64, Option<(u64, String)>);
+
+/// Two tallies of invalid variants as one.
+fn tally(a: Invalid, b: Invalid) -> Invalid {
+    let first = match (a.1, b.1) {
+        (Some(x), Some(y)) => Some(if x.0 <= y.0 { x } else { y }),
+        (x, y) => x.or(y),
+    };
+    (a.0 + b.0, first)
+}
+
 /// Runs variant `i` and returns its summary as JSON, or its error on one
-/// line. With `keep`, the variant's problem file and its full results go
-/// to `keep.toml` and `keep/`, exactly as the single command writes them.
+/// line (the same as validation's for an invalid variant). With `keep`,
+/// a valid variant's problem file and its full results go to `keep.toml`
+/// and `keep/`, exactly as the single command writes them.
 fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, String> {
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match keep {
-        None => {
-            let problem = study.variant(i).map_err(CommandError::Usage)?;
-            compute(study.run, problem, study.file())
-        }
-        Some(dir) => {
-            let text = study.variant_text(i).map_err(CommandError::Usage)?;
-            let file = dir.with_extension("toml");
-            std::fs::write(&file, text).map_err(|source| CommandError::Output {
-                path: file.clone(),
-                source,
-            })?;
-            let opts = Options {
-                out: Some(dir.to_path_buf()),
-                json: true,
-                quiet: true,
-            };
-            let json = match study.run {
-                StudyRun::Modes => super::modes(&file, &opts),
-                StudyRun::Simulate => super::simulate(&file, &opts),
-                StudyRun::Static => super::statics(&file, &opts),
-                StudyRun::Optimize => super::optimize(&file, &opts, None),
-            }?;
-            serde_json::from_str(&json).map_err(|e| CommandError::Usage(format!("summary.json: {e}")))
-        }
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let problem = study.variant(i).map_err(CommandError::Usage)?;
+        let Some(dir) = keep else {
+            return compute(study.run, problem, study.file());
+        };
+        let text = study.variant_text(i).map_err(CommandError::Usage)?;
+        let file = dir.with_extension("toml");
+        std::fs::write(&file, text).map_err(|source| CommandError::Output {
+            path: file.clone(),
+            source,
+        })?;
+        let opts = Options {
+            out: Some(dir.to_path_buf()),
+            json: true,
+            quiet: true,
+        };
+        let json = match study.run {
+            StudyRun::Modes => super::modes(&file, &opts),
+            StudyRun::Simulate => super::simulate(&file, &opts),
+            StudyRun::Static => super::statics(&file, &opts),
+            StudyRun::Optimize => super::optimize(&file, &opts, None),
+        }?;
+        serde_json::from_str(&json).map_err(|e| CommandError::Usage(format!("summary.json: {e}")))
     }));
     match outcome {
         Ok(Ok(v)) => Ok(v),

@@ -373,6 +373,29 @@ fn failing_variants_get_error_rows_and_exit_1() {
         (Some(1), Some(3))
     );
     assert_eq!(sum["failures"][1]["variant"].as_u64(), Some(2));
+
+    // Validation, before any run, says how many variants are invalid and
+    // which is the first. With `--keep runs` the rows are the same, and an
+    // invalid variant leaves no files.
+    let kept_dir = tmp.path().join("kept");
+    let out = flexarm(&["study", s(&file), "--out", s(&kept_dir), "--keep", "runs"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("warning: study: 2 of 4 variants are not valid problems and get rows with their errors (the first, variant 1: torques.1.amplitude_nm = 0.01, links.1.length_m = -1 gives an invalid problem: links[1].length_m: must be > 0, got -1); the others run\n"),
+        "{stderr}"
+    );
+    assert_eq!(table(&kept_dir), (header, rows));
+    let kept: Vec<String> = std::fs::read_dir(kept_dir.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    assert_eq!(kept.len(), 2, "{kept:?}");
+    assert!(
+        !kept.iter().any(|n| n.starts_with('1') || n.starts_with('3')),
+        "{kept:?}"
+    );
 }
 
 /// Killed mid-study (a real SIGKILL, then a half-written row added), the
