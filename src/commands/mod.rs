@@ -257,12 +257,7 @@ pub(crate) fn frequency_table(a: &Analyzed) -> String {
         a.model.len(),
         text::plain(p.arm.total_link_mass_kg(), 6)
     );
-    let zeta = a.summary.damping_ratios.as_deref();
-    let mut header = vec!["mode", "freq_hz", "omega_rad_s"];
-    if zeta.is_some() {
-        header.push("damping_ratio");
-    }
-    let mut t = TextTable::new(&header);
+    let mut t = TextTable::new(&["mode", "freq_hz", "omega_rad_s"]);
     for (i, (f, w)) in a
         .summary
         .frequencies_hz
@@ -270,13 +265,33 @@ pub(crate) fn frequency_table(a: &Analyzed) -> String {
         .zip(&a.summary.omega_rad_s)
         .enumerate()
     {
-        let mut row = vec![(i + 1).to_string(), text::plain(*f, 8), text::plain(*w, 8)];
-        if let Some(z) = zeta {
-            row.push(z.get(i).map_or("-".into(), |z| text::plain(*z, 4)));
-        }
-        t.row(row);
+        t.row(vec![(i + 1).to_string(), text::plain(*f, 8), text::plain(*w, 8)]);
     }
     s.push_str(&t.render());
+    // The damped modes in a table of their own: overdamped modes have
+    // none, and a servo damper moves the modes, so the i-th damped mode
+    // need not be the i-th undamped one.
+    let summary = &a.summary;
+    if let (Some(zeta), Some(natural), Some(damped)) = (
+        &summary.damping_ratios,
+        &summary.damped_natural_hz,
+        &summary.damped_frequencies_hz,
+    ) {
+        if zeta.is_empty() {
+            s.push_str("  damped modes: none oscillates (every one is overdamped)\n");
+            return s;
+        }
+        let mut t = TextTable::new(&["damped_mode", "natural_hz", "damped_hz", "damping_ratio"]);
+        for (i, ((z, n), d)) in zeta.iter().zip(natural).zip(damped).enumerate() {
+            t.row(vec![
+                (i + 1).to_string(),
+                text::plain(*n, 8),
+                text::plain(*d, 8),
+                text::plain(*z, 4),
+            ]);
+        }
+        s.push_str(&t.render());
+    }
     s
 }
 

@@ -115,11 +115,16 @@ pub struct Summary {
     /// Nonzero natural frequencies, ascending (the `[modes] count` lowest).
     pub frequencies_hz: Vec<f64>,
     pub omega_rad_s: Vec<f64>,
-    /// With damping (Rayleigh or servo): ζ of the damped modes, ascending
-    /// in natural frequency (state-space eigenvalues), as many as
-    /// `frequencies_hz`.
+    /// With damping (Rayleigh or servo): ζ of the oscillatory damped
+    /// modes, ascending in natural frequency (state-space eigenvalues), at
+    /// most as many as `frequencies_hz`. Overdamped modes have no entry, so
+    /// the i-th need not be the i-th undamped mode's: its own natural
+    /// frequency is `damped_natural_hz[i]`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub damping_ratios: Option<Vec<f64>>,
+    /// With damping: |s| / 2π of the damped modes, Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damped_natural_hz: Option<Vec<f64>>,
     /// With damping: the frequencies the damped modes oscillate at, Hz.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub damped_frequencies_hz: Option<Vec<f64>>,
@@ -170,6 +175,7 @@ impl Summary {
             frequencies_hz,
             omega_rad_s,
             damping_ratios: None,
+            damped_natural_hz: None,
             damped_frequencies_hz: None,
             timings_s: BTreeMap::new(),
             warnings: Vec::new(),
@@ -184,6 +190,7 @@ impl Summary {
     pub fn set_damped(&mut self, modes: &[crate::analysis::DampedMode]) {
         let count = self.frequencies_hz.len();
         self.damping_ratios = Some(modes.iter().take(count).map(|m| m.damping_ratio).collect());
+        self.damped_natural_hz = Some(modes.iter().take(count).map(|m| m.natural_hz).collect());
         self.damped_frequencies_hz = Some(modes.iter().take(count).map(|m| m.damped_hz).collect());
     }
 

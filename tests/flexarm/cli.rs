@@ -829,3 +829,78 @@ fn min_mass_designs_meet_their_requirements_end_to_end() {
         "{best} vs {f}"
     );
 }
+
+/// Mass-proportional damping α = 300 s⁻¹ overdamps the first mode (ζ₁ =
+/// α/2ω₁ = 1.19): the damped modes are the undamped ones from the second
+/// on, each with its own natural frequency (|s| = ω for Rayleigh damping)
+/// and ζ = α/2ω, in summary.json and in the console's table of damped
+/// modes. The ratios used to be printed beside the undamped modes by
+/// position, so mode 1 showed mode 2's ζ.
+#[test]
+fn damped_modes_are_listed_with_their_own_frequencies() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_sine.toml"))
+            .unwrap()
+            .replace(
+                "rayleigh = { alpha = 0.0, beta = 0.0 }",
+                "rayleigh = { alpha = 300.0, beta = 0.0 }",
+            );
+    assert!(text.contains("alpha = 300.0"));
+    let file = tmp.path().join("damped.toml");
+    std::fs::write(&file, text).unwrap();
+    let dir = tmp.path().join("d");
+    let out = run_in(&["modes", file.to_str().unwrap()], &dir);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = summary(&dir);
+    let numbers = |key: &str| -> Vec<f64> {
+        s[key]
+            .as_array()
+            .unwrap_or_else(|| panic!("{key}"))
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (f, omega) = (numbers("frequencies_hz"), numbers("omega_rad_s"));
+    let (zeta, natural) = (numbers("damping_ratios"), numbers("damped_natural_hz"));
+    let damped = numbers("damped_frequencies_hz");
+    assert!(300.0 / (2.0 * omega[0]) > 1.0 && 300.0 / (2.0 * omega[1]) < 1.0);
+    assert_eq!((zeta.len(), natural.len(), damped.len()), (6, 6, 6));
+    // The first five are the undamped modes 2-6; the sixth lies beyond them.
+    for i in 0..5 {
+        assert!(
+            (natural[i] / f[i + 1] - 1.0).abs() < 1e-9,
+            "{i}: {} vs {}",
+            natural[i],
+            f[i + 1]
+        );
+        let closed = 300.0 / (2.0 * omega[i + 1]);
+        assert!(
+            (zeta[i] / closed - 1.0).abs() < 1e-9,
+            "{i}: ζ {} vs {closed}",
+            zeta[i]
+        );
+        let fd = f[i + 1] * (1.0 - closed * closed).sqrt();
+        assert!((damped[i] / fd - 1.0).abs() < 1e-9, "{i}: {} vs {fd}", damped[i]);
+    }
+    assert!(natural[5] > f[5]);
+    // The console: the undamped table has no damping column; the damped
+    // table's first row is the second undamped mode.
+    let lines: Vec<&str> = stdout.lines().collect();
+    let header = lines
+        .iter()
+        .position(|l| l.contains("damped_mode"))
+        .expect("a damped table");
+    assert!(lines[..header].iter().all(|l| !l.contains("damping")), "{stdout}");
+    let first: Vec<&str> = lines[header + 1].split_whitespace().collect();
+    assert_eq!(first[0], "1", "{stdout}");
+    assert!(
+        (first[1].parse::<f64>().unwrap() / f[1] - 1.0).abs() < 1e-6,
+        "{stdout}"
+    );
+    assert!(
+        (first[3].parse::<f64>().unwrap() / zeta[0] - 1.0).abs() < 1e-3,
+        "{stdout}"
+    );
+}
