@@ -277,10 +277,6 @@ pub(crate) fn frequency_table(a: &Analyzed) -> String {
         &summary.damped_natural_hz,
         &summary.damped_frequencies_hz,
     ) {
-        if zeta.is_empty() {
-            s.push_str("  damped modes: none oscillates (every one is overdamped)\n");
-            return s;
-        }
         let mut t = TextTable::new(&["damped_mode", "natural_hz", "damped_hz", "damping_ratio"]);
         for (i, ((z, n), d)) in zeta.iter().zip(natural).zip(damped).enumerate() {
             t.row(vec![
@@ -290,7 +286,11 @@ pub(crate) fn frequency_table(a: &Analyzed) -> String {
                 text::plain(*z, 4),
             ]);
         }
-        s.push_str(&t.render());
+        s.push_str(&if zeta.is_empty() {
+            "  damped modes: none oscillates (overdamped)\n".to_string()
+        } else {
+            t.render()
+        });
     }
     s
 }
