@@ -192,7 +192,14 @@ pub fn optimize(
         (Some((a, _)), Some((b, _))) => Some((*a, *b)),
         _ => None,
     };
-    let unmet = unmet(&design, &end);
+    // Stopped by the iteration limit, the design may still be on its way.
+    let unmet = unmet(&design, &end).map(|why| match hit_max_iterations {
+        true => format!(
+            "{why} in max_iterations = {} iterations; more may get closer",
+            settings.max_iterations
+        ),
+        false => why,
+    });
     Ok(OptimizationOutcome {
         objective: settings.objective,
         static_tip_deflection_m,

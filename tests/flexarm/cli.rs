@@ -828,6 +828,24 @@ fn min_mass_designs_meet_their_requirements_end_to_end() {
         (best.parse::<f64>().unwrap() / f - 1.0).abs() <= 5e-7,
         "{best} vs {f}"
     );
+    // Stopped by the iteration limit (19 iterations converge above), the
+    // reason says so: --quiet hides the warning that also does.
+    let short = std::fs::read_to_string(&file).unwrap().replace(
+        "fundamental_min_hz = 100.0",
+        "fundamental_min_hz = 100.0\nmax_iterations = 3",
+    );
+    std::fs::write(&file, short).unwrap();
+    let out = run_in(
+        &["optimize", file.to_str().unwrap(), "--quiet"],
+        &tmp.path().join("e"),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("is not reached")
+            && stderr.contains("in max_iterations = 3 iterations; more may get closer"),
+        "{stderr}"
+    );
 }
 
 /// Mass-proportional damping α = 300 s⁻¹ overdamps the first mode (ζ₁ =
