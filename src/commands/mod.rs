@@ -277,20 +277,20 @@ pub(crate) fn frequency_table(a: &Analyzed) -> String {
         &summary.damped_natural_hz,
         &summary.damped_frequencies_hz,
     ) {
-        let mut t = TextTable::new(&["damped_mode", "natural_hz", "damped_hz", "damping_ratio"]);
-        for (i, ((z, n), d)) in zeta.iter().zip(natural).zip(damped).enumerate() {
-            t.row(vec![
-                (i + 1).to_string(),
-                text::plain(*n, 8),
-                text::plain(*d, 8),
-                text::plain(*z, 4),
-            ]);
-        }
-        s.push_str(&if zeta.is_empty() {
-            "  damped modes: none oscillates (overdamped)\n".to_string()
+        if zeta.is_empty() {
+            s.push_str("  damped modes: none oscillates (overdamped)\n");
         } else {
-            t.render()
-        });
+            let mut t = TextTable::new(&["damped_mode", "natural_hz", "damped_hz", "damping_ratio"]);
+            for (i, ((z, n), d)) in zeta.iter().zip(natural).zip(damped).enumerate() {
+                t.row(vec![
+                    (i + 1).to_string(),
+                    text::plain(*n, 8),
+                    text::plain(*d, 8),
+                    text::plain(*z, 4),
+                ]);
+            }
+            s.push_str(&t.render());
+        }
     }
     s
 }

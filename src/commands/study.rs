@@ -180,14 +180,15 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     let (header, metrics) = columns(&problem, &study);
     let (journal, done) = Journal::open(&dir, &bytes, study.variants(), shard, header, flags.resume)?;
     // The variants to run, lazily: memory does not grow with their number.
+    let in_shard = shard.len(study.variants());
     let pending = || {
-        (0..shard.len(study.variants()))
+        (0..in_shard)
             .into_par_iter()
             .map(|p| shard.variant(p))
             .filter(|i| done.binary_search(i).is_err())
     };
     let skipped = done.len();
-    let to_run = shard.len(study.variants()).saturating_sub(skipped as u64);
+    let to_run = in_shard.saturating_sub(skipped as u64);
     // Every variant is validated before any runs, so that invalid ones are
     // reported at once. Nothing is kept per variant: their rows find the
     // errors again.
@@ -287,6 +288,8 @@ fn tally(a: Invalid, b: Invalid) -> Invalid {
 /// and `keep/`, exactly as the single command writes them.
 fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, String> {
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        // Validated first either way, so an invalid variant's error is
+        // validation's and it leaves no files.
         let problem = study.variant(i).map_err(CommandError::Usage)?;
         let Some(dir) = keep else {
             return compute(study.run, problem, study.file());

@@ -193,12 +193,15 @@ pub fn optimize(
         _ => None,
     };
     // Stopped by the iteration limit, the design may still be on its way.
-    let unmet = unmet(&design, &end).map(|why| match hit_max_iterations {
-        true => format!(
-            "{why} in max_iterations = {} iterations; more may get closer",
-            settings.max_iterations
-        ),
-        false => why,
+    let unmet = unmet(&design, &end).map(|why| {
+        if hit_max_iterations {
+            format!(
+                "{why} in max_iterations = {} iterations; more may get closer",
+                settings.max_iterations
+            )
+        } else {
+            why
+        }
     });
     Ok(OptimizationOutcome {
         objective: settings.objective,

@@ -794,10 +794,8 @@ fn min_mass_designs_meet_their_requirements_end_to_end() {
     let w_static = st["static"]["tip_deflection_m"][1].as_f64().unwrap();
     assert!((w_static - w).abs() <= 1e-9 * w.abs(), "{w_static} vs {w}");
 
-    let text =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/min_mass_25hz.toml"))
-            .unwrap()
-            .replace("fundamental_min_hz = 25.0", "fundamental_min_hz = 100.0");
+    let text = crate::problem_text("min_mass_25hz.toml")
+        .replace("fundamental_min_hz = 25.0", "fundamental_min_hz = 100.0");
     let file = tmp.path().join("far.toml");
     std::fs::write(&file, text).unwrap();
     let dir = tmp.path().join("d");
@@ -857,13 +855,10 @@ fn min_mass_designs_meet_their_requirements_end_to_end() {
 #[test]
 fn damped_modes_are_listed_with_their_own_frequencies() {
     let tmp = tempfile::tempdir().unwrap();
-    let text =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_sine.toml"))
-            .unwrap()
-            .replace(
-                "rayleigh = { alpha = 0.0, beta = 0.0 }",
-                "rayleigh = { alpha = 300.0, beta = 0.0 }",
-            );
+    let text = crate::problem_text("paper_sine.toml").replace(
+        "rayleigh = { alpha = 0.0, beta = 0.0 }",
+        "rayleigh = { alpha = 300.0, beta = 0.0 }",
+    );
     assert!(text.contains("alpha = 300.0"));
     let file = tmp.path().join("damped.toml");
     std::fs::write(&file, text).unwrap();

@@ -19,3 +19,11 @@ mod sections;
 mod statics;
 mod studies;
 mod sweeps;
+
+/// The text of `problems/<name>`, the files the tests edit into variants.
+pub fn problem_text(name: &str) -> String {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("problems")
+        .join(name);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}

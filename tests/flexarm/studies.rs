@@ -473,10 +473,7 @@ fn resume_after_a_kill_recomputes_only_what_was_missing() {
 #[test]
 fn static_and_optimize_variants_match_the_single_commands() {
     let tmp = tempfile::tempdir().unwrap();
-    let base = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tube_arm_vertical.toml"),
-    )
-    .unwrap();
+    let base = crate::problem_text("tube_arm_vertical.toml");
     let base = base.split("[study]").next().unwrap().to_string();
     let file = write(
         tmp.path(),
@@ -524,9 +521,7 @@ fn static_and_optimize_variants_match_the_single_commands() {
     );
     assert!(out.join("runs/1.toml").is_file() && out.join("runs/1/deflection.csv").is_file());
 
-    let opt =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_optimize.toml"))
-            .unwrap();
+    let opt = crate::problem_text("paper_optimize.toml");
     let file = write(
         tmp.path(),
         "opt.toml",

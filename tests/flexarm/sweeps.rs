@@ -119,9 +119,7 @@ fn fig8_bang_bang_is_largest_and_triangular_smallest() {
 #[test]
 fn one_value_sweep_equals_simulate() {
     let tmp = tempfile::tempdir().unwrap();
-    let base =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_sine.toml"))
-            .unwrap();
+    let base = crate::problem_text("paper_sine.toml");
     let file = tmp.path().join("one.toml");
     std::fs::write(
         &file,
@@ -248,9 +246,7 @@ fn a_sweep_of_optimizations_equals_optimize_per_value() {
 #[test]
 fn a_sweep_of_optimizations_needs_an_optimization() {
     let tmp = tempfile::tempdir().unwrap();
-    let base =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_sine.toml"))
-            .unwrap();
+    let base = crate::problem_text("paper_sine.toml");
     let file = tmp.path().join("s.toml");
     std::fs::write(
         &file,
