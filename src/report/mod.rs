@@ -5,6 +5,7 @@ mod axis;
 mod files;
 mod modes;
 mod optimization;
+mod order;
 mod plot;
 mod response;
 mod statics;

@@ -11,6 +11,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 use serde_json::Value;
 
+use super::order;
+
 /// A metric column: its name in `study.csv` and where the summary holds it.
 #[derive(Debug, Clone)]
 pub struct Metric {
@@ -216,9 +218,9 @@ const QUANTILES: [(&str, f64); 5] = [
     ("p95", 0.95),
 ];
 
-/// Reads `study.csv` once per numeric metric, the metrics in parallel, so
-/// memory holds one column (8 bytes per variant) per thread, never the
-/// table.
+/// Reads `study.csv` per numeric metric, the metrics in parallel, in
+/// memory that does not grow with the table (a column's quantiles take
+/// more than one pass once it is longer than [`order::BUDGET`]).
 pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Result<StudyTotals> {
     let reader = || -> io::Result<csv::Reader<std::fs::File>> {
         Ok(csv::Reader::from_reader(std::fs::File::open(path)?))
@@ -239,7 +241,7 @@ pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Res
                 .par_iter()
                 .filter_map(|m| {
                     let col = header.iter().position(|h| *h == m.name)?;
-                    let column = reader().and_then(|table| column_statistics(table, col, quantiles));
+                    let column = column_statistics(&reader, col, quantiles, order::BUDGET);
                     column.transpose().map(|s| s.map(|s| (m.name.clone(), s)))
                 })
                 .collect::<io::Result<BTreeMap<_, _>>>()
@@ -277,43 +279,100 @@ fn row_counts(mut table: csv::Reader<std::fs::File>, error_col: usize) -> io::Re
     })
 }
 
-/// The statistics of column `col` of `table`, or `None` when it holds no
-/// finite number or is not numeric.
+/// The statistics of column `col` of the table `reader` opens, or `None`
+/// when it holds no finite number or is not numeric. Memory is bounded
+/// whatever the table's length: one pass counts the column (and keeps it,
+/// if it fits `budget` numbers); longer columns find their quantiles in a
+/// few more ([`order::order_statistics`]).
 fn column_statistics(
-    mut table: csv::Reader<std::fs::File>,
+    reader: &dyn Fn() -> io::Result<csv::Reader<std::fs::File>>,
     col: usize,
     quantiles: bool,
+    budget: usize,
 ) -> io::Result<Option<MetricStatistics>> {
+    let (mut count, mut min, mut max) = (0usize, f64::INFINITY, f64::NEG_INFINITY);
+    // Neumaier's compensated sum: the mean to rounding whatever the order.
+    let (mut sum, mut compensation) = (0.0f64, 0.0f64);
+    let mut first = Vec::new();
+    let numeric = finite_cells(reader()?, col, &mut |x| {
+        count += 1;
+        let t = sum + x;
+        compensation += if sum.abs() >= x.abs() {
+            (sum - t) + x
+        } else {
+            (x - t) + sum
+        };
+        sum = t;
+        if x.total_cmp(&min).is_lt() {
+            min = x;
+        }
+        if x.total_cmp(&max).is_gt() {
+            max = x;
+        }
+        if quantiles && count <= budget {
+            first.push(x);
+        } else if count == budget + 1 {
+            first = Vec::new();
+        }
+    })?;
+    if !numeric || count == 0 {
+        return Ok(None);
+    }
+    let quantiles = if quantiles {
+        // Linear interpolation between the order statistics around p (n − 1).
+        let at = |p: f64| {
+            let h = p * (count - 1) as f64;
+            (h.floor() as usize, h.fract())
+        };
+        let ranks: Vec<usize> = QUANTILES
+            .iter()
+            .flat_map(|(_, p)| {
+                let lo = at(*p).0;
+                [lo, (lo + 1).min(count - 1)]
+            })
+            .collect();
+        let pass = |f: &mut dyn FnMut(f64)| finite_cells(reader()?, col, f).map(|_| ());
+        let x = order::order_statistics(pass, count, first, &ranks, budget)?;
+        Some(
+            QUANTILES
+                .iter()
+                .zip(x.chunks_exact(2))
+                .map(|((k, p), pair)| (k.to_string(), pair[0] + at(*p).1 * (pair[1] - pair[0])))
+                .collect(),
+        )
+    } else {
+        None
+    };
+    Ok(Some(MetricStatistics {
+        count,
+        min,
+        mean: (sum + compensation) / count as f64,
+        max,
+        quantiles,
+    }))
+}
+
+/// Calls `f` with every finite number in column `col` of `table` (empty
+/// cells and non-finite numbers skipped); `false` at the first cell that
+/// is not a number.
+fn finite_cells(
+    mut table: csv::Reader<std::fs::File>,
+    col: usize,
+    f: &mut dyn FnMut(f64),
+) -> io::Result<bool> {
     let mut rec = csv::ByteRecord::new();
-    let mut xs = Vec::new();
     while table.read_byte_record(&mut rec).map_err(io::Error::other)? {
         let cell = &rec[col];
         if cell.is_empty() {
             continue;
         }
         match std::str::from_utf8(cell).ok().map(str::parse::<f64>) {
-            Some(Ok(x)) if x.is_finite() => xs.push(x),
+            Some(Ok(x)) if x.is_finite() => f(x),
             Some(Ok(_)) => {}
-            _ => return Ok(None),
+            _ => return Ok(false),
         }
     }
-    if xs.is_empty() {
-        return Ok(None);
-    }
-    xs.sort_by(f64::total_cmp);
-    let n = xs.len();
-    let q = |p: f64| {
-        let h = p * (n - 1) as f64;
-        let (lo, frac) = (h.floor() as usize, h.fract());
-        xs[lo] + frac * (xs[(lo + 1).min(n - 1)] - xs[lo])
-    };
-    Ok(Some(MetricStatistics {
-        count: n,
-        min: xs[0],
-        mean: xs.iter().sum::<f64>() / n as f64,
-        max: xs[n - 1],
-        quantiles: quantiles.then(|| QUANTILES.iter().map(|(k, p)| (k.to_string(), q(*p))).collect()),
-    }))
+    Ok(true)
 }
 
 /// Where one row lies in a journal or table.
@@ -442,5 +501,41 @@ mod tests {
                 .quantiles
                 .is_none()
         );
+    }
+
+    /// A column longer than the budget (so its quantiles take more
+    /// passes) has the statistics it has within it, bit for bit; the mean
+    /// is the exact one to rounding, whatever the order of the rows.
+    #[test]
+    fn a_column_past_the_budget_has_the_same_statistics() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("study.csv");
+        let mut table = String::from("variant,f,error\n");
+        // 3001 numbers in a scrambled order, with repeats and a narrow spread.
+        let xs: Vec<f64> = (0..3001u64)
+            .map(|i| 20.0 + ((i * 7919) % 3001 / 3) as f64 * 1e-12)
+            .collect();
+        for (i, x) in xs.iter().enumerate() {
+            table += &format!("{i},{x},\n");
+        }
+        std::fs::write(&path, table).unwrap();
+        let reader = || Ok(csv::Reader::from_reader(std::fs::File::open(&path)?));
+        let within = column_statistics(&reader, 1, true, 4000).unwrap().unwrap();
+        let past = column_statistics(&reader, 1, true, 50).unwrap().unwrap();
+        assert_eq!(within.count, 3001);
+        assert_eq!(
+            (past.count, past.min, past.max),
+            (within.count, within.min, within.max)
+        );
+        assert_eq!(past.mean.to_bits(), within.mean.to_bits());
+        let mean = 20.0 + xs.iter().map(|x| x - 20.0).sum::<f64>() / 3001.0;
+        assert!((within.mean - mean).abs() <= 2.0 * f64::EPSILON * mean);
+        let (a, b) = (within.quantiles.unwrap(), past.quantiles.unwrap());
+        for (k, v) in &a {
+            assert_eq!(v.to_bits(), b[k].to_bits(), "{k}");
+        }
+        let mut sorted = xs.clone();
+        sorted.sort_by(f64::total_cmp);
+        assert_eq!(a["p50"].to_bits(), sorted[1500].to_bits());
     }
 }
