@@ -4,6 +4,11 @@
 //! replaces the journal atomically. A study's rows outlive the process
 //! that computes them, so unlike the other commands' results the folder
 //! is written in place, not staged.
+//!
+//! The variants run in chunks of [`CHUNK`] (by position in the shard), each
+//! chunk's rows all appended before any of the next: the journal is in
+//! chunk order, so sorting it and resuming it take a chunk's memory,
+//! whatever the number of variants.
 
 use std::fs::{File, OpenOptions};
 use std::io::{self, BufWriter, Read, Seek, SeekFrom, Write};
@@ -12,12 +17,15 @@ use std::sync::Mutex;
 
 use super::CommandError;
 use super::shard::Shard;
-use crate::report::{complete_rows, replaceable};
+use crate::report::{RowSpan, complete_rows, replaceable};
 
 pub const JOURNAL: &str = "study.journal";
 pub const TABLE: &str = "study.csv";
 pub const RECORD: &str = "problem.toml";
 const SUMMARY: &str = "summary.json";
+/// Variants per chunk: a barrier every 4096 runs costs the cores at most
+/// one run each, and the sort at the end holds 4096 rows.
+pub const CHUNK: u64 = 4096;
 
 /// A study's journal, open for appending rows.
 pub struct Journal {
@@ -25,6 +33,49 @@ pub struct Journal {
     file: Mutex<File>,
     /// The table's header line.
     header: Vec<u8>,
+    shard: Shard,
+}
+
+/// The positions (in the shard's order) that a resumed study has rows
+/// for: every one below `below`, a whole number of chunks, and `rest`,
+/// sorted. Since the journal is in chunk order, `rest` holds one chunk's
+/// at most.
+#[derive(Debug, Default)]
+pub struct Done {
+    below: u64,
+    rest: Vec<u64>,
+}
+
+impl Done {
+    pub fn contains(&self, p: u64) -> bool {
+        p < self.below || self.rest.binary_search(&p).is_ok()
+    }
+
+    pub fn count(&self) -> u64 {
+        self.below + self.rest.len() as u64
+    }
+
+    /// The first chunk with a position that is not done.
+    pub fn first_chunk(&self) -> u64 {
+        self.below / CHUNK
+    }
+}
+
+/// The position and chunk of a journal row of `shard`; an error for a row
+/// that is not the shard's or comes before the chunk `last` read before it.
+fn place(shard: Shard, row: &RowSpan, last: Option<u64>) -> io::Result<(u64, u64)> {
+    let disorder = |why: String| io::Error::new(io::ErrorKind::InvalidData, why);
+    let p = shard
+        .position(row.variant)
+        .ok_or_else(|| disorder(format!("variant {} is not this shard's", row.variant)))?;
+    let c = p / CHUNK;
+    match last {
+        Some(l) if c < l => Err(disorder(format!(
+            "variant {} comes after a later chunk's rows",
+            row.variant
+        ))),
+        _ => Ok((p, c)),
+    }
 }
 
 fn io_at(path: &Path) -> impl Fn(io::Error) -> CommandError + '_ {
@@ -46,9 +97,10 @@ impl Journal {
         shard: Shard,
         header: Vec<u8>,
         resume: bool,
-    ) -> Result<(Self, Vec<u64>), CommandError> {
+    ) -> Result<(Self, Done), CommandError> {
         let identity = identity(variants, shard);
-        let preamble = format!("# flexarm study journal: {identity}\n").into_bytes();
+        let preamble =
+            format!("# flexarm study journal, rows in chunks of {CHUNK}: {identity}\n").into_bytes();
         let journal = dir.join(JOURNAL);
         let resumable = resume && dir.join(RECORD).is_file();
         if !resumable {
@@ -57,8 +109,8 @@ impl Journal {
             let mut f = File::create(&journal).map_err(io_at(&journal))?;
             f.write_all(&[preamble.as_slice(), &header].concat())
                 .map_err(io_at(&journal))?;
-            let j = Self::new(dir, f, header);
-            return Ok((j, Vec::new()));
+            let j = Self::new(dir, f, header, shard);
+            return Ok((j, Done::default()));
         }
         let recorded = std::fs::read(dir.join(RECORD)).map_err(io_at(dir))?;
         if recorded != problem {
@@ -92,10 +144,20 @@ impl Journal {
         if read.is_err() || first != [preamble.as_slice(), &header].concat() {
             return Err(mismatch(
                 dir,
-                "its journal was written for another shard layout or columns",
+                "its journal was written for another shard layout or columns, or by another flexarm version",
             ));
         }
-        let (rows, end) = complete_rows(&journal, 2).map_err(io_at(&journal))?;
+        let done = done_in(&journal, shard, shard.len(variants)).map_err(|e| {
+            if e.kind() == io::ErrorKind::InvalidData {
+                mismatch(
+                    dir,
+                    &format!("its journal is not in the order flexarm writes ({e})"),
+                )
+            } else {
+                io_at(&journal)(e)
+            }
+        });
+        let (done, end) = done?;
         let f = OpenOptions::new()
             .write(true)
             .open(&journal)
@@ -107,17 +169,15 @@ impl Journal {
             .open(&journal)
             .map_err(io_at(&journal))?;
         f.seek(SeekFrom::End(0)).map_err(io_at(&journal))?;
-        let mut done: Vec<u64> = rows.into_iter().map(|r| r.variant).collect();
-        done.sort_unstable();
-        done.dedup();
-        Ok((Self::new(dir, f, header), done))
+        Ok((Self::new(dir, f, header, shard), done))
     }
 
-    fn new(dir: &Path, file: File, header: Vec<u8>) -> Self {
+    fn new(dir: &Path, file: File, header: Vec<u8>, shard: Shard) -> Self {
         Self {
             dir: dir.to_path_buf(),
             file: Mutex::new(file),
             header,
+            shard,
         }
     }
 
@@ -127,22 +187,27 @@ impl Journal {
         f.write_all(line).map_err(io_at(&self.dir.join(JOURNAL)))
     }
 
-    /// Writes `study.csv` from the journal in variant order and removes
-    /// the journal; returns the table's path.
+    /// Writes `study.csv` from the journal in variant order, one chunk at
+    /// a time, and removes the journal; returns the table's path.
     pub fn finish(self) -> Result<PathBuf, CommandError> {
         let path = self.dir.join(JOURNAL);
         drop(self.file);
-        let (mut rows, _) = complete_rows(&path, 2).map_err(io_at(&path))?;
-        rows.sort_by_key(|r| r.variant);
-        rows.dedup_by_key(|r| r.variant);
-        let mut source = Window::new(File::open(&path).map_err(io_at(&path))?);
+        let mut source = File::open(&path).map_err(io_at(&path))?;
+        let shard = self.shard;
         atomic_write_with(&self.dir, TABLE, |w| {
             let copied = (|| -> io::Result<()> {
                 w.write_all(&self.header)?;
-                for r in rows {
-                    w.write_all(source.bytes(r.offset, r.len)?)?;
-                }
-                Ok(())
+                let (mut chunk, mut rows, mut bytes) = (None, Vec::new(), Vec::new());
+                complete_rows(&path, 2, &mut |r| {
+                    let (_, c) = place(shard, &r, chunk)?;
+                    if chunk != Some(c) {
+                        write_sorted(&mut rows, &mut source, &mut bytes, w)?;
+                        chunk = Some(c);
+                    }
+                    rows.push(r);
+                    Ok(())
+                })?;
+                write_sorted(&mut rows, &mut source, &mut bytes, w)
             })();
             copied.map_err(io_at(&path))
         })?;
@@ -151,46 +216,62 @@ impl Journal {
     }
 }
 
-/// Bytes read from the journal at a time when its rows are gathered.
-const WINDOW_BYTES: usize = 1 << 16;
-
-/// Ranges of a file read through a window of it: the journal's rows are
-/// nearly in variant order (each worker's rows are in order), so most come
-/// from the window already read, one read per window where a seek and a
-/// read per row took 40,000 system calls for 20,000 variants.
-struct Window {
-    file: File,
-    /// The file offset of `buffer[0]`.
-    start: u64,
-    buffer: Vec<u8>,
+/// The finished positions of the journal at `path` (of a shard of
+/// `in_shard` variants) and where its complete rows end.
+fn done_in(path: &Path, shard: Shard, in_shard: u64) -> io::Result<(Done, u64)> {
+    let mut done = Done::default();
+    let (mut chunk, mut positions) = (None, Vec::new());
+    // A chunk's positions join `below` when they are all of it and every
+    // earlier chunk is done, else `rest`.
+    let close = |c: Option<u64>, positions: &mut Vec<u64>, done: &mut Done| {
+        positions.sort_unstable();
+        positions.dedup();
+        let Some(c) = c else { return };
+        let size = ((c + 1) * CHUNK).min(in_shard).saturating_sub(c * CHUNK);
+        if done.rest.is_empty() && done.below == c * CHUNK && positions.len() as u64 == size {
+            done.below += size;
+            positions.clear();
+        } else {
+            done.rest.append(positions);
+        }
+    };
+    let end = complete_rows(path, 2, &mut |r| {
+        let (p, c) = place(shard, &r, chunk)?;
+        if chunk != Some(c) {
+            close(chunk, &mut positions, &mut done);
+            chunk = Some(c);
+        }
+        positions.push(p);
+        Ok(())
+    })?;
+    close(chunk, &mut positions, &mut done);
+    Ok((done, end))
 }
 
-impl Window {
-    fn new(file: File) -> Self {
-        Self {
-            file,
-            start: 0,
-            buffer: Vec::new(),
-        }
+/// Writes `rows` (one chunk's, which lie together in the journal) in
+/// variant order, each once, and empties it; `bytes` is scratch.
+fn write_sorted(
+    rows: &mut Vec<RowSpan>,
+    source: &mut File,
+    bytes: &mut Vec<u8>,
+    w: &mut dyn Write,
+) -> io::Result<()> {
+    let (Some(start), Some(end)) = (
+        rows.iter().map(|r| r.offset).min(),
+        rows.iter().map(|r| r.offset + r.len as u64).max(),
+    ) else {
+        return Ok(());
+    };
+    rows.sort_by_key(|r| r.variant);
+    rows.dedup_by_key(|r| r.variant);
+    source.seek(SeekFrom::Start(start))?;
+    bytes.resize((end - start) as usize, 0);
+    source.read_exact(bytes)?;
+    for r in rows.drain(..) {
+        let at = (r.offset - start) as usize;
+        w.write_all(&bytes[at..at + r.len])?;
     }
-
-    /// The `len` bytes at `offset`.
-    fn bytes(&mut self, offset: u64, len: usize) -> io::Result<&[u8]> {
-        let end = offset + len as u64;
-        if offset < self.start || end > self.start + self.buffer.len() as u64 {
-            self.file.seek(SeekFrom::Start(offset))?;
-            self.buffer.clear();
-            (&mut self.file)
-                .take(WINDOW_BYTES.max(len) as u64)
-                .read_to_end(&mut self.buffer)?;
-            self.start = offset;
-            if self.buffer.len() < len {
-                return Err(io::ErrorKind::UnexpectedEof.into());
-            }
-        }
-        let at = (offset - self.start) as usize;
-        Ok(&self.buffer[at..at + len])
-    }
+    Ok(())
 }
 
 /// What a finished study's `summary.json` says it ran, in the words of
@@ -257,27 +338,76 @@ pub fn atomic_write(dir: &Path, name: &str, contents: &[u8]) -> Result<(), Comma
 mod tests {
     use super::*;
 
-    /// Ranges in any order, within one window, across windows and longer
-    /// than one, read as the file holds them; a range past the end fails.
+    /// A journal of shard 2/3 of 3·CHUNK + 5 variants as two runs leave
+    /// it: chunk 0 whole, chunk 1 begun by the first run and finished by
+    /// the second, chunk 2 begun; rows shuffled within each chunk, one
+    /// twice. The finished positions are chunks 0 and 1 plus the begun
+    /// part of 2, and the table is every row once, in variant order.
     #[test]
-    fn window_reads_any_range() {
+    fn a_journal_in_chunk_order_resumes_and_sorts_a_chunk_at_a_time() {
+        let shard = Shard { k: 2, count: 3 };
+        let in_shard = shard.len(3 * CHUNK * 3 + 15);
+        assert_eq!(in_shard, 3 * CHUNK + 5);
+        // Chunk 1's first run stopped after its first 1000 positions (in
+        // completion order); chunk 2's after 7.
+        let shuffled = |c: u64, n: u64| -> Vec<u64> {
+            let mut p: Vec<u64> = (c * CHUNK..c * CHUNK + n).collect();
+            p.sort_by_key(|&x| (x * 2654435761) % 4099);
+            p
+        };
+        let mut order = shuffled(0, CHUNK);
+        let second = shuffled(1, CHUNK);
+        order.extend(&second[..1000]);
+        order.extend(&second[1000..]);
+        order.extend(shuffled(2, 7));
+        order.insert(10, order[3]);
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("f");
-        let data: Vec<u8> = (0..3 * WINDOW_BYTES + 123).map(|i| (i * 7 % 251) as u8).collect();
-        std::fs::write(&path, &data).unwrap();
-        let mut w = Window::new(File::open(&path).unwrap());
-        let ranges = [
-            (10, 5),
-            (12, 40),
-            (WINDOW_BYTES - 3, 9),
-            (5, 1),
-            (2 * WINDOW_BYTES, WINDOW_BYTES + 100),
-            (0, data.len()),
-            (data.len() - 1, 1),
-        ];
-        for (offset, len) in ranges {
-            assert_eq!(w.bytes(offset as u64, len).unwrap(), &data[offset..offset + len]);
+        let path = dir.path().join(JOURNAL);
+        let mut text = b"# preamble\nvariant,x,error\n".to_vec();
+        for &p in &order {
+            text.extend(format!("{},{},\n", shard.variant(p), p % 17).as_bytes());
         }
-        assert!(w.bytes(data.len() as u64 - 2, 3).is_err());
+        text.extend(b"5,half a ro");
+        std::fs::write(&path, &text).unwrap();
+        let (done, end) = done_in(&path, shard, in_shard).unwrap();
+        assert_eq!(end, text.len() as u64 - 11);
+        assert_eq!((done.below, done.count()), (2 * CHUNK, 2 * CHUNK + 7));
+        assert_eq!(done.first_chunk(), 2);
+        for p in 0..in_shard {
+            assert_eq!(done.contains(p), p < 2 * CHUNK + 7, "{p}");
+        }
+        assert!(done.rest.len() == 7, "memory: the begun chunk only");
+        // The table: every row once, by variant.
+        std::fs::write(&path, &text[..end as usize]).unwrap();
+        let journal = Journal::new(
+            dir.path(),
+            File::open(&path).unwrap(),
+            b"variant,x,error\n".to_vec(),
+            shard,
+        );
+        let table = std::fs::read_to_string(journal.finish().unwrap()).unwrap();
+        let mut expected = String::from("variant,x,error\n");
+        for p in 0..2 * CHUNK + 7 {
+            expected += &format!("{},{},\n", shard.variant(p), p % 17);
+        }
+        assert!(table == expected);
+        assert!(!path.exists());
+    }
+
+    /// Rows out of chunk order, or of another shard, are refused: the
+    /// journal was not written by this study.
+    #[test]
+    fn rows_out_of_chunk_order_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(JOURNAL);
+        for (rows, why) in [
+            (format!("{},x,\n0,x,\n", 2 * CHUNK), "after a later chunk"),
+            ("0,x,\n7,x,\n".to_string(), "not this shard's"),
+        ] {
+            std::fs::write(&path, format!("# p\nvariant,x,error\n{rows}")).unwrap();
+            let e = done_in(&path, Shard { k: 1, count: 2 }, 2 * CHUNK).unwrap_err();
+            assert_eq!(e.kind(), io::ErrorKind::InvalidData);
+            assert!(e.to_string().contains(why), "{e}");
+        }
     }
 }

@@ -81,6 +81,13 @@ impl Shard {
         self.k - 1 + p * self.count
     }
 
+    /// Where variant `i` is among this shard's (the inverse of
+    /// [`Self::variant`]); `None` when it is another shard's.
+    pub fn position(&self, i: u64) -> Option<u64> {
+        let offset = i.checked_sub(self.k - 1)?;
+        (offset % self.count == 0).then_some(offset / self.count)
+    }
+
     pub fn is_whole(&self) -> bool {
         self.count == 1
     }
@@ -149,6 +156,10 @@ mod tests {
                     );
                     for (p, &i) in list.iter().enumerate() {
                         assert_eq!(shard.variant(p as u64), i);
+                    }
+                    for i in 0..variants {
+                        let p = shard.position(i);
+                        assert_eq!(p.map(|p| list[p as usize]), list.contains(&i).then_some(i));
                     }
                     all.extend(list);
                 }

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use serde_json::Value;
 
-use super::journal::{Journal, TABLE, atomic_write};
+use super::journal::{CHUNK, Journal, TABLE, atomic_write};
 use super::progress::rate_bar;
 use super::shard::Shard;
 use super::{CommandError, Options, analyze, stdout, warn};
@@ -179,20 +179,21 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
         .unwrap_or_else(|| default_folder(&problem.name, shard));
     let (header, metrics) = columns(&problem, &study);
     let (journal, done) = Journal::open(&dir, &bytes, study.variants(), shard, header, flags.resume)?;
-    // The variants to run, lazily: memory does not grow with their number.
+    // The variants to run (of positions `range` in the shard), lazily:
+    // memory does not grow with their number.
     let in_shard = shard.len(study.variants());
-    let pending = || {
-        (0..in_shard)
+    let pending = |range: std::ops::Range<u64>| {
+        range
             .into_par_iter()
+            .filter(|&p| !done.contains(p))
             .map(|p| shard.variant(p))
-            .filter(|i| done.binary_search(i).is_err())
     };
-    let skipped = done.len();
+    let skipped = done.count() as usize;
     let to_run = in_shard.saturating_sub(skipped as u64);
     // Every variant is validated before any runs, so that invalid ones are
     // reported at once. Nothing is kept per variant: their rows find the
     // errors again.
-    let invalid = pending()
+    let invalid = pending(0..in_shard)
         .filter_map(|i| study.variant(i).err().map(|e| (1, Some((i, e)))))
         .reduce(|| (0, None), tally);
     if let (count, Some((i, e))) = invalid {
@@ -214,19 +215,22 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
         })?;
     }
     let width = study.variants().saturating_sub(1).to_string().len();
-    pending().try_for_each(|i| {
-        let values: Vec<String> = study.values(i).iter().map(display).collect();
-        let keep = flags.keep_runs.then(|| runs_dir.join(format!("{i:0width$}")));
-        let outcome = run_variant(&study, i, keep.as_deref());
-        journal.append(&study_row(
-            i,
-            &values,
-            outcome.as_ref().map_err(String::as_str),
-            &metrics,
-        ))?;
-        progress.inc(1);
-        Ok::<(), CommandError>(())
-    })?;
+    // Chunk by chunk, so that the journal is in chunk order (journal.rs).
+    for c in done.first_chunk()..in_shard.div_ceil(CHUNK) {
+        pending(c * CHUNK..((c + 1) * CHUNK).min(in_shard)).try_for_each(|i| {
+            let values: Vec<String> = study.values(i).iter().map(display).collect();
+            let keep = flags.keep_runs.then(|| runs_dir.join(format!("{i:0width$}")));
+            let outcome = run_variant(&study, i, keep.as_deref());
+            journal.append(&study_row(
+                i,
+                &values,
+                outcome.as_ref().map_err(String::as_str),
+                &metrics,
+            ))?;
+            progress.inc(1);
+            Ok::<(), CommandError>(())
+        })?;
+    }
     progress.finish_and_clear();
     let t2 = Instant::now();
     let table = journal.finish()?;

@@ -383,12 +383,16 @@ pub struct RowSpan {
     pub len: usize,
 }
 
-/// The complete lines of a journal or table after its `skip` first lines;
-/// a last line without its `\n` (a run killed mid-write) is not complete.
-/// Also returns where the complete part ends.
-pub fn complete_rows(path: &Path, skip: usize) -> io::Result<(Vec<RowSpan>, u64)> {
+/// Calls `each` with the complete lines of a journal or table after its
+/// `skip` first lines, in file order; a last line without its `\n` (a run
+/// killed mid-write) is not complete. Returns where the complete part ends.
+pub fn complete_rows(
+    path: &Path,
+    skip: usize,
+    each: &mut dyn FnMut(RowSpan) -> io::Result<()>,
+) -> io::Result<u64> {
     let mut r = io::BufReader::new(std::fs::File::open(path)?);
-    let (mut rows, mut offset, mut line) = (Vec::new(), 0u64, Vec::new());
+    let (mut offset, mut line) = (0u64, Vec::new());
     let mut index = 0;
     loop {
         line.clear();
@@ -403,16 +407,16 @@ pub fn complete_rows(path: &Path, skip: usize) -> io::Result<(Vec<RowSpan>, u64)
                     format!("line {} has no variant number", index + 1),
                 )
             })?;
-            rows.push(RowSpan {
+            each(RowSpan {
                 variant,
                 offset,
                 len: n,
-            });
+            })?;
         }
         offset += n as u64;
         index += 1;
     }
-    Ok((rows, offset))
+    Ok(offset)
 }
 
 #[cfg(test)]

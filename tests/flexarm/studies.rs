@@ -468,6 +468,52 @@ fn resume_after_a_kill_recomputes_only_what_was_missing() {
     assert!(std::fs::read(dir.join("study.csv")).unwrap() == expected);
 }
 
+/// A study of several chunks (docs/studies.md: 4096 variants each),
+/// killed after its first chunk: the journal holds chunk 0's rows before
+/// any later one's, and the resumed study equals an uninterrupted run
+/// byte for byte, computing only what was missing.
+#[test]
+fn a_study_of_many_chunks_resumes_to_the_same_table() {
+    const CHUNK: usize = 4096;
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "mc.toml", &monte_carlo(6 * CHUNK + 100, 5));
+    let fresh = tmp.path().join("fresh");
+    ok(&flexarm(&["study", s(&file), "--out", s(&fresh), "--quiet"]));
+    let expected = std::fs::read(fresh.join("study.csv")).unwrap();
+    let dir = tmp.path().join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_flexarm"))
+        .args(["study", s(&file), "--out", s(&dir), "--quiet"])
+        .spawn()
+        .unwrap();
+    let journal = dir.join("study.journal");
+    let lines = || std::fs::read(&journal).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count());
+    let t0 = std::time::Instant::now();
+    while lines() < 2 + CHUNK + 300 {
+        assert!(t0.elapsed().as_secs() < 120, "the study writes its journal");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(journal.exists(), "the study was killed before it finished");
+    let text = String::from_utf8(std::fs::read(&journal).unwrap()).unwrap();
+    let variants: Vec<usize> = text
+        .lines()
+        .skip(2)
+        .filter_map(|l| l.split(',').next()?.parse().ok())
+        .collect();
+    let complete = text.matches('\n').count() - 2;
+    assert!(complete > CHUNK && complete < 6 * CHUNK, "{complete} rows");
+    let first_later = variants.iter().position(|&v| v >= CHUNK).unwrap();
+    assert_eq!(first_later, CHUNK, "chunk 0's rows come first, all of them");
+    let out = flexarm(&["study", s(&file), "--out", s(&dir), "--resume", "--json"]);
+    ok(&out);
+    let sum: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(sum["skipped"].as_u64(), Some(complete as u64));
+    assert_eq!(sum["ran"].as_u64(), Some((6 * CHUNK + 100 - complete) as u64));
+    assert!(std::fs::read(dir.join("study.csv")).unwrap() == expected);
+    assert_eq!(summary(&dir)["metrics"], summary(&fresh)["metrics"]);
+}
+
 /// `static` and `optimize` per variant report what the single commands
 /// report; `--keep runs` leaves each variant's problem file and results.
 #[test]
