@@ -107,6 +107,8 @@ pub fn replaceable(target: &Path, also: &[&str]) -> Result<bool, OutputError> {
 pub struct Staging {
     target: PathBuf,
     dir: tempfile::TempDir,
+    /// This process's prefix for temporary folders beside the target.
+    prefix: String,
 }
 
 impl Staging {
@@ -134,10 +136,10 @@ impl Staging {
             _ => PathBuf::from("."),
         };
         std::fs::create_dir_all(&parent).map_err(io_error)?;
-        let prefix = staging_prefix(name);
-        remove_abandoned(&parent, &prefix);
+        remove_abandoned(&parent, &staging_prefix(name));
+        let prefix = format!("{}{}-", staging_prefix(name), std::process::id());
         let dir = tempfile::Builder::new()
-            .prefix(&format!("{prefix}{}-", std::process::id()))
+            .prefix(&prefix)
             .tempdir_in(&parent)
             .map_err(io_error)?;
         #[cfg(unix)]
@@ -148,6 +150,7 @@ impl Staging {
         Ok(Self {
             target: target.to_path_buf(),
             dir,
+            prefix,
         })
     }
 
@@ -165,27 +168,36 @@ impl Staging {
 
     /// Replaces the target folder by the staged results.
     pub fn commit(self) -> io::Result<PathBuf> {
-        let staged = self.dir.keep();
+        let staged = self.dir.path().to_path_buf();
         let old = if self.target.exists() {
-            let parent = staged.parent().unwrap_or(Path::new("."));
-            let old = tempfile::Builder::new()
-                .prefix(".flexarm-old-")
-                .tempdir_in(parent)?
-                .keep();
-            std::fs::rename(&self.target, old.join("previous"))?;
-            Some(old)
+            Some(self.move_aside()?)
         } else {
             None
         };
+        let _ = self.dir.keep();
         std::fs::rename(&staged, &self.target)?;
         if let Some(old) = old {
             std::fs::remove_dir_all(old)?;
         }
         Ok(self.target)
     }
+
+    /// Moves the target (previous results) to `previous` in a new folder
+    /// under this process's prefix, which it returns: a run killed before
+    /// deleting it leaves it to the next run's [`remove_abandoned`].
+    fn move_aside(&self) -> io::Result<PathBuf> {
+        let parent = self.dir.path().parent().unwrap_or(Path::new("."));
+        let old = tempfile::Builder::new()
+            .prefix(&format!("{}old-", self.prefix))
+            .tempdir_in(parent)?
+            .keep();
+        std::fs::rename(&self.target, old.join("previous"))?;
+        Ok(old)
+    }
 }
 
-/// `.<name>.flexarm-tmp-`: staging folders of one target, then the PID.
+/// `.<name>.flexarm-tmp-`: the temporary folders of one target (staged
+/// results, and previous results on their way out), then the PID.
 fn staging_prefix(name: &str) -> String {
     format!(".{name}.flexarm-tmp-")
 }
@@ -248,5 +260,23 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, ["out"]);
+    }
+
+    /// The previous results, moved aside, are in a folder of this run's
+    /// prefix (PID and all), which a later run removes once this process
+    /// is gone.
+    #[test]
+    fn previous_results_move_aside_under_the_runs_prefix() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("out");
+        let first = Staging::new(&target).unwrap();
+        first.dir().write("summary.json", "{}").unwrap();
+        first.commit().unwrap();
+        let second = Staging::new(&target).unwrap();
+        let old = second.move_aside().unwrap();
+        let name = old.file_name().unwrap().to_str().unwrap().to_string();
+        let mine = format!(".out.flexarm-tmp-{}-old-", std::process::id());
+        assert!(name.starts_with(&mine), "{name}");
+        assert!(old.join("previous/summary.json").is_file() && !target.exists());
     }
 }

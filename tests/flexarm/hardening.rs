@@ -573,13 +573,20 @@ fn issue_staging_folders_of_killed_runs_are_removed() {
     let stale = tmp.path().join(".out.flexarm-tmp-4294967294-abc123");
     std::fs::create_dir(&stale).unwrap();
     std::fs::write(stale.join("response.csv"), "half").unwrap();
-    assert!(
-        run(tmp.path(), &["modes", "p.toml", "--out", "out", "--quiet"])
-            .status
-            .success()
-    );
+    // Previous results moved aside by a run killed before it deleted them.
+    let aside = tmp.path().join(".out.flexarm-tmp-4294967294-old-xyz789");
+    std::fs::create_dir_all(aside.join("previous")).unwrap();
+    std::fs::write(aside.join("previous/summary.json"), "{}").unwrap();
+    for _ in 0..2 {
+        // The second run replaces the first's results (and moves them aside).
+        assert!(
+            run(tmp.path(), &["modes", "p.toml", "--out", "out", "--quiet"])
+                .status
+                .success()
+        );
+    }
     if Path::new("/proc/self").exists() {
-        assert!(!stale.exists());
+        assert!(!stale.exists() && !aside.exists());
         assert_only(tmp.path(), &["out", "p.toml"]);
     }
 }
