@@ -8,12 +8,15 @@
 #
 #     pip install -r benches/requirements.txt   # the NumPy and SciPy of docs/studies.md
 #     bash benches/study_ratio.sh
+#
+# MORE_VARIANTS="2000000 4000000" bash benches/study_ratio.sh also measures
+# the peak memory of those sizes (about a minute per million variants).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-for n in 2000 20000; do
+for n in 2000 20000 ${MORE_VARIANTS:-}; do
   sed -e 's/run = "simulate"/run = "modes"/' -e "s/samples = 1000/samples = $n/" \
     problems/study_monte_carlo.toml > "$work/s$n.toml"
   /usr/bin/time -f "%e %M" -o "$work/time$n" target/release/flexarm study "$work/s$n.toml" --out "$work/out$n" --quiet
