@@ -220,7 +220,7 @@ const QUANTILES: [(&str, f64); 5] = [
 
 /// Reads `study.csv` per numeric metric, the metrics in parallel, in
 /// memory that does not grow with the table (a column's quantiles take
-/// more than one pass once it is longer than [`order::BUDGET`]).
+/// more than one pass once it is longer than 2²⁰ rows).
 pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Result<StudyTotals> {
     let reader = || -> io::Result<csv::Reader<std::fs::File>> {
         Ok(csv::Reader::from_reader(std::fs::File::open(path)?))
