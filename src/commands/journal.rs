@@ -34,6 +34,8 @@ pub struct Journal {
     /// The table's header line.
     header: Vec<u8>,
     shard: Shard,
+    /// Held until the journal is dropped, after the summary is written.
+    _lock: Lock,
 }
 
 /// The positions (in the shard's order) that a resumed study has rows
@@ -104,14 +106,15 @@ impl Journal {
         let journal = dir.join(JOURNAL);
         let resumable = resume && dir.join(RECORD).is_file();
         if !resumable {
-            fresh_folder(dir)?;
+            let lock = fresh_folder(dir)?;
             atomic_write(dir, RECORD, problem)?;
             let mut f = File::create(&journal).map_err(io_at(&journal))?;
             f.write_all(&[preamble.as_slice(), &header].concat())
                 .map_err(io_at(&journal))?;
-            let j = Self::new(dir, f, header, shard);
+            let j = Self::new(dir, f, header, shard, lock);
             return Ok((j, Done::default()));
         }
+        let lock = lock(dir)?;
         let recorded = std::fs::read(dir.join(RECORD)).map_err(io_at(dir))?;
         if recorded != problem {
             return Err(CommandError::Usage(format!(
@@ -169,15 +172,16 @@ impl Journal {
             .open(&journal)
             .map_err(io_at(&journal))?;
         f.seek(SeekFrom::End(0)).map_err(io_at(&journal))?;
-        Ok((Self::new(dir, f, header, shard), done))
+        Ok((Self::new(dir, f, header, shard, lock), done))
     }
 
-    fn new(dir: &Path, file: File, header: Vec<u8>, shard: Shard) -> Self {
+    fn new(dir: &Path, file: File, header: Vec<u8>, shard: Shard, lock: Lock) -> Self {
         Self {
             dir: dir.to_path_buf(),
             file: Mutex::new(file),
             header,
             shard,
+            _lock: lock,
         }
     }
 
@@ -189,9 +193,8 @@ impl Journal {
 
     /// Writes `study.csv` from the journal in variant order, one chunk at
     /// a time, and removes the journal; returns the table's path.
-    pub fn finish(self) -> Result<PathBuf, CommandError> {
+    pub fn finish(&self) -> Result<PathBuf, CommandError> {
         let path = self.dir.join(JOURNAL);
-        drop(self.file);
         let mut source = File::open(&path).map_err(io_at(&path))?;
         let shard = self.shard;
         atomic_write_with(&self.dir, TABLE, |w| {
@@ -299,14 +302,61 @@ fn mismatch(dir: &Path, why: &str) -> CommandError {
     ))
 }
 
-/// Makes `dir` an empty folder: new, or replacing an earlier flexarm
-/// results folder (a study's, or any command's); a folder of other files
-/// is refused.
-pub fn fresh_folder(dir: &Path) -> Result<(), CommandError> {
-    if replaceable(dir, &[JOURNAL, RECORD])? {
-        std::fs::remove_dir_all(dir).map_err(io_at(dir))?;
+/// Makes `dir` an empty folder but for its [`LOCK`], which this process
+/// then holds (until the returned file is dropped): new, or replacing an
+/// earlier flexarm results folder (a study's, or any command's); a folder
+/// of other files is refused, and so is one that another study or merge
+/// is writing.
+pub fn fresh_folder(dir: &Path) -> Result<Lock, CommandError> {
+    let existed = replaceable(dir, &[JOURNAL, RECORD, LOCK])?;
+    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+    let lock = lock(dir)?;
+    if existed {
+        for entry in std::fs::read_dir(dir).map_err(io_at(dir))? {
+            let entry = entry.map_err(io_at(dir))?;
+            if entry.file_name() == LOCK {
+                continue;
+            }
+            let path = entry.path();
+            let removed = if entry.file_type().is_ok_and(|t| t.is_dir()) {
+                std::fs::remove_dir_all(&path)
+            } else {
+                std::fs::remove_file(&path)
+            };
+            removed.map_err(io_at(&path))?;
+        }
     }
-    std::fs::create_dir_all(dir).map_err(io_at(dir))
+    Ok(lock)
+}
+
+/// An empty file in a study's folder, locked while a study or a merge
+/// writes the folder: a second one into the same folder (a task started
+/// twice, two terminals) is refused instead of mixing its rows into the
+/// first's journal. It stays, unlocked, when the run ends: deleting it
+/// would let a run that opened it just before lock a file no one else sees.
+pub const LOCK: &str = ".flexarm-lock";
+
+/// The lock held on a folder, released when dropped; `None` where the
+/// file system cannot lock files (the folder is then written unguarded).
+pub type Lock = Option<File>;
+
+/// Takes the lock of the existing folder `dir`.
+fn lock(dir: &Path) -> Result<Lock, CommandError> {
+    let path = dir.join(LOCK);
+    let file = OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(io_at(&path))?;
+    match file.try_lock() {
+        Ok(()) => Ok(Some(file)),
+        Err(std::fs::TryLockError::WouldBlock) => Err(CommandError::Usage(format!(
+            "{}: another flexarm study or merge is writing this folder; wait for it to end, or give another --out",
+            dir.display()
+        ))),
+        Err(std::fs::TryLockError::Error(_)) => Ok(None),
+    }
 }
 
 /// Writes `name` in `dir` through a temporary file and a rename: `write`
@@ -384,6 +434,7 @@ mod tests {
             File::open(&path).unwrap(),
             b"variant,x,error\n".to_vec(),
             shard,
+            None,
         );
         let table = std::fs::read_to_string(journal.finish().unwrap()).unwrap();
         let mut expected = String::from("variant,x,error\n");

@@ -106,7 +106,8 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
         .clone()
         .ok_or_else(|| CommandError::Usage(format!("{}: has no [study]", first.join(RECORD).display())))?;
     let (header, metrics) = columns(&problem, &study);
-    fresh_folder(&out)?;
+    // Held until the merged folder is written.
+    let _lock = fresh_folder(&out)?;
     let output = |source| CommandError::Output {
         path: out.join(TABLE),
         source,

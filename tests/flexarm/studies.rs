@@ -514,6 +514,45 @@ fn a_study_of_many_chunks_resumes_to_the_same_table() {
     assert_eq!(summary(&dir)["metrics"], summary(&fresh)["metrics"]);
 }
 
+/// While a study (here: this test, holding its lock) writes a folder, a
+/// second study, a resume or a merge into it is refused (exit 2) and the
+/// folder is left as it was; once the lock is released they run. Two
+/// studies started into one folder used to mix their journals, and the
+/// first reported success with the second's partial rows.
+#[test]
+fn a_folder_being_written_is_refused_to_a_second_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "mc.toml", &monte_carlo(40, 3));
+    let dir = tmp.path().join("busy");
+    ok(&flexarm(&["study", s(&file), "--out", s(&dir), "--quiet"]));
+    let before = std::fs::read(dir.join("study.csv")).unwrap();
+    let lock = std::fs::File::options()
+        .write(true)
+        .open(dir.join(".flexarm-lock"))
+        .unwrap();
+    lock.try_lock().unwrap();
+    let shard = tmp.path().join("shard");
+    ok(&flexarm(&["study", s(&file), "--out", s(&shard), "--quiet"]));
+    for args in [
+        vec!["study", s(&file), "--out", s(&dir)],
+        vec!["study", s(&file), "--out", s(&dir), "--resume"],
+        vec!["merge", s(&shard), "--out", s(&dir)],
+    ] {
+        let out = flexarm(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("another flexarm study or merge is writing this folder"),
+            "{err}"
+        );
+        assert!(std::fs::read(dir.join("study.csv")).unwrap() == before);
+        assert!(!dir.join("study.journal").exists());
+    }
+    drop(lock);
+    ok(&flexarm(&["study", s(&file), "--out", s(&dir), "--quiet"]));
+    assert!(std::fs::read(dir.join("study.csv")).unwrap() == before);
+}
+
 /// `static` and `optimize` per variant report what the single commands
 /// report; `--keep runs` leaves each variant's problem file and results.
 #[test]
