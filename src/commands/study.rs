@@ -193,9 +193,15 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     // Every variant is validated before any runs, so that invalid ones are
     // reported at once. Nothing is kept per variant: their rows find the
     // errors again.
+    let checking = rate_bar(to_run, opts.quiet || opts.json, "study: validating");
     let invalid = pending(0..in_shard)
-        .filter_map(|i| study.variant(i).err().map(|e| (1, Some((i, e)))))
+        .filter_map(|i| {
+            let error = study.variant(i).err();
+            checking.inc(1);
+            error.map(|e| (1, Some((i, e))))
+        })
         .reduce(|| (0, None), tally);
+    checking.finish_and_clear();
     if let (count, Some((i, e))) = invalid {
         warn(
             opts,
