@@ -14,7 +14,7 @@ use super::shard::Shard;
 use super::study::{StudySummary, columns, wants_quantiles};
 use super::{CommandError, Options, stdout};
 use crate::problem::Problem;
-use crate::report::{row_variant, study_totals};
+use crate::report::{read_record, row_variant, study_totals};
 
 /// One shard's folder: its shard and an open table.
 struct Part {
@@ -134,8 +134,13 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
     let mut heap = BinaryHeap::new();
     let next = |r: &mut BufReader<std::fs::File>| -> Result<Option<(u64, Vec<u8>)>, CommandError> {
         let mut line = Vec::new();
-        if r.read_until(b'\n', &mut line).map_err(output)? == 0 {
-            return Ok(None);
+        if !read_record(r, &mut line).map_err(output)? {
+            if line.is_empty() {
+                return Ok(None);
+            }
+            return Err(CommandError::Usage(
+                "a study.csv ends in the middle of a row: not a finished study's table".to_string(),
+            ));
         }
         let v = row_variant(&line)
             .ok_or_else(|| CommandError::Usage("a study.csv row has no variant number".to_string()))?;

@@ -24,8 +24,8 @@ pub use plot::{Axis, CHAR_W_11PX, Curve, Figure, Guide, Panel, Series};
 pub use response::{BackgroundCsv, ResponseCsv, ResponseTraces, Trace, response_figure, response_table};
 pub use statics::{PeakStress, StaticSummary, deflection_table, statics_figure};
 pub use study::{
-    Metric, MetricSet, MetricStatistics, RowSpan, StudyTotals, complete_rows, csv_line, row_variant,
-    study_header, study_metrics, study_row, study_totals,
+    Metric, MetricSet, MetricStatistics, RowSpan, StudyTotals, complete_rows, csv_line, read_record,
+    row_variant, study_header, study_metrics, study_row, study_totals,
 };
 pub use summary::{Inputs, LinkSummary, SCHEMA_VERSION, Summary, to_json};
 pub use sweep::{SweepRow, SweptOptimization, metrics_figure, sweep_table, unit_of};

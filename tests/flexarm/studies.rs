@@ -553,6 +553,60 @@ fn a_folder_being_written_is_refused_to_a_second_run() {
     assert!(std::fs::read(dir.join("study.csv")).unwrap() == before);
 }
 
+/// Text values with a line break, a quote and a comma are one field each
+/// in `study.csv` (quoted), through the journal, a resume and a merge of
+/// shards. The journal was read line by line: a line break in a value
+/// failed the study at its end ("line 4 has no variant number").
+#[test]
+fn text_values_with_line_breaks_survive_journal_resume_and_merge() {
+    let tmp = tempfile::tempdir().unwrap();
+    let values = ["line one\nline two", "plain", "quote \" and, comma"];
+    let study = "[study]\nrun = \"modes\"\ndesign = \"grid\"\n[[study.parameters]]\npath = \"description\"\n\
+                 values = [\"line one\\nline two\", \"plain\", \"quote \\\" and, comma\"]\n";
+    let file = write(tmp.path(), "t.toml", &seed_arm(study));
+    let whole = tmp.path().join("whole");
+    ok(&flexarm(&["study", s(&file), "--out", s(&whole), "--quiet"]));
+    let (header, rows) = table(&whole);
+    let col = column(&header, "description");
+    let got: Vec<&str> = rows.iter().map(|r| r[col].as_str()).collect();
+    assert_eq!(got, values);
+    assert!(rows.iter().all(|r| r[column(&header, "error")].is_empty()));
+    let expected = std::fs::read(whole.join("study.csv")).unwrap();
+    ok(&flexarm(&[
+        "study",
+        s(&file),
+        "--out",
+        s(&whole),
+        "--resume",
+        "--quiet",
+    ]));
+    assert!(std::fs::read(whole.join("study.csv")).unwrap() == expected);
+    let mut shards = Vec::new();
+    for k in 1..=2 {
+        let dir = tmp.path().join(format!("shard{k}"));
+        ok(&flexarm(&[
+            "study",
+            s(&file),
+            "--shard",
+            &format!("{k}/2"),
+            "--out",
+            s(&dir),
+            "--quiet",
+        ]));
+        shards.push(dir);
+    }
+    let merged = tmp.path().join("merged");
+    ok(&flexarm(&[
+        "merge",
+        s(&shards[1]),
+        s(&shards[0]),
+        "--out",
+        s(&merged),
+        "--quiet",
+    ]));
+    assert!(std::fs::read(merged.join("study.csv")).unwrap() == expected);
+}
+
 /// `static` and `optimize` per variant report what the single commands
 /// report; `--keep runs` leaves each variant's problem file and results.
 #[test]
