@@ -11,6 +11,8 @@ use crate::number::Num;
 /// An allowed range for a number.
 #[derive(Debug, Clone, Copy)]
 pub enum Allowed {
+    /// Any finite number.
+    Finite,
     Positive,
     NonNegative,
     /// Closed interval [lo, hi].
@@ -24,6 +26,7 @@ pub enum Allowed {
 impl std::fmt::Display for Allowed {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            Allowed::Finite => write!(f, "a finite number"),
             Allowed::Positive => write!(f, "> 0"),
             Allowed::NonNegative => write!(f, "≥ 0"),
             Allowed::Within(lo, hi) => write!(f, "in [{}, {}]", Num(*lo), Num(*hi)),
@@ -66,6 +69,7 @@ impl Checker<'_> {
         let x = *v.get_ref();
         let ok = x.is_finite()
             && match allowed {
+                Allowed::Finite => true,
                 Allowed::Positive => x > 0.0,
                 Allowed::NonNegative => x >= 0.0,
                 Allowed::Within(lo, hi) => (lo..=hi).contains(&x),

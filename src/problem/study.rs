@@ -455,7 +455,7 @@ fn distribution(
         return wrong(span, name);
     }
     let k = format!("{key}.{name}");
-    let xs = c.reals(pair, &k, Allowed::Within(f64::MIN, f64::MAX))?;
+    let xs = c.reals(pair, &k, Allowed::Finite)?;
     let [a, b] = xs[..] else {
         let shape = if name == "uniform" {
             "[low, high]"

@@ -731,6 +731,10 @@ fn bad_studies_are_refused_before_any_run() {
             "[study]\nsamples = 3\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [1.0]\n",
             "a grid has one variant per combination",
         ),
+        (
+            "[study]\ndesign = \"monte-carlo\"\nsamples = 3\n[[study.parameters]]\npath = \"payload.mass_ratio\"\nuniform = [nan, 0.1]\n",
+            "uniform[1]: must be a finite number, got NaN",
+        ),
     ];
     for (k, (study, message)) in cases.iter().enumerate() {
         let file = write(tmp.path(), &format!("bad{k}.toml"), &seed_arm(study));
