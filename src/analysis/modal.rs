@@ -35,7 +35,8 @@ pub enum ModalError {
     #[error("the mass matrix M is not positive definite (its Cholesky factorization failed)")]
     MassNotPositiveDefinite,
     #[error(
-        "the shifted stiffness K + {shift:e}·M is not positive definite (its profile Cholesky factorization failed)"
+        "the shifted stiffness K + {}·M is not positive definite (its profile Cholesky factorization failed)",
+        plain(*.shift, 7)
     )]
     ShiftedStiffnessNotPositiveDefinite { shift: f64 },
     #[error("the mass matrix of the rigid modes (M over the joint angles) is not positive definite")]
@@ -469,4 +470,19 @@ pub(super) fn symmetric_eigen(a: DMatrix<f64>) -> Result<SymmetricEigen<f64, nal
         solver: "symmetric QR iteration",
         iterations,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Numbers in the solver's errors are plain, like the console's
+    /// (a random study campaign showed "K + 1.1296833333333338e0·M").
+    #[test]
+    fn errors_show_plain_numbers() {
+        let e = ModalError::ShiftedStiffnessNotPositiveDefinite {
+            shift: 1.1296833333333338,
+        };
+        assert!(e.to_string().contains("K + 1.129683·M"), "{e}");
+    }
 }
