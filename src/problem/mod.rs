@@ -193,8 +193,37 @@ fn deserialize_from<T: serde::de::DeserializeOwned>(
 }
 
 fn located(map: &SourceMap, e: &toml::de::Error, key: String) -> InputError {
-    let message = short_floats(e.message().trim());
+    let message = toml_words(&short_floats(e.message().trim()));
     map.error(e.span().unwrap_or(0..0), &key, message)
+}
+
+/// serde's names for Rust's types ("expected i64", "invalid type:
+/// sequence") in the words of a TOML file.
+fn toml_words(message: &str) -> String {
+    const WORDS: [(&str, &str); 10] = [
+        ("expected f64", "expected a number"),
+        ("expected i64", "expected a whole number"),
+        ("expected u64", "expected a whole number"),
+        ("expected usize", "expected a whole number"),
+        ("expected u32", "expected a whole number"),
+        ("expected a sequence", "expected an array"),
+        ("invalid type: sequence", "invalid type: array"),
+        ("expected a map", "expected a table"),
+        ("invalid type: map", "invalid type: table"),
+        ("floating point `", "float `"),
+    ];
+    let mut m = message.to_string();
+    for (rust, toml) in WORDS {
+        m = m.replace(rust, toml);
+    }
+    // "expected struct RawHub": a table of the file.
+    if let Some(i) = m.find("expected struct ") {
+        let rest = &m[i + "expected struct ".len()..];
+        if rest.chars().all(|c| c.is_alphanumeric() || c == '_') {
+            m.replace_range(i.., "expected a table");
+        }
+    }
+    m
 }
 
 /// serde's message with the float it quotes ("invalid type: floating point
@@ -211,5 +240,39 @@ fn short_floats(message: &str) -> String {
     match message[start..start + len].parse::<f64>() {
         Ok(x) => format!("{}{}{}", &message[..start], Num(x), &message[start + len..]),
         Err(_) => message.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rust's type names in serde's messages read as TOML's.
+    #[test]
+    fn type_errors_speak_toml() {
+        for (serde, ours) in [
+            (
+                "invalid type: string \"x\", expected f64",
+                "invalid type: string \"x\", expected a number",
+            ),
+            (
+                "invalid type: floating point `0.5`, expected usize",
+                "invalid type: float `0.5`, expected a whole number",
+            ),
+            (
+                "invalid type: sequence, expected a map",
+                "invalid type: array, expected a table",
+            ),
+            (
+                "invalid type: integer `5`, expected struct RawHub",
+                "invalid type: integer `5`, expected a table",
+            ),
+            (
+                "unknown variant `sin`, expected one of `sine`, `bang-bang`",
+                "unknown variant `sin`, expected one of `sine`, `bang-bang`",
+            ),
+        ] {
+            assert_eq!(toml_words(serde), ours);
+        }
     }
 }

@@ -35,7 +35,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "wrong type",
             with("elements = 4", "elements = \"four\""),
-            "bad.toml:3:12: links[1].elements: invalid type: string \"four\", expected i64",
+            "bad.toml:3:12: links[1].elements: invalid type: string \"four\", expected a whole number",
         ),
         (
             "negative length",

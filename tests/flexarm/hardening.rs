@@ -311,7 +311,7 @@ fn issue_numbers_in_messages_read_as_typed() {
     );
     assert_eq!(
         parse_error("elements = 10", "elements = 1e300"),
-        "invalid type: floating point `1e300`, expected i64"
+        "invalid type: float `1e300`, expected a whole number"
     );
     let text = format!("{LINK}[simulation]\nend_time_s = 1e-300\n");
     let e = refused(&text);
