@@ -198,9 +198,11 @@ fn located(map: &SourceMap, e: &toml::de::Error, key: String) -> InputError {
 }
 
 /// serde's names for Rust's types ("expected i64", "invalid type:
-/// sequence") in the words of a TOML file.
+/// sequence") and struct fields in the words of a TOML file.
 fn toml_words(message: &str) -> String {
-    const WORDS: [(&str, &str); 10] = [
+    const WORDS: [(&str, &str); 12] = [
+        ("unknown field `", "unknown key `"),
+        ("missing field `", "missing key `"),
         ("expected f64", "expected a number"),
         ("expected i64", "expected a whole number"),
         ("expected u64", "expected a whole number"),
@@ -267,6 +269,11 @@ mod tests {
                 "invalid type: integer `5`, expected struct RawHub",
                 "invalid type: integer `5`, expected a table",
             ),
+            (
+                "unknown field `colour`, expected one of `length_m`",
+                "unknown key `colour`, expected one of `length_m`",
+            ),
+            ("missing field `length_m`", "missing key `length_m`"),
             (
                 "unknown variant `sin`, expected one of `sine`, `bang-bang`",
                 "unknown variant `sin`, expected one of `sine`, `bang-bang`",

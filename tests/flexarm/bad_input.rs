@@ -25,12 +25,12 @@ fn fixtures_give_their_exact_messages() {
         (
             "unknown key",
             format!("{LINK}colour = \"red\"\n"),
-            "bad.toml:7:1: links[1].colour: unknown field `colour`, expected one of `length_m`, `elements`, `youngs_modulus_pa`, `density_kg_m3`, `diameter_m`, `diameters_m`, `taper`, `yield_strength_pa`, `section`",
+            "bad.toml:7:1: links[1].colour: unknown key `colour`, expected one of `length_m`, `elements`, `youngs_modulus_pa`, `density_kg_m3`, `diameter_m`, `diameters_m`, `taper`, `yield_strength_pa`, `section`",
         ),
         (
             "unknown section",
             format!("{LINK}[wind]\nspeed_m_s = 3.0\n"),
-            "bad.toml:7:2: wind: unknown field `wind`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `drives`, `pose_rad`, `metrics`, `gravity`, `simulation`, `sweep`, `optimization`, `study`",
+            "bad.toml:7:2: wind: unknown key `wind`, expected one of `name`, `description`, `links`, `hub`, `joints`, `payload`, `modes`, `torques`, `drives`, `pose_rad`, `metrics`, `gravity`, `simulation`, `sweep`, `optimization`, `study`",
         ),
         (
             "wrong type",
@@ -98,7 +98,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "missing key",
             with("length_m = 1.0\n", ""),
-            "bad.toml:1:1: links[1]: missing field `length_m`",
+            "bad.toml:1:1: links[1]: missing key `length_m`",
         ),
         (
             "wrong joint count",
@@ -190,7 +190,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "sweep key unknown",
             format!("{LINK}[sweep]\nparameter = \"payload.mass\"\nvalues = [0.1]\n"),
-            "bad.toml:9:11: sweep.values[1]: payload.mass = 0.1 gives an invalid problem: payload.mass: unknown field `mass`, expected one of `mass_ratio`, `mass_kg`, `inertia_kg_m2`",
+            "bad.toml:9:11: sweep.values[1]: payload.mass = 0.1 gives an invalid problem: payload.mass: unknown key `mass`, expected one of `mass_ratio`, `mass_kg`, `inertia_kg_m2`",
         ),
         (
             "sweep index out of range",
@@ -220,7 +220,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "optimization bounds missing",
             format!("{LINK}[optimization]\nlinks = [1]\n"),
-            "bad.toml:7:1: optimization: missing field `diameter_min_m`",
+            "bad.toml:7:1: optimization: missing key `diameter_min_m`",
         ),
         (
             "optimization link out of range",
@@ -379,7 +379,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "no links",
             "[hub]\ninertia_kg_m2 = 1.0\n".to_string(),
-            "bad.toml:1:1: (top level): missing field `links`",
+            "bad.toml:1:1: (top level): missing key `links`",
         ),
     ];
     let mut failures = Vec::new();
