@@ -308,25 +308,40 @@ fn mismatch(dir: &Path, why: &str) -> CommandError {
 /// of other files is refused, and so is one that another study or merge
 /// is writing.
 pub fn fresh_folder(dir: &Path) -> Result<Lock, CommandError> {
-    let existed = replaceable(dir, &[JOURNAL, RECORD, LOCK])?;
-    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
-    let lock = lock(dir)?;
+    let (lock, existed) = claim_folder(dir)?;
     if existed {
-        for entry in std::fs::read_dir(dir).map_err(io_at(dir))? {
-            let entry = entry.map_err(io_at(dir))?;
-            if entry.file_name() == LOCK {
-                continue;
-            }
-            let path = entry.path();
-            let removed = if entry.file_type().is_ok_and(|t| t.is_dir()) {
-                std::fs::remove_dir_all(&path)
-            } else {
-                std::fs::remove_file(&path)
-            };
-            removed.map_err(io_at(&path))?;
-        }
+        clear_folder(dir, &[])?;
     }
     Ok(lock)
+}
+
+/// Takes the folder `dir` for a study or merge without changing what it
+/// holds: it must be new (it is created), empty or an earlier flexarm
+/// results folder, and not being written by another. Returns the lock and
+/// whether the folder existed.
+pub fn claim_folder(dir: &Path) -> Result<(Lock, bool), CommandError> {
+    let existed = replaceable(dir, &[JOURNAL, RECORD, LOCK])?;
+    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+    Ok((lock(dir)?, existed))
+}
+
+/// Removes everything in `dir` but its lock and the entries `keep`.
+pub fn clear_folder(dir: &Path, keep: &[&std::ffi::OsStr]) -> Result<(), CommandError> {
+    for entry in std::fs::read_dir(dir).map_err(io_at(dir))? {
+        let entry = entry.map_err(io_at(dir))?;
+        let name = entry.file_name();
+        if name == LOCK || keep.contains(&name.as_os_str()) {
+            continue;
+        }
+        let path = entry.path();
+        let removed = if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            std::fs::remove_dir_all(&path)
+        } else {
+            std::fs::remove_file(&path)
+        };
+        removed.map_err(io_at(&path))?;
+    }
+    Ok(())
 }
 
 /// An empty file in a study's folder, locked while a study or a merge

@@ -5,11 +5,11 @@
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::journal::{RECORD, TABLE, atomic_write, atomic_write_with, fresh_folder};
+use super::journal::{RECORD, TABLE, atomic_write, claim_folder, clear_folder};
 use super::shard::Shard;
 use super::study::{StudySummary, columns, wants_quantiles};
 use super::{CommandError, Options, stdout};
@@ -106,14 +106,75 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
         .clone()
         .ok_or_else(|| CommandError::Usage(format!("{}: has no [study]", first.join(RECORD).display())))?;
     let (header, metrics) = columns(&problem, &study);
-    // Held until the merged folder is written.
-    let _lock = fresh_folder(&out)?;
+    // Held until the merged folder is written. The folder keeps what it
+    // held until the merged table is complete: a merge that fails leaves
+    // earlier results as they were (and no folder it created).
+    let (_lock, existed) = claim_folder(&out)?;
+    let merged = merged_table(&parts, &header, &out, study.variants());
+    let (rows, staged) = match merged {
+        Ok(m) => m,
+        Err(e) => {
+            if !existed {
+                let _ = std::fs::remove_dir_all(&out);
+            }
+            return Err(e);
+        }
+    };
+    let table = out.join(TABLE);
+    let staged_name = staged
+        .path()
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
+    clear_folder(&out, &[staged_name.as_os_str()])?;
+    staged.persist(&table).map_err(|e| CommandError::Output {
+        path: table.clone(),
+        source: e.error,
+    })?;
+    atomic_write(&out, RECORD, &record)?;
+    let totals = study_totals(&table, &metrics, wants_quantiles(study.design())).map_err(|source| {
+        CommandError::Output {
+            path: table.clone(),
+            source,
+        }
+    })?;
+    let failed = totals.failed;
+    let mut summary = StudySummary::new(&problem, &study, Shard::WHOLE, totals);
+    summary
+        .timings_s
+        .insert("merge".into(), t0.elapsed().as_secs_f64());
+    let json = crate::report::to_json(&summary);
+    atomic_write(&out, "summary.json", json.as_bytes())?;
+    if failed > 0 {
+        return Err(CommandError::Variants(format!(
+            "{failed} of {rows} variants failed (the `error` column of {})",
+            table.display()
+        )));
+    }
+    Ok(stdout(opts, json, || {
+        format!(
+            "{}: {} shards, {rows} variants merged\nresults in {}\n",
+            problem.name,
+            parts.len(),
+            out.display()
+        )
+    }))
+}
+
+/// The shards' tables joined in variant order, written to a temporary
+/// file in `out`, and its row count (which must be the study's).
+fn merged_table(
+    parts: &[Part],
+    header: &[u8],
+    out: &Path,
+    variants: u64,
+) -> Result<(u64, tempfile::NamedTempFile), CommandError> {
     let output = |source| CommandError::Output {
         path: out.join(TABLE),
         source,
     };
     let mut readers = Vec::with_capacity(parts.len());
-    for p in &parts {
+    for p in parts {
         let path = p.dir.join(TABLE);
         let mut r =
             BufReader::new(std::fs::File::open(&path).map_err(|e| {
@@ -151,46 +212,21 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
             heap.push(Reverse((v, k, line)));
         }
     }
-    let rows = atomic_write_with(&out, TABLE, |w| {
-        w.write_all(&header).map_err(output)?;
-        let mut rows = 0u64;
-        while let Some(Reverse((_, k, line))) = heap.pop() {
-            w.write_all(&line).map_err(output)?;
-            rows += 1;
-            if let Some((v, line)) = next(&mut readers[k])? {
-                heap.push(Reverse((v, k, line)));
-            }
+    let mut w = BufWriter::new(tempfile::NamedTempFile::new_in(out).map_err(output)?);
+    w.write_all(header).map_err(output)?;
+    let mut rows = 0u64;
+    while let Some(Reverse((_, k, line))) = heap.pop() {
+        w.write_all(&line).map_err(output)?;
+        rows += 1;
+        if let Some((v, line)) = next(&mut readers[k])? {
+            heap.push(Reverse((v, k, line)));
         }
-        if rows != study.variants() {
-            return Err(CommandError::Usage(format!(
-                "the shards hold {rows} rows of a study of {} variants; finish every shard first (flexarm study --resume)",
-                study.variants()
-            )));
-        }
-        Ok(rows)
-    })?;
-    let table = out.join(TABLE);
-    atomic_write(&out, RECORD, &record)?;
-    let totals = study_totals(&table, &metrics, wants_quantiles(study.design())).map_err(output)?;
-    let failed = totals.failed;
-    let mut summary = StudySummary::new(&problem, &study, Shard::WHOLE, totals);
-    summary
-        .timings_s
-        .insert("merge".into(), t0.elapsed().as_secs_f64());
-    let json = crate::report::to_json(&summary);
-    atomic_write(&out, "summary.json", json.as_bytes())?;
-    if failed > 0 {
-        return Err(CommandError::Variants(format!(
-            "{failed} of {rows} variants failed (the `error` column of {})",
-            table.display()
+    }
+    if rows != variants {
+        return Err(CommandError::Usage(format!(
+            "the shards hold {rows} rows of a study of {variants} variants; finish every shard first (flexarm study --resume)"
         )));
     }
-    Ok(stdout(opts, json, || {
-        format!(
-            "{}: {} shards, {rows} variants merged\nresults in {}\n",
-            problem.name,
-            parts.len(),
-            out.display()
-        )
-    }))
+    let staged = w.into_inner().map_err(|e| output(e.into_error()))?;
+    Ok((rows, staged))
 }

@@ -556,7 +556,9 @@ fn a_folder_being_written_is_refused_to_a_second_run() {
 /// Text values with a line break, a quote and a comma are one field each
 /// in `study.csv` (quoted), through the journal, a resume and a merge of
 /// shards. The journal was read line by line: a line break in a value
-/// failed the study at its end ("line 4 has no variant number").
+/// failed the study at its end ("line 4 has no variant number"). A merge
+/// of a table cut mid-row is refused, and leaves earlier results (or no
+/// folder) as they were: it emptied the folder first.
 #[test]
 fn text_values_with_line_breaks_survive_journal_resume_and_merge() {
     let tmp = tempfile::tempdir().unwrap();
@@ -605,6 +607,21 @@ fn text_values_with_line_breaks_survive_journal_resume_and_merge() {
         "--quiet",
     ]));
     assert!(std::fs::read(merged.join("study.csv")).unwrap() == expected);
+    // A shard's table cut inside its quoted line break is not merged.
+    let table = shards[0].join("study.csv");
+    let text = std::fs::read_to_string(&table).unwrap();
+    std::fs::write(&table, &text[..text.find("line two").unwrap()]).unwrap();
+    let cut = tmp.path().join("cut");
+    let out = flexarm(&["merge", s(&shards[0]), s(&shards[1]), "--out", s(&cut)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("ends in the middle of a row"));
+    assert!(!cut.exists(), "a failed merge leaves no folder it made");
+    // Into earlier results: they stay as they were.
+    let summary = std::fs::read(merged.join("summary.json")).unwrap();
+    let out = flexarm(&["merge", s(&shards[0]), s(&shards[1]), "--out", s(&merged)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(std::fs::read(merged.join("study.csv")).unwrap() == expected);
+    assert!(std::fs::read(merged.join("summary.json")).unwrap() == summary);
 }
 
 /// `static` and `optimize` per variant report what the single commands
