@@ -115,6 +115,7 @@ impl Journal {
             return Ok((j, Done::default()));
         }
         let lock = lock(dir)?;
+        remove_parts(dir)?;
         let recorded = std::fs::read(dir.join(RECORD)).map_err(io_at(dir))?;
         if recorded != problem {
             return Err(CommandError::Usage(format!(
@@ -344,6 +345,27 @@ pub fn clear_folder(dir: &Path, keep: &[&std::ffi::OsStr]) -> Result<(), Command
     Ok(())
 }
 
+/// The prefix of the files a study or merge writes before moving them
+/// into place: one left by a killed run is removed by the next run that
+/// takes the folder (no other can be writing it then).
+const PART_PREFIX: &str = ".flexarm-part-";
+
+/// A new temporary file in `dir`, named with [`PART_PREFIX`].
+pub fn part_file(dir: &Path) -> io::Result<tempfile::NamedTempFile> {
+    tempfile::Builder::new().prefix(PART_PREFIX).tempfile_in(dir)
+}
+
+/// Removes the part files that killed runs left in `dir`.
+fn remove_parts(dir: &Path) -> Result<(), CommandError> {
+    for entry in std::fs::read_dir(dir).map_err(io_at(dir))? {
+        let entry = entry.map_err(io_at(dir))?;
+        if entry.file_name().to_string_lossy().starts_with(PART_PREFIX) {
+            std::fs::remove_file(entry.path()).map_err(io_at(&entry.path()))?;
+        }
+    }
+    Ok(())
+}
+
 /// An empty file in a study's folder, locked while a study or a merge
 /// writes the folder: a second one into the same folder (a task started
 /// twice, two terminals) is refused instead of mixing its rows into the
@@ -382,7 +404,7 @@ pub fn atomic_write_with<T>(
     write: impl FnOnce(&mut dyn Write) -> Result<T, CommandError>,
 ) -> Result<T, CommandError> {
     let path = dir.join(name);
-    let tmp = tempfile::NamedTempFile::new_in(dir).map_err(io_at(&path))?;
+    let tmp = part_file(dir).map_err(io_at(&path))?;
     let mut w = BufWriter::new(tmp);
     let value = write(&mut w)?;
     w.into_inner()

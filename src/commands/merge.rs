@@ -9,7 +9,7 @@ use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::journal::{RECORD, TABLE, atomic_write, claim_folder, clear_folder};
+use super::journal::{RECORD, TABLE, atomic_write, claim_folder, clear_folder, part_file};
 use super::shard::Shard;
 use super::study::{StudySummary, columns, wants_quantiles};
 use super::{CommandError, Options, stdout};
@@ -212,7 +212,7 @@ fn merged_table(
             heap.push(Reverse((v, k, line)));
         }
     }
-    let mut w = BufWriter::new(tempfile::NamedTempFile::new_in(out).map_err(output)?);
+    let mut w = BufWriter::new(part_file(out).map_err(output)?);
     w.write_all(header).map_err(output)?;
     let mut rows = 0u64;
     while let Some(Reverse((_, k, line))) = heap.pop() {

@@ -516,7 +516,8 @@ fn a_study_of_many_chunks_resumes_to_the_same_table() {
 
 /// While a study (here: this test, holding its lock) writes a folder, a
 /// second study, a resume or a merge into it is refused (exit 2) and the
-/// folder is left as it was; once the lock is released they run. Two
+/// folder is left as it was; once the lock is released they run, and
+/// clear what killed runs left half-written. Two
 /// studies started into one folder used to mix their journals, and the
 /// first reported success with the second's partial rows.
 #[test]
@@ -550,6 +551,20 @@ fn a_folder_being_written_is_refused_to_a_second_run() {
     }
     drop(lock);
     ok(&flexarm(&["study", s(&file), "--out", s(&dir), "--quiet"]));
+    assert!(std::fs::read(dir.join("study.csv")).unwrap() == before);
+    // A part file that a run killed while writing study.csv left behind is
+    // removed by the next run that takes the folder, a resume too.
+    let part = dir.join(".flexarm-part-Ab12Cd");
+    std::fs::write(&part, "0,half a tab").unwrap();
+    ok(&flexarm(&[
+        "study",
+        s(&file),
+        "--out",
+        s(&dir),
+        "--resume",
+        "--quiet",
+    ]));
+    assert!(!part.exists());
     assert!(std::fs::read(dir.join("study.csv")).unwrap() == before);
 }
 
