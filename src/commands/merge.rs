@@ -11,10 +11,10 @@ use std::time::Instant;
 
 use super::journal::{RECORD, TABLE, atomic_write, claim_folder, clear_folder, part_file};
 use super::shard::Shard;
-use super::study::{StudySummary, columns, wants_quantiles};
+use super::study::{StudySummary, columns, totals};
 use super::{CommandError, Options, stdout};
 use crate::problem::Problem;
-use crate::report::{read_record, row_variant, study_totals};
+use crate::report::{read_record, row_variant};
 
 /// One shard's folder: its shard and an open table.
 struct Part {
@@ -132,12 +132,7 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
         source: e.error,
     })?;
     atomic_write(&out, RECORD, &record)?;
-    let totals = study_totals(&table, &metrics, wants_quantiles(study.design())).map_err(|source| {
-        CommandError::Output {
-            path: table.clone(),
-            source,
-        }
-    })?;
+    let totals = totals(&table, &metrics, &study)?;
     let failed = totals.failed;
     let mut summary = StudySummary::new(&problem, &study, Shard::WHOLE, totals);
     summary

@@ -144,9 +144,13 @@ pub(crate) fn columns(problem: &Problem, study: &Study) -> (Vec<u8>, Vec<Metric>
     (csv_line(&study_header(&paths, &metrics)), metrics)
 }
 
-/// Whether summary statistics include quantiles: for sampled designs.
-pub(crate) fn wants_quantiles(design: Design) -> bool {
-    design != Design::Grid
+/// The counts and statistics of a finished `study.csv` of `study`, with
+/// quantiles for sampled designs.
+pub(crate) fn totals(table: &Path, metrics: &[Metric], study: &Study) -> Result<StudyTotals, CommandError> {
+    study_totals(table, metrics, study.design() != Design::Grid).map_err(|source| CommandError::Output {
+        path: table.to_path_buf(),
+        source,
+    })
 }
 
 /// The default folder: `results/<name>/`, or `results/<name>-shard-K-of-N/`.
@@ -240,12 +244,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     progress.finish_and_clear();
     let t2 = Instant::now();
     let table = journal.finish()?;
-    let totals = study_totals(&table, &metrics, wants_quantiles(study.design())).map_err(|source| {
-        CommandError::Output {
-            path: table.clone(),
-            source,
-        }
-    })?;
+    let totals = totals(&table, &metrics, &study)?;
     let failed = totals.failed;
     let mut summary = StudySummary::new(&problem, &study, shard, totals);
     summary.skipped = skipped;

@@ -398,6 +398,24 @@ fn failing_variants_get_error_rows_and_exit_1() {
     );
 }
 
+/// Starts `flexarm study file --out dir` and kills it (SIGKILL) once its
+/// journal holds `lines` lines; returns the journal's path.
+fn kill_when_journaled(file: &Path, dir: &Path, lines: usize) -> PathBuf {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_flexarm"))
+        .args(["study", s(file), "--out", s(dir), "--quiet"])
+        .spawn()
+        .unwrap();
+    let journal = dir.join("study.journal");
+    let t0 = std::time::Instant::now();
+    while std::fs::read(&journal).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count()) < lines {
+        assert!(t0.elapsed().as_secs() < 120, "the study writes its journal");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    journal
+}
+
 /// Killed mid-study (a real SIGKILL, then a half-written row added), the
 /// study resumes: the final file equals an uninterrupted run's byte for
 /// byte, and only the rows that were not complete are computed again.
@@ -412,18 +430,7 @@ fn resume_after_a_kill_recomputes_only_what_was_missing() {
     ok(&flexarm(&["study", s(&file), "--out", s(&fresh), "--quiet"]));
     let expected = std::fs::read(fresh.join("study.csv")).unwrap();
     let dir = tmp.path().join("killed");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_flexarm"))
-        .args(["study", s(&file), "--out", s(&dir), "--quiet"])
-        .spawn()
-        .unwrap();
-    let journal = dir.join("study.journal");
-    let t0 = std::time::Instant::now();
-    while std::fs::read(&journal).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count()) < 12 {
-        assert!(t0.elapsed().as_secs() < 60, "the study writes its journal");
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    let journal = kill_when_journaled(&file, &dir, 12);
     // Killed after ~10 of 300 rows (the whole study takes ~0.3 s): mid-run.
     assert!(journal.exists(), "the study was killed before it finished");
     // A row cut off mid-write, as a kill can leave it.
@@ -481,19 +488,7 @@ fn a_study_of_many_chunks_resumes_to_the_same_table() {
     ok(&flexarm(&["study", s(&file), "--out", s(&fresh), "--quiet"]));
     let expected = std::fs::read(fresh.join("study.csv")).unwrap();
     let dir = tmp.path().join("killed");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_flexarm"))
-        .args(["study", s(&file), "--out", s(&dir), "--quiet"])
-        .spawn()
-        .unwrap();
-    let journal = dir.join("study.journal");
-    let lines = || std::fs::read(&journal).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count());
-    let t0 = std::time::Instant::now();
-    while lines() < 2 + CHUNK + 300 {
-        assert!(t0.elapsed().as_secs() < 120, "the study writes its journal");
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    let journal = kill_when_journaled(&file, &dir, 2 + CHUNK + 300);
     assert!(journal.exists(), "the study was killed before it finished");
     let text = String::from_utf8(std::fs::read(&journal).unwrap()).unwrap();
     let variants: Vec<usize> = text
