@@ -149,7 +149,7 @@ impl Problem {
 }
 
 /// serde with the path of the failing key, located by toml's span.
-fn deserialize<T: serde::de::DeserializeOwned>(map: &SourceMap, text: &str) -> Result<T, InputError> {
+fn deserialize(map: &SourceMap, text: &str) -> Result<raw::RawProblem, InputError> {
     let de = toml::de::Deserializer::parse(text).map_err(|e| located(map, &e, "(syntax)".into()))?;
     deserialize_from(map, de)
 }
@@ -162,15 +162,21 @@ fn validated(map: SourceMap, raw: raw::RawProblem, path: &Path, text: &str) -> R
 }
 
 /// [`deserialize`] of a parsed document.
-fn deserialize_from<T: serde::de::DeserializeOwned>(
-    map: &SourceMap,
-    de: toml::de::Deserializer<'_>,
-) -> Result<T, InputError> {
+fn deserialize_from(map: &SourceMap, de: toml::de::Deserializer<'_>) -> Result<raw::RawProblem, InputError> {
     serde_path_to_error::deserialize(de).map_err(|e| {
-        let key = e.path().iter().fold(String::new(), |mut key, seg| {
-            use serde_path_to_error::Segment;
+        use serde_path_to_error::Segment;
+        // The key as the file names it, and its names and indices (1-based)
+        // for the schema.
+        let (mut key, mut segments) = (String::new(), Vec::new());
+        for seg in e.path().iter() {
             match seg {
-                Segment::Seq { index } => key.push_str(&format!("[{}]", index + 1)),
+                Segment::Seq { index } => {
+                    if let Some(table) = not_a_list(&segments) {
+                        return map.error(e.inner().span().unwrap_or(0..0), &key, table);
+                    }
+                    key.push_str(&format!("[{}]", index + 1));
+                    segments.push((index + 1).to_string());
+                }
                 // Spanned<T> wraps values in a private map key: not the user's key.
                 Segment::Map { key: k } if k.starts_with("$__serde_spanned_private") => {}
                 Segment::Map { key: k } => {
@@ -178,18 +184,35 @@ fn deserialize_from<T: serde::de::DeserializeOwned>(
                         key.push('.');
                     }
                     key.push_str(k);
+                    segments.push(k.clone());
                 }
                 Segment::Enum { variant } => key.push_str(&format!("::{variant}")),
                 Segment::Unknown => key.push_str(".?"),
             }
-            key
-        });
+        }
         located(
             map,
             e.inner(),
             if key.is_empty() { "(top level)".into() } else { key },
         )
     })
+}
+
+/// Why an array at the key `segments` is wrong, when the key holds a table
+/// (serde reads a table's fields from an array too, and would complain of
+/// its first entry): `[[hub]]` written for `[hub]`.
+fn not_a_list(segments: &[String]) -> Option<String> {
+    let schema = serde_json::to_value(schemars::schema_for!(raw::RawProblem)).ok()?;
+    let names: Vec<&str> = segments.iter().map(String::as_str).collect();
+    let entry: Vec<&str> = names.iter().copied().chain(["1"]).collect();
+    if names.is_empty() || document::names_a_key(&schema, &entry).is_ok() {
+        return None;
+    }
+    let header = match names.as_slice() {
+        [name] => format!(" (write [{name}], not [[{name}]])"),
+        _ => String::new(),
+    };
+    Some(format!("must be a table, got an array{header}"))
 }
 
 fn located(map: &SourceMap, e: &toml::de::Error, key: String) -> InputError {

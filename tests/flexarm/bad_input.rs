@@ -38,6 +38,21 @@ fn fixtures_give_their_exact_messages() {
             "bad.toml:3:12: links[1].elements: invalid type: string \"four\", expected a whole number",
         ),
         (
+            "an array of tables for a table",
+            format!("{LINK}[[hub]]\nmass_ratio = 5.0\n"),
+            "bad.toml:7:1: hub: must be a table, got an array (write [hub], not [[hub]])",
+        ),
+        (
+            "an inline array for a table",
+            format!("simulation = [{{ end_time_s = 1.0 }}]\n{LINK}"),
+            "bad.toml:1:15: simulation: must be a table, got an array (write [simulation], not [[simulation]])",
+        ),
+        (
+            "an array entry of the wrong type is still the entry's error",
+            format!("pose_rad = [0.1, \"x\"]\n{LINK}"),
+            "bad.toml:1:18: pose_rad[2]: invalid type: string \"x\", expected a number",
+        ),
+        (
             "negative length",
             with("length_m = 1.0", "length_m = -1.0"),
             "bad.toml:2:12: links[1].length_m: must be > 0, got -1",
