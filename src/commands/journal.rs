@@ -350,9 +350,15 @@ pub fn clear_folder(dir: &Path, keep: &[&std::ffi::OsStr]) -> Result<(), Command
 /// takes the folder (no other can be writing it then).
 const PART_PREFIX: &str = ".flexarm-part-";
 
-/// A new temporary file in `dir`, named with [`PART_PREFIX`].
+/// A new temporary file in `dir`, named with [`PART_PREFIX`], with the
+/// permissions of any file the user creates (0666 less the umask, as the
+/// single commands' files have), not a temporary file's private 0600:
+/// a study's results are read by the user's group on a cluster.
 pub fn part_file(dir: &Path) -> io::Result<tempfile::NamedTempFile> {
-    tempfile::Builder::new().prefix(PART_PREFIX).tempfile_in(dir)
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    builder.prefix(PART_PREFIX).tempfile_in(dir)
 }
 
 /// Removes the part files that killed runs left in `dir`.

@@ -233,6 +233,50 @@ fn shards_and_slurm_arrays_merge_to_the_unsharded_study() {
     assert!(!tmp.path().join("gap").exists());
 }
 
+/// A study's and a merge's files have the permissions of any file the
+/// user creates (the umask's), as the single commands' do: not a
+/// temporary file's owner-only 0600, which the user's group could not read.
+#[cfg(unix)]
+#[test]
+fn study_and_merge_files_have_the_users_permissions() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    let users = mode(&write(tmp.path(), "mc.toml", &monte_carlo(6, 1)));
+    let file = tmp.path().join("mc.toml");
+    let mut folders = Vec::new();
+    for k in 1..=2 {
+        let dir = tmp.path().join(format!("shard{k}"));
+        let shard = format!("{k}/2");
+        ok(&flexarm(&[
+            "study",
+            s(&file),
+            "--shard",
+            &shard,
+            "--out",
+            s(&dir),
+            "--quiet",
+        ]));
+        folders.push(dir);
+    }
+    let merged = tmp.path().join("merged");
+    ok(&flexarm(&[
+        "merge",
+        s(&folders[0]),
+        s(&folders[1]),
+        "--out",
+        s(&merged),
+        "--quiet",
+    ]));
+    folders.push(merged);
+    for dir in &folders {
+        for name in ["study.csv", "summary.json", "problem.toml"] {
+            let p = dir.join(name);
+            assert_eq!(mode(&p), users, "{}", p.display());
+        }
+    }
+}
+
 /// The same seed gives the same file byte for byte; another seed other
 /// samples. The sample mean and variance of each parameter lie within 4
 /// standard errors of the distribution's.
