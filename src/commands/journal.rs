@@ -127,8 +127,10 @@ impl Journal {
         let table = dir.join(TABLE);
         if !journal.is_file() && table.is_file() {
             // A finished study: its table becomes the journal again, if its
-            // summary records the same layout.
-            if finished_identity(dir).as_deref() != Some(identity.as_str()) {
+            // summary records the same layout. A run killed between the
+            // table and the summary left none: the table's rows are then
+            // checked as a journal's are (this shard's, in order).
+            if finished_identity(dir).is_some_and(|id| id != identity) {
                 return Err(mismatch(dir, "it ran another shard layout"));
             }
             let text = std::fs::read(&table).map_err(io_at(&table))?;
@@ -198,8 +200,14 @@ impl Journal {
         let path = self.dir.join(JOURNAL);
         let mut source = File::open(&path).map_err(io_at(&path))?;
         let shard = self.shard;
+        let table = self.dir.join(TABLE);
         atomic_write_with(&self.dir, TABLE, |w| {
+            let mut w = Noting {
+                inner: w,
+                failed: false,
+            };
             let copied = (|| -> io::Result<()> {
+                let w = &mut w;
                 w.write_all(&self.header)?;
                 let (mut chunk, mut rows, mut bytes) = (None, Vec::new(), Vec::new());
                 complete_rows(&path, 2, &mut |r| {
@@ -213,10 +221,28 @@ impl Journal {
                 })?;
                 write_sorted(&mut rows, &mut source, &mut bytes, w)
             })();
-            copied.map_err(io_at(&path))
+            copied.map_err(io_at(if w.failed { &table } else { &path }))
         })?;
         std::fs::remove_file(&path).map_err(io_at(&path))?;
-        Ok(self.dir.join(TABLE))
+        Ok(table)
+    }
+}
+
+/// A writer that notes whether a write failed: an error of
+/// [`Journal::finish`] names the table when writing it failed (the disk is
+/// full), the journal when reading it did.
+struct Noting<'a> {
+    inner: &'a mut dyn Write,
+    failed: bool,
+}
+
+impl Write for Noting<'_> {
+    fn write(&mut self, bytes: &[u8]) -> io::Result<usize> {
+        self.inner.write(bytes).inspect_err(|_| self.failed = true)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush().inspect_err(|_| self.failed = true)
     }
 }
 
@@ -411,12 +437,12 @@ pub fn atomic_write_with<T>(
 ) -> Result<T, CommandError> {
     let path = dir.join(name);
     let tmp = part_file(dir).map_err(io_at(&path))?;
-    let mut w = BufWriter::new(tmp);
+    // Through the File: NamedTempFile's own writes add the part file's
+    // name to their errors, which the user has no use for.
+    let mut w = BufWriter::new(tmp.as_file());
     let value = write(&mut w)?;
-    w.into_inner()
-        .map_err(|e| io_at(&path)(e.into_error()))?
-        .persist(&path)
-        .map_err(|e| io_at(&path)(e.error))?;
+    w.into_inner().map_err(|e| io_at(&path)(e.into_error()))?;
+    tmp.persist(&path).map_err(|e| io_at(&path)(e.error))?;
     Ok(value)
 }
 

@@ -207,7 +207,8 @@ fn merged_table(
             heap.push(Reverse((v, k, line)));
         }
     }
-    let mut w = BufWriter::new(part_file(out).map_err(output)?);
+    let staged = part_file(out).map_err(output)?;
+    let mut w = BufWriter::new(staged.as_file());
     w.write_all(header).map_err(output)?;
     let mut rows = 0u64;
     while let Some(Reverse((_, k, line))) = heap.pop() {
@@ -222,6 +223,6 @@ fn merged_table(
             "the shards hold {rows} rows of a study of {variants} variants; finish every shard first (flexarm study --resume)"
         )));
     }
-    let staged = w.into_inner().map_err(|e| output(e.into_error()))?;
+    w.into_inner().map_err(|e| output(e.into_error()))?;
     Ok((rows, staged))
 }

@@ -97,6 +97,14 @@ pub enum CommandError {
     /// A study ran, and some of its variants failed (their rows say why).
     #[error("{0}")]
     Variants(String),
+    /// A study stopped after some variants finished (the disk is full):
+    /// their rows are kept in its folder for `--resume`.
+    #[error(
+        "{}; the variants that finished are kept in {}: run the study again with --resume to go on",
+        error_chain(error.as_ref()),
+        dir.display()
+    )]
+    Stopped { dir: PathBuf, error: Box<CommandError> },
 }
 
 impl CommandError {
@@ -112,6 +120,7 @@ impl CommandError {
             | Self::Output { .. }
             | Self::Gate(_)
             | Self::Variants(_) => 1,
+            Self::Stopped { error, .. } => error.exit_code(),
         }
     }
 }
@@ -218,7 +227,7 @@ pub(crate) fn commit(staging: Staging) -> Result<PathBuf, CommandError> {
 /// Writes one file of the results, mapping the error to its path.
 pub(crate) fn write(dir: &OutputDir, name: &str, contents: impl AsRef<[u8]>) -> Result<(), CommandError> {
     dir.write(name, contents).map_err(|source| CommandError::Output {
-        path: dir.path().join(name),
+        path: dir.shown(name),
         source,
     })
 }

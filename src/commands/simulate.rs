@@ -55,7 +55,7 @@ pub(crate) fn run(
         metrics = metrics.about((0..links).map(|k| q0[a.model.dofs.tip_deflection(k)]).collect());
     }
     let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s, &tracked);
-    let csv_path = dir.map(|d| d.path().join("response.csv"));
+    let csv_path = dir.map(|d| d.shown("response.csv"));
     let output = |source| CommandError::Output {
         path: csv_path.clone().unwrap_or_default(),
         source,

@@ -215,36 +215,44 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
             )],
         );
     }
+    let stopped = |error| CommandError::Stopped {
+        dir: dir.clone(),
+        error: Box::new(error),
+    };
     let t1 = Instant::now();
     let progress = rate_bar(to_run, opts.quiet || opts.json, "study");
     let runs_dir = dir.join("runs");
     if flags.keep_runs {
-        std::fs::create_dir_all(&runs_dir).map_err(|source| CommandError::Output {
-            path: runs_dir.clone(),
-            source,
-        })?;
+        std::fs::create_dir_all(&runs_dir)
+            .map_err(|source| CommandError::Output {
+                path: runs_dir.clone(),
+                source,
+            })
+            .map_err(stopped)?;
     }
     let width = study.variants().saturating_sub(1).to_string().len();
     // Chunk by chunk, so that the journal is in chunk order (journal.rs).
     for c in done.first_chunk()..in_shard.div_ceil(CHUNK) {
-        pending(c * CHUNK..((c + 1) * CHUNK).min(in_shard)).try_for_each(|i| {
-            let values: Vec<String> = study.values(i).iter().map(display).collect();
-            let keep = flags.keep_runs.then(|| runs_dir.join(format!("{i:0width$}")));
-            let outcome = run_variant(&study, i, keep.as_deref());
-            journal.append(&study_row(
-                i,
-                &values,
-                outcome.as_ref().map_err(String::as_str),
-                &metrics,
-            ))?;
-            progress.inc(1);
-            Ok::<(), CommandError>(())
-        })?;
+        pending(c * CHUNK..((c + 1) * CHUNK).min(in_shard))
+            .try_for_each(|i| {
+                let values: Vec<String> = study.values(i).iter().map(display).collect();
+                let keep = flags.keep_runs.then(|| runs_dir.join(format!("{i:0width$}")));
+                let outcome = run_variant(&study, i, keep.as_deref());
+                journal.append(&study_row(
+                    i,
+                    &values,
+                    outcome.as_ref().map_err(String::as_str),
+                    &metrics,
+                ))?;
+                progress.inc(1);
+                Ok::<(), CommandError>(())
+            })
+            .map_err(stopped)?;
     }
     progress.finish_and_clear();
     let t2 = Instant::now();
-    let table = journal.finish()?;
-    let totals = totals(&table, &metrics, &study)?;
+    let table = journal.finish().map_err(stopped)?;
+    let totals = totals(&table, &metrics, &study).map_err(stopped)?;
     let failed = totals.failed;
     let mut summary = StudySummary::new(&problem, &study, shard, totals);
     summary.skipped = skipped;
@@ -257,7 +265,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
         .timings_s
         .insert("total".into(), t0.elapsed().as_secs_f64());
     let json = crate::report::to_json(&summary);
-    atomic_write(&dir, "summary.json", json.as_bytes())?;
+    atomic_write(&dir, "summary.json", json.as_bytes()).map_err(stopped)?;
     if failed > 0 {
         return Err(CommandError::Variants(format!(
             "{failed} of {} variants failed (the `error` column of {}); the others ran",

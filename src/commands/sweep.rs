@@ -129,7 +129,7 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
         .iter()
         .map(|name| {
             dir.subdir(name).map_err(|source| CommandError::Output {
-                path: dir.path().join(name),
+                path: dir.shown(name),
                 source,
             })
         })

@@ -41,6 +41,8 @@ pub enum OutputError {
 #[derive(Debug, Clone)]
 pub struct OutputDir {
     path: PathBuf,
+    /// Where its files will be once the run's results are in place.
+    target: PathBuf,
 }
 
 impl OutputDir {
@@ -48,11 +50,20 @@ impl OutputDir {
         &self.path
     }
 
+    /// The path the user will find `name` at (in the results folder, not
+    /// the staging folder): the path an error names.
+    pub fn shown(&self, name: &str) -> PathBuf {
+        self.target.join(name)
+    }
+
     /// A subfolder, created.
     pub fn subdir(&self, name: &str) -> io::Result<Self> {
         let path = self.path.join(name);
         std::fs::create_dir(&path)?;
-        Ok(Self { path })
+        Ok(Self {
+            path,
+            target: self.shown(name),
+        })
     }
 
     /// Writes the new file `name` (the folder is private to this run).
@@ -138,15 +149,12 @@ impl Staging {
         std::fs::create_dir_all(&parent).map_err(io_error)?;
         remove_abandoned(&parent, &staging_prefix(name));
         let prefix = format!("{}{}-", staging_prefix(name), std::process::id());
-        let dir = tempfile::Builder::new()
-            .prefix(&prefix)
-            .tempdir_in(&parent)
-            .map_err(io_error)?;
+        // A folder's permissions (0777 less the umask), not a temporary
+        // folder's owner-only ones: it becomes the results folder.
+        let mut builder = tempfile::Builder::new();
         #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o755)).map_err(io_error)?;
-        }
+        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
+        let dir = builder.prefix(&prefix).tempdir_in(&parent).map_err(io_error)?;
         Ok(Self {
             target: target.to_path_buf(),
             dir,
@@ -158,6 +166,7 @@ impl Staging {
     pub fn dir(&self) -> OutputDir {
         OutputDir {
             path: self.dir.path().to_path_buf(),
+            target: self.target.clone(),
         }
     }
 
@@ -260,6 +269,21 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, ["out"]);
+    }
+
+    /// Files are written in the staging folder, and named (for errors) by
+    /// where they will be: in the target, subfolders too.
+    #[test]
+    fn staged_files_are_shown_at_their_target() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("out");
+        let staging = Staging::new(&target).unwrap();
+        let run = staging.dir().subdir("01-run").unwrap();
+        run.write("response.csv", "t\n").unwrap();
+        assert!(run.path().join("response.csv").is_file());
+        assert_ne!(run.path(), target.join("01-run"));
+        assert_eq!(run.shown("response.csv"), target.join("01-run/response.csv"));
+        assert_eq!(staging.dir().shown("summary.json"), target.join("summary.json"));
     }
 
     /// The previous results, moved aside, are in a folder of this run's

@@ -233,9 +233,10 @@ fn shards_and_slurm_arrays_merge_to_the_unsharded_study() {
     assert!(!tmp.path().join("gap").exists());
 }
 
-/// A study's and a merge's files have the permissions of any file the
-/// user creates (the umask's), as the single commands' do: not a
-/// temporary file's owner-only 0600, which the user's group could not read.
+/// A study's and a merge's files, and a single command's folder and
+/// files, have the permissions of any the user creates (the umask's): not
+/// a temporary file's owner-only 0600, which the user's group could not
+/// read on a cluster.
 #[cfg(unix)]
 #[test]
 fn study_and_merge_files_have_the_users_permissions() {
@@ -275,6 +276,14 @@ fn study_and_merge_files_have_the_users_permissions() {
             assert_eq!(mode(&p), users, "{}", p.display());
         }
     }
+    // A single command's folder (staged, then renamed) and its files.
+    let users_folder = tmp.path().join("made");
+    std::fs::create_dir(&users_folder).unwrap();
+    let single = tmp.path().join("modes");
+    ok(&flexarm(&["modes", s(&file), "--out", s(&single), "--quiet"]));
+    assert_eq!(mode(&single), mode(&users_folder));
+    assert_eq!(mode(&folders[0]), mode(&users_folder));
+    assert_eq!(mode(&single.join("modes.csv")), users);
 }
 
 /// The same seed gives the same file byte for byte; another seed other
@@ -503,6 +512,18 @@ fn resume_after_a_kill_recomputes_only_what_was_missing() {
         (Some(300), Some(0))
     );
     assert!(std::fs::read(dir.join("study.csv")).unwrap() == expected);
+    // Killed between writing the table and the summary (or its disk
+    // filled): the table resumes as a journal would, the summary is written.
+    std::fs::remove_file(dir.join("summary.json")).unwrap();
+    let out = flexarm(&["study", s(&file), "--out", s(&dir), "--resume", "--json"]);
+    ok(&out);
+    let sum: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (sum["skipped"].as_u64(), sum["ran"].as_u64()),
+        (Some(300), Some(0))
+    );
+    assert_eq!(summary(&dir)["rows"].as_u64(), Some(300));
+    assert!(std::fs::read(dir.join("study.csv")).unwrap() == expected);
     // Another file, another layout: refused, nothing changed.
     let changed = write(tmp.path(), "r.toml", &seed_arm(&study.replace("0.03", "0.04")));
     let out = flexarm(&["study", s(&changed), "--out", s(&dir), "--resume"]);
@@ -513,6 +534,16 @@ fn resume_after_a_kill_recomputes_only_what_was_missing() {
     assert_eq!(
         out.status.code(),
         Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(std::fs::read(dir.join("study.csv")).unwrap() == expected);
+    // Without a summary to say so, the table's rows show the other layout.
+    std::fs::remove_file(dir.join("summary.json")).unwrap();
+    let out = flexarm(&["study", s(&file), "--out", s(&dir), "--resume", "--shard", "1/2"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("not in the order flexarm writes"),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
