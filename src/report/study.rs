@@ -311,18 +311,11 @@ fn column_statistics(
     budget: usize,
 ) -> io::Result<Option<MetricStatistics>> {
     let (mut count, mut min, mut max) = (0usize, f64::INFINITY, f64::NEG_INFINITY);
-    // Neumaier's compensated sum: the mean to rounding whatever the order.
-    let (mut sum, mut compensation) = (0.0f64, 0.0f64);
+    let mut sum = MeanSum::default();
     let mut first = Vec::new();
     let numeric = finite_cells(reader()?, col, &mut |x| {
         count += 1;
-        let t = sum + x;
-        compensation += if sum.abs() >= x.abs() {
-            (sum - t) + x
-        } else {
-            (x - t) + sum
-        };
-        sum = t;
+        sum.add(x);
         if x.total_cmp(&min).is_lt() {
             min = x;
         }
@@ -357,7 +350,7 @@ fn column_statistics(
             QUANTILES
                 .iter()
                 .zip(x.chunks_exact(2))
-                .map(|((k, p), pair)| (k.to_string(), pair[0] + at(*p).1 * (pair[1] - pair[0])))
+                .map(|((k, p), pair)| (k.to_string(), between(pair[0], pair[1], at(*p).1)))
                 .collect(),
         )
     } else {
@@ -366,10 +359,55 @@ fn column_statistics(
     Ok(Some(MetricStatistics {
         count,
         min,
-        mean: (sum + compensation) / count as f64,
+        mean: sum.mean(count),
         max,
         quantiles,
     }))
+}
+
+/// a + f (b − a) for a ≤ b and f in [0, 1), without overflow where b − a
+/// exceeds the largest number (a = −1e308, b = 1e308).
+fn between(a: f64, b: f64, f: f64) -> f64 {
+    let x = a + f * (b - a);
+    if x.is_finite() { x } else { a * (1.0 - f) + b * f }
+}
+
+/// Neumaier's compensated sum, for the mean to rounding whatever the
+/// order, kept twice: of the numbers, and of the numbers times 2⁻⁶⁴ for
+/// when the first overflows (numbers near 1e308). Scaling by a power of
+/// two is exact, so the two means agree wherever both are finite.
+#[derive(Default)]
+struct MeanSum {
+    plain: (f64, f64),
+    scaled: (f64, f64),
+}
+
+/// 2⁻⁶⁴.
+const SUM_SCALE: f64 = 1.0 / 18_446_744_073_709_551_616.0;
+
+impl MeanSum {
+    fn add(&mut self, x: f64) {
+        fn neumaier((sum, compensation): &mut (f64, f64), x: f64) {
+            let t = *sum + x;
+            *compensation += if sum.abs() >= x.abs() {
+                (*sum - t) + x
+            } else {
+                (x - t) + *sum
+            };
+            *sum = t;
+        }
+        neumaier(&mut self.plain, x);
+        neumaier(&mut self.scaled, x * SUM_SCALE);
+    }
+
+    fn mean(&self, count: usize) -> f64 {
+        let plain = (self.plain.0 + self.plain.1) / count as f64;
+        if plain.is_finite() {
+            plain
+        } else {
+            (self.scaled.0 + self.scaled.1) / count as f64 / SUM_SCALE
+        }
+    }
 }
 
 /// Calls `f` with every finite number in column `col` of `table` (empty
@@ -562,6 +600,38 @@ mod tests {
         let mut sorted = xs.clone();
         sorted.sort_by(f64::total_cmp);
         assert_eq!(a["p50"].to_bits(), sorted[1500].to_bits());
+    }
+
+    /// Numbers near the largest double: the mean and the quantiles are
+    /// finite (a plain sum, and the spread b − a, overflow), the mean the
+    /// exact one; a constant column's mean is its value, bit for bit.
+    #[test]
+    fn a_column_near_the_largest_number_has_finite_statistics() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("study.csv");
+        let reader = || Ok(csv::Reader::from_reader(std::fs::File::open(&path)?));
+        let stats = |xs: &[f64]| {
+            let mut table = String::from("variant,f,error\n");
+            for (i, x) in xs.iter().enumerate() {
+                table += &format!("{i},{x:e},\n");
+            }
+            std::fs::write(&path, table).unwrap();
+            column_statistics(&reader, 1, true, 4000).unwrap().unwrap()
+        };
+        let big = stats(&[1.5e308, 1.7e308, 1.6e308, 1.6e308]);
+        assert_eq!(big.mean.to_bits(), 1.6e308f64.to_bits());
+        assert_eq!(
+            big.quantiles.as_ref().unwrap()["p50"].to_bits(),
+            1.6e308f64.to_bits()
+        );
+        let wide = stats(&[-1.7e308, 1.7e308]);
+        assert_eq!(wide.mean.to_bits(), 0.0f64.to_bits());
+        let q = wide.quantiles.unwrap();
+        assert_eq!(q["p50"].to_bits(), 0.0f64.to_bits());
+        assert!((q["p75"] - 0.85e308).abs() <= 1e-15 * 0.85e308, "{}", q["p75"]);
+        for c in [1.7e308, 3.0e-310, 20.001] {
+            assert_eq!(stats(&[c; 7]).mean.to_bits(), c.to_bits(), "{c:e}");
+        }
     }
 
     /// Records of one line, of several (a quoted line break), with
