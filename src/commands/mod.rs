@@ -88,6 +88,14 @@ pub enum CommandError {
     },
     #[error("optimization failed")]
     Optimize(#[from] crate::optimize::OptimizeError),
+    /// An optimization's modal analysis failed on an arm with implausible
+    /// inputs (as [`Self::ModalImplausible`]).
+    #[error("optimization failed: modal analysis failed, perhaps because {hints}")]
+    OptimizeImplausible {
+        hints: String,
+        #[source]
+        source: ModalError,
+    },
     /// The command cannot run on this input (e.g. no `[optimization]`).
     #[error("{0}")]
     Usage(String),
@@ -117,6 +125,7 @@ impl CommandError {
             | Self::Static(_)
             | Self::Simulation(_)
             | Self::Optimize(_)
+            | Self::OptimizeImplausible { .. }
             | Self::Output { .. }
             | Self::Gate(_)
             | Self::Variants(_) => 1,

@@ -11,8 +11,8 @@ use super::text::{TextTable, plain, si};
 use super::{CommandError, Options, commit, prepare, stdout, write};
 use crate::number::Num;
 use crate::optimize::{
-    IterationRecord, OnIteration, OptimizationOutcome, OptimizationSettings, optimize as run_optimizer,
-    pareto, status_name,
+    IterationRecord, OnIteration, OptimizationOutcome, OptimizationSettings, OptimizeError,
+    optimize as run_optimizer, pareto, status_name,
 };
 use crate::problem::{Problem, to_toml};
 use crate::report::{
@@ -74,6 +74,20 @@ pub(crate) struct Optimized {
 
 /// Runs `problem`'s `[optimization]` (it must have one); `verbose` shows
 /// the iterations and progress bars.
+/// The command's error for an optimization that failed: a failed modal
+/// analysis names the arm's implausible inputs, which likely explain it.
+fn failed(problem: &Problem, e: OptimizeError) -> CommandError {
+    match e {
+        OptimizeError::Modal(source) if !problem.arm.implausible().is_empty() => {
+            CommandError::OptimizeImplausible {
+                hints: problem.arm.implausible().join("; "),
+                source,
+            }
+        }
+        e => e.into(),
+    }
+}
+
 pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, CommandError> {
     let settings = problem
         .optimization
@@ -92,7 +106,7 @@ pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, Com
             )
         }) as OnIteration
     });
-    let out = run_optimizer(&problem.arm, &settings, on_iteration)?;
+    let out = run_optimizer(&problem.arm, &settings, on_iteration).map_err(|e| failed(problem, e))?;
     let t1 = Instant::now();
     let optimized = Problem {
         name: format!("{}-optimized", problem.name),
@@ -153,7 +167,7 @@ pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, Com
     if let Some(levels) = &problem.pareto {
         // One optimization per mass level, each from its neighbour's optimum.
         let t3 = Instant::now();
-        let front = pareto(&problem.arm, &settings, &levels.ratios())?;
+        let front = pareto(&problem.arm, &settings, &levels.ratios()).map_err(|e| failed(problem, e))?;
         summary
             .timings_s
             .insert("pareto".into(), t3.elapsed().as_secs_f64());

@@ -358,6 +358,25 @@ fn issue_a_failed_modal_analysis_names_the_implausible_input() {
     );
     assert_eq!(e.lines().count(), 1, "{e}");
     assert_only(tmp.path(), &["p.toml"]);
+    // The same arm optimized: the optimization's modal analysis fails, and
+    // names the input too.
+    let o = run_text(
+        tmp.path(),
+        "p.toml",
+        &format!(
+            "{text}[[joints]]\nmass_ratio = 0.01\n[optimization]\nlinks = [1, 2]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\n"
+        ),
+        "optimize",
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.starts_with(
+            "error: optimization failed: modal analysis failed, perhaps because link 2: youngs_modulus_pa = 1e30 Pa"
+        ),
+        "{e}"
+    );
+    assert_only(tmp.path(), &["p.toml"]);
 }
 
 /// Regression (adversarial run): `rayleigh = { alpha = 1e308 }` with
