@@ -73,6 +73,14 @@ pub enum ModalError {
         plain(*.bound_hz, 7)
     )]
     SturmInconclusive { bound_hz: f64 },
+    /// K is positive definite off the rigid modes, so an elastic
+    /// eigenvalue is positive; one that is not is a rigid motion that the
+    /// solver could not tell apart (M's conditioning beyond double precision).
+    #[error(
+        "mode {mode} has eigenvalue {} ≤ 0: double precision cannot tell it from a rigid motion (the masses or stiffnesses are too far apart)",
+        plain(*.lambda, 7)
+    )]
+    NotElastic { mode: usize, lambda: f64 },
 }
 
 /// Eigenpairs of a model, ascending: all of them (dense) or the lowest.
@@ -332,8 +340,8 @@ impl ModalBasis {
         })
     }
 
-    /// Finite numbers, and every elastic pair an eigenpair of a nearby
-    /// pencil: backward error ‖Kφ − λMφ‖∞ / ((‖K‖∞ + λ‖M‖∞) ‖φ‖∞) within
+    /// Finite numbers, every elastic eigenvalue positive, and every elastic
+    /// pair an eigenpair of a nearby pencil: backward error ‖Kφ − λMφ‖∞ / ((‖K‖∞ + λ‖M‖∞) ‖φ‖∞) within
     /// [`BACKWARD_ERROR_TOLERANCE`] (Higham, *Accuracy and Stability of
     /// Numerical Algorithms*, §7.1, for the generalized problem).
     fn verify(&self, model: &Model) -> Result<(), ModalError> {
@@ -348,6 +356,12 @@ impl ModalBasis {
         for c in self.rigid..self.eigenvalues.len() {
             let phi = self.vectors.column(c);
             let lambda = self.eigenvalues[c];
+            if lambda <= 0.0 {
+                return Err(ModalError::NotElastic {
+                    mode: c - self.rigid + 1,
+                    lambda,
+                });
+            }
             model.stiffness.mul_into(phi.as_slice(), &mut kphi, &mut work);
             model.mass.mul_into(phi.as_slice(), &mut mphi, &mut work);
             let residual = kphi

@@ -379,6 +379,35 @@ fn issue_a_failed_modal_analysis_names_the_implausible_input() {
     assert_only(tmp.path(), &["p.toml"]);
 }
 
+/// Regression (a mutation run): link 1 at d = 4.6e18 m (4.6e40 kg, and a
+/// payload of 2 % of that at the tip of a 0.2 kg link 2) puts M beyond
+/// double precision. `simulate`'s dense
+/// solve returned a rigid motion as elastic mode 1 at 0 Hz, with exit 0;
+/// an elastic eigenvalue must be positive, so the run now fails and names
+/// the implausible input.
+#[test]
+fn issue_an_elastic_mode_at_zero_frequency_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sine = "[[torques]]\nprofile = \"sine\"\namplitude_nm = 0.2\nduration_s = 0.1\n";
+    let text = format!(
+        "{}{LINK}[hub]\nmass_ratio = 5.0\nradius_m = 0.05\n[[joints]]\nmass_ratio = 0.01\n[payload]\nmass_ratio = 0.02\n\
+         {sine}{sine}[simulation]\nend_time_s = 0.2\n",
+        LINK.replace("diameter_m = 0.01", "diameter_m = 4611686018427387904")
+    );
+    let o = run_text(tmp.path(), "p.toml", &text, "simulate");
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.starts_with("error: modal analysis failed, perhaps because link 1 weighs"),
+        "{e}"
+    );
+    assert!(
+        e.contains("mode 1 has eigenvalue 0 ≤ 0: double precision cannot tell it from a rigid motion"),
+        "{e}"
+    );
+    assert_only(tmp.path(), &["p.toml"]);
+}
+
 /// Regression (adversarial run): `rayleigh = { alpha = 1e308 }` with
 /// short sine torques panicked in report/plot.rs, leaving a partial
 /// folder. It now either succeeds with finite numbers or fails cleanly.
