@@ -181,7 +181,8 @@ pub struct Arm {
 /// Where a number of the model cannot be computed with (normal doubles).
 pub const OUTSIDE_DOUBLE: &str = "outside the normal range of double precision (2.2e-308 to 1.8e308)";
 
-/// A link heavier than this is almost certainly a unit slip, kg.
+/// A link, joint or payload heavier than this is almost certainly a unit
+/// slip, kg.
 pub const PLAUSIBLE_LINK_MASS_KG: f64 = 1000.0;
 /// Beyond this diameter-to-length ratio a link is no slender beam.
 pub const PLAUSIBLE_SLENDERNESS: f64 = 0.2;
@@ -232,6 +233,22 @@ impl Arm {
                     k + 1,
                     Num(thickest),
                     Num(l.length_m)
+                ));
+            }
+        }
+        // Mass ratios make a heavy link's joints and payload heavy too: its
+        // warning says why.
+        let heavy_links = self.links.iter().any(|l| l.mass_kg() > PLAUSIBLE_LINK_MASS_KG);
+        let lumped = self
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(k, j)| (format!("joint {}", k + 1), j));
+        for (name, body) in lumped.chain([("the payload".to_string(), &self.payload)]) {
+            if body.mass_kg > PLAUSIBLE_LINK_MASS_KG && !heavy_links {
+                warnings.push(format!(
+                    "{name} weighs {} kg, more than a tonne: a unit slip (g typed as kg)?",
+                    plain(body.mass_kg, 4)
                 ));
             }
         }

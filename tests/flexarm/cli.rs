@@ -651,6 +651,23 @@ fn implausible_inputs_and_coarse_steps_warn() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("link 1 weighs 1358101 kg, more than a tonne"), "{e}");
     assert!(e.contains("link 2 is thicker than a fifth of its length"), "{e}");
+    assert!(
+        !e.contains("payload weighs"),
+        "a heavy link's payload (a ratio of its mass) is the link's warning: {e}"
+    );
+    // A 2.5 kg payload typed in grams: 2500 kg at the tip of 0.2 kg links.
+    let grams = std::fs::read_to_string(format!("{root}/problems/paper_uniform.toml"))
+        .unwrap()
+        .replace("[payload]\nmass_ratio = 0.02", "[payload]\nmass_kg = 2500.0");
+    assert!(grams.contains("mass_kg = 2500.0"));
+    let file = input.path().join("grams.toml");
+    std::fs::write(&file, grams).unwrap();
+    let out = run_in(&["modes", file.to_str().unwrap()], tmp.path());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("the payload weighs 2500 kg, more than a tonne: a unit slip (g typed as kg)?"),
+        "{e}"
+    );
     // Units slipped on the modulus (GPa typed as Pa) and the density
     // (g/cm³ as kg/m³) of link 2: legal, computed, and named. The seed's
     // own link 1 (69 GPa, 2766.7 kg/m³) gives neither warning.
