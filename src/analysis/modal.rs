@@ -341,7 +341,8 @@ impl ModalBasis {
     }
 
     /// Finite numbers, every elastic eigenvalue positive, and every elastic
-    /// pair an eigenpair of a nearby pencil: backward error ‖Kφ − λMφ‖∞ / ((‖K‖∞ + λ‖M‖∞) ‖φ‖∞) within
+    /// pair an eigenpair of a nearby pencil: backward error
+    /// ‖Kφ − λMφ‖∞ / ((‖K‖∞ + λ‖M‖∞) ‖φ‖∞) within
     /// [`BACKWARD_ERROR_TOLERANCE`] (Higham, *Accuracy and Stability of
     /// Numerical Algorithms*, §7.1, for the generalized problem).
     fn verify(&self, model: &Model) -> Result<(), ModalError> {

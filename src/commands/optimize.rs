@@ -72,8 +72,6 @@ pub(crate) struct Optimized {
     pub final_: Run,
 }
 
-/// Runs `problem`'s `[optimization]` (it must have one); `verbose` shows
-/// the iterations and progress bars.
 /// The command's error for an optimization that failed: a failed modal
 /// analysis names the arm's implausible inputs, which likely explain it.
 fn failed(problem: &Problem, e: OptimizeError) -> CommandError {
@@ -88,6 +86,8 @@ fn failed(problem: &Problem, e: OptimizeError) -> CommandError {
     }
 }
 
+/// Runs `problem`'s `[optimization]` (it must have one); `verbose` shows
+/// the iterations and progress bars.
 pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, CommandError> {
     let settings = problem
         .optimization

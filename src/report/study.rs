@@ -375,7 +375,8 @@ fn between(a: f64, b: f64, f: f64) -> f64 {
 /// Neumaier's compensated sum, for the mean to rounding whatever the
 /// order, kept twice: of the numbers, and of the numbers times 2⁻⁶⁴ for
 /// when the first overflows (numbers near 1e308). Scaling by a power of
-/// two is exact, so the two means agree wherever both are finite.
+/// two is exact but for numbers below about 1e-289, which cannot matter
+/// to a sum that overflowed.
 #[derive(Default)]
 struct MeanSum {
     plain: (f64, f64),
