@@ -186,6 +186,14 @@ pub const OUTSIDE_DOUBLE: &str = "outside the normal range of double precision (
 pub const PLAUSIBLE_LINK_MASS_KG: f64 = 1000.0;
 /// Beyond this diameter-to-length ratio a link is no slender beam.
 pub const PLAUSIBLE_SLENDERNESS: f64 = 0.2;
+/// Below this diameter-to-length ratio a link is a wire (a 1 m link of
+/// 0.1 mm): real links lie between 1e-3 and 0.1.
+pub const PLAUSIBLE_THINNESS: f64 = 1e-4;
+/// A free hub's inertia beyond this multiple of the links' m L² holds θ₁
+/// all but still: the seed's hub is 0.005 of it, a motor reflected
+/// through a 1000:1 gear on the seed's links about 60, the seed's hub
+/// with its radius in mm typed as m 5000.
+pub const PLAUSIBLE_HUB_INERTIA_RATIO: f64 = 1e3;
 /// Young's moduli of engineering materials, from soft elastomers and
 /// foams (~1e5 Pa) to diamond (~1.2e12 Pa), Pa: outside, a unit slip.
 pub const PLAUSIBLE_MODULUS_PA: [f64; 2] = [1e5, 2e12];
@@ -225,6 +233,16 @@ impl Arm {
                     plain(mass, 4)
                 ));
             }
+            let thinnest = l.diameters_m.iter().copied().fold(f64::INFINITY, f64::min);
+            if thinnest < PLAUSIBLE_THINNESS * l.length_m {
+                warnings.push(format!(
+                    "link {} is thinner than a ten-thousandth of its length (d = {} m, L = {} m): \
+                     a wire with next to no bending stiffness, or a unit slip?",
+                    k + 1,
+                    Num(thinnest),
+                    Num(l.length_m)
+                ));
+            }
             let thickest = l.diameters_m.iter().copied().fold(0.0, f64::max);
             if thickest > PLAUSIBLE_SLENDERNESS * l.length_m {
                 warnings.push(format!(
@@ -233,6 +251,18 @@ impl Arm {
                     k + 1,
                     Num(thickest),
                     Num(l.length_m)
+                ));
+            }
+        }
+        if let Hub::Free { inertia_kg_m2 } = self.hub {
+            let length: f64 = self.links.iter().map(|l| l.length_m).sum();
+            let links = self.total_link_mass_kg() * length * length;
+            if inertia_kg_m2 > PLAUSIBLE_HUB_INERTIA_RATIO * links {
+                warnings.push(format!(
+                    "the hub's inertia ({} kg·m²) is over a thousand times the links' scale about it \
+                     (m L² = {} kg·m²): it holds θ₁ all but as a clamp would; a unit slip in radius_m (mm typed as m)? [hub] clamped = true models a fixed hub",
+                    plain(inertia_kg_m2, 4),
+                    plain(links, 4)
                 ));
             }
         }

@@ -655,6 +655,25 @@ fn implausible_inputs_and_coarse_steps_warn() {
         !e.contains("payload weighs"),
         "a heavy link's payload (a ratio of its mass) is the link's warning: {e}"
     );
+    // The hub's radius in mm typed as m, and a link of 1 µm: named. Link 1
+    // then weighs nothing, so J_h = ½ β m r² = ½ · 5 · 0.2173 kg · (50 m)²
+    // and m L² = 0.2173 kg · (2 m)².
+    let slips = std::fs::read_to_string(format!("{root}/problems/paper_uniform.toml"))
+        .unwrap()
+        .replace("radius_m = 0.05", "radius_m = 50.0")
+        .replacen("diameter_m = 0.01", "diameter_m = 1e-6", 1);
+    let file = input.path().join("slips.toml");
+    std::fs::write(&file, slips).unwrap();
+    let out = run_in(&["modes", file.to_str().unwrap()], tmp.path());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("the hub's inertia (1358 kg·m²) is over a thousand times the links' scale about it (m L² = 0.8692 kg·m²)"),
+        "{e}"
+    );
+    assert!(
+        e.contains("link 1 is thinner than a ten-thousandth of its length (d = 1e-6 m, L = 1 m)"),
+        "{e}"
+    );
     // A 2.5 kg payload typed in grams: 2500 kg at the tip of 0.2 kg links.
     let grams = std::fs::read_to_string(format!("{root}/problems/paper_uniform.toml"))
         .unwrap()
