@@ -335,8 +335,8 @@ fn mismatch(dir: &Path, why: &str) -> CommandError {
 /// of other files is refused, and so is one that another study or merge
 /// is writing.
 pub fn fresh_folder(dir: &Path) -> Result<Lock, CommandError> {
-    let (lock, existed) = claim_folder(dir)?;
-    if existed {
+    let (lock, claimed) = claim_folder(dir)?;
+    if claimed == Claimed::Results {
         clear_folder(dir, &[])?;
     }
     Ok(lock)
@@ -345,11 +345,38 @@ pub fn fresh_folder(dir: &Path) -> Result<Lock, CommandError> {
 /// Takes the folder `dir` for a study or merge without changing what it
 /// holds: it must be new (it is created), empty or an earlier flexarm
 /// results folder, and not being written by another. Returns the lock and
-/// whether the folder existed.
-pub fn claim_folder(dir: &Path) -> Result<(Lock, bool), CommandError> {
+/// what the folder was.
+pub fn claim_folder(dir: &Path) -> Result<(Lock, Claimed), CommandError> {
     let existed = replaceable(dir, &[JOURNAL, RECORD, LOCK])?;
+    let empty = existed && std::fs::read_dir(dir).map_err(io_at(dir))?.next().is_none();
     std::fs::create_dir_all(dir).map_err(io_at(dir))?;
-    Ok((lock(dir)?, existed))
+    let claimed = match (existed, empty) {
+        (false, _) => Claimed::New,
+        (true, true) => Claimed::Empty,
+        (true, false) => Claimed::Results,
+    };
+    Ok((lock(dir)?, claimed))
+}
+
+/// What a folder [`claim_folder`] took was.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Claimed {
+    New,
+    Empty,
+    Results,
+}
+
+impl Claimed {
+    /// Leaves `dir` as it was before it was claimed, for a run that failed
+    /// before writing it: no folder it created, no lock in a folder that
+    /// was empty (which a single command would then refuse as not its own).
+    pub fn abandon(self, dir: &Path) {
+        let _ = match self {
+            Self::New => std::fs::remove_dir_all(dir),
+            Self::Empty => std::fs::remove_file(dir.join(LOCK)),
+            Self::Results => Ok(()),
+        };
+    }
 }
 
 /// Removes everything in `dir` but its lock and the entries `keep`.

@@ -109,14 +109,13 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
     // Held until the merged folder is written. The folder keeps what it
     // held until the merged table is complete: a merge that fails leaves
     // earlier results as they were (and no folder it created).
-    let (_lock, existed) = claim_folder(&out)?;
+    let (lock, claimed) = claim_folder(&out)?;
     let merged = merged_table(&parts, &header, &out, study.variants());
     let (rows, staged) = match merged {
         Ok(m) => m,
         Err(e) => {
-            if !existed {
-                let _ = std::fs::remove_dir_all(&out);
-            }
+            drop(lock);
+            claimed.abandon(&out);
             return Err(e);
         }
     };

@@ -701,6 +701,13 @@ fn text_values_with_line_breaks_survive_journal_resume_and_merge() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("ends in the middle of a row"));
     assert!(!cut.exists(), "a failed merge leaves no folder it made");
+    // Into an empty folder: it stays empty (no lock file either, which a
+    // single command would refuse as a file not its own), and usable.
+    std::fs::create_dir(&cut).unwrap();
+    let out = flexarm(&["merge", s(&shards[0]), s(&shards[1]), "--out", s(&cut)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(std::fs::read_dir(&cut).unwrap().count(), 0);
+    ok(&flexarm(&["modes", s(&file), "--out", s(&cut), "--quiet"]));
     // Into earlier results: they stay as they were.
     let summary = std::fs::read(merged.join("summary.json")).unwrap();
     let out = flexarm(&["merge", s(&shards[0]), s(&shards[1]), "--out", s(&merged)]);
