@@ -2,6 +2,9 @@
 
 use std::path::PathBuf;
 
+use rayon::prelude::*;
+
+use super::study::invalid_variants;
 use crate::model::DofMap;
 use crate::problem::{Problem, ProblemError};
 
@@ -20,9 +23,24 @@ pub fn check(paths: &[PathBuf]) -> Result<String, Vec<ProblemError>> {
                     p.arm.links.len(),
                     dofs
                 ));
+                if let Some(study) = &p.study {
+                    ok.push_str(&study_line(study));
+                }
             }
             Err(e) => errors.push(e),
         }
     }
     if errors.is_empty() { Ok(ok) } else { Err(errors) }
+}
+
+/// A study's variants, validated as `study` validates them before any run:
+/// the invalid ones would get error rows (and the study exit 1).
+fn study_line(study: &crate::problem::Study) -> String {
+    let n = study.variants();
+    match invalid_variants(study, (0..n).into_par_iter(), &|| {}) {
+        (_, None) => format!("  study: {n} variants, all valid\n"),
+        (count, Some((i, e))) => format!(
+            "  study: {n} variants, {count} not valid problems: they would get rows with their errors (the first, variant {i}: {e})\n"
+        ),
+    }
 }

@@ -198,13 +198,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     // reported at once. Nothing is kept per variant: their rows find the
     // errors again.
     let checking = rate_bar(to_run, opts.quiet || opts.json, "study: validating");
-    let invalid = pending(0..in_shard)
-        .filter_map(|i| {
-            let error = study.variant(i).err();
-            checking.inc(1);
-            error.map(|e| (1, Some((i, e))))
-        })
-        .reduce(|| (0, None), tally);
+    let invalid = invalid_variants(&study, pending(0..in_shard), &|| checking.inc(1));
     checking.finish_and_clear();
     if let (count, Some((i, e))) = invalid {
         warn(
@@ -288,7 +282,23 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
 }
 
 /// Invalid variants: how many, and the first (by index) with its error.
-type Invalid = (u64, Option<(u64, String)>);
+pub(crate) type Invalid = (u64, Option<(u64, String)>);
+
+/// The invalid ones of `variants`, validated in parallel; `each` is called
+/// once per variant (a progress bar).
+pub(crate) fn invalid_variants(
+    study: &Study,
+    variants: impl ParallelIterator<Item = u64>,
+    each: &(dyn Fn() + Sync),
+) -> Invalid {
+    variants
+        .filter_map(|i| {
+            let error = study.variant(i).err();
+            each();
+            error.map(|e| (1, Some((i, e))))
+        })
+        .reduce(|| (0, None), tally)
+}
 
 /// Two tallies of invalid variants as one.
 fn tally(a: Invalid, b: Invalid) -> Invalid {

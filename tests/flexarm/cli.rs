@@ -39,7 +39,16 @@ fn check_accepts_every_problem_file() {
     args.extend(files.iter().map(String::as_str));
     let out = flexarm(&args);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), files.len());
+    // One line per file, and one more per study: its variants all valid.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let studies = stdout.matches("\n  study: ").count();
+    assert!(studies >= 2, "{stdout}");
+    assert_eq!(
+        stdout.matches(" variants, all valid\n").count(),
+        studies,
+        "{stdout}"
+    );
+    assert_eq!(stdout.lines().count(), files.len() + studies);
 }
 
 #[test]

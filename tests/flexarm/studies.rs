@@ -427,6 +427,14 @@ fn failing_variants_get_error_rows_and_exit_1() {
     );
     assert_eq!(sum["failures"][1]["variant"].as_u64(), Some(2));
 
+    // `check` validates the variants as the study does, and runs none.
+    let out = flexarm(&["check", s(&file)]);
+    ok(&out);
+    assert!(
+        String::from_utf8_lossy(&out.stdout).ends_with("\n  study: 4 variants, 2 not valid problems: they would get rows with their errors (the first, variant 1: torques.1.amplitude_nm = 0.01, links.1.length_m = -1 gives an invalid problem: links[1].length_m: must be > 0, got -1)\n"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     // Validation, before any run, says how many variants are invalid and
     // which is the first. With `--keep runs` the rows are the same, and an
     // invalid variant leaves no files.
