@@ -187,6 +187,22 @@ fn set_in<'a>(
 /// Checks that `segments` name a key of the problem file's schema: a
 /// typo is an input error before any run, not a failed row per variant.
 pub fn names_a_key(schema: &serde_json::Value, segments: &[&str]) -> Result<(), String> {
+    walk(schema, segments).map(|_| ())
+}
+
+/// Whether `segments` name a list of tables (`[[links]]`).
+pub fn names_a_list_of_tables(schema: &serde_json::Value, segments: &[&str]) -> bool {
+    let entry: Vec<&str> = segments.iter().copied().chain(["1"]).collect();
+    walk(schema, &entry).is_ok_and(|nodes| {
+        nodes
+            .iter()
+            .flat_map(|n| alternatives(&schema["$defs"], n))
+            .any(|n| n.get("properties").is_some())
+    })
+}
+
+/// The schema nodes that `segments` lead to, or why they name no key.
+fn walk<'a>(schema: &'a serde_json::Value, segments: &[&str]) -> Result<Vec<&'a serde_json::Value>, String> {
     let defs = &schema["$defs"];
     let mut nodes = vec![schema];
     let mut walked = String::new();
@@ -230,7 +246,7 @@ pub fn names_a_key(schema: &serde_json::Value, segments: &[&str]) -> Result<(), 
         walked.push_str(seg);
         nodes = next;
     }
-    Ok(())
+    Ok(nodes)
 }
 
 /// What a schema node may be: itself with `$ref`s followed, or each of its

@@ -190,6 +190,13 @@ fn deserialize_from(map: &SourceMap, de: toml::de::Deserializer<'_>) -> Result<r
                 Segment::Unknown => key.push_str(".?"),
             }
         }
+        if e.inner()
+            .message()
+            .starts_with("invalid type: map, expected a sequence")
+            && let Some(tables) = not_a_table(&segments)
+        {
+            return map.error(e.inner().span().unwrap_or(0..0), &key, tables);
+        }
         located(
             map,
             e.inner(),
@@ -198,11 +205,26 @@ fn deserialize_from(map: &SourceMap, de: toml::de::Deserializer<'_>) -> Result<r
     })
 }
 
+/// Why a table at the key `segments` is wrong, when the key holds a list
+/// of tables: `[links]` written for `[[links]]`.
+fn not_a_table(segments: &[String]) -> Option<String> {
+    let schema = raw::schema();
+    let names: Vec<&str> = segments.iter().map(String::as_str).collect();
+    if !document::names_a_list_of_tables(&schema, &names) {
+        return None;
+    }
+    let header = match names.as_slice() {
+        [name] => format!(" (write [[{name}]] for each entry, not [{name}])"),
+        _ => String::new(),
+    };
+    Some(format!("must be an array of tables, got a table{header}"))
+}
+
 /// Why an array at the key `segments` is wrong, when the key holds a table
 /// (serde reads a table's fields from an array too, and would complain of
 /// its first entry): `[[hub]]` written for `[hub]`.
 fn not_a_list(segments: &[String]) -> Option<String> {
-    let schema = serde_json::to_value(schemars::schema_for!(raw::RawProblem)).ok()?;
+    let schema = raw::schema();
     let names: Vec<&str> = segments.iter().map(String::as_str).collect();
     let entry: Vec<&str> = names.iter().copied().chain(["1"]).collect();
     if names.is_empty() || document::names_a_key(&schema, &entry).is_ok() {

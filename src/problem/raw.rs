@@ -448,3 +448,8 @@ pub fn json_schema() -> String {
     let schema = schemars::schema_for!(RawProblem);
     serde_json::to_string_pretty(&schema).unwrap_or_default() + "\n"
 }
+
+/// [`json_schema`] as a value, for looking keys up in.
+pub(crate) fn schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(RawProblem)).unwrap_or_default()
+}

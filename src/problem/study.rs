@@ -12,7 +12,7 @@ use super::Problem;
 use super::check::{Allowed, Checker};
 use super::document::{Document, VariantError, names_a_key, parse_path};
 use super::error::InputError;
-use super::raw::{RawProblem, RawStudy, RawStudyParameter};
+use super::raw::{RawStudy, RawStudyParameter, schema};
 use super::sampling::{normal_quantile, stratum, unit};
 use crate::number::Num;
 
@@ -281,7 +281,7 @@ pub fn study(
             "needs at least one parameter, got none",
         ));
     }
-    let schema = serde_json::to_value(schemars::schema_for!(RawProblem)).expect("the schema serializes");
+    let schema = schema();
     let mut parameters = Vec::with_capacity(params.len());
     // A grid's variants: the product of its lists' lengths.
     let mut combinations: u64 = 1;

@@ -48,6 +48,16 @@ fn fixtures_give_their_exact_messages() {
             "bad.toml:1:15: simulation: must be a table, got an array (write [simulation], not [[simulation]])",
         ),
         (
+            "a table for an array of tables",
+            LINK.replace("[[links]]", "[links]"),
+            "bad.toml:1:1: links: must be an array of tables, got a table (write [[links]] for each entry, not [links])",
+        ),
+        (
+            "a table for an array of numbers is serde's message",
+            format!("pose_rad = {{ a = 1 }}\n{LINK}"),
+            "bad.toml:1:12: pose_rad: invalid type: table, expected an array",
+        ),
+        (
             "an array entry of the wrong type is still the entry's error",
             format!("pose_rad = [0.1, \"x\"]\n{LINK}"),
             "bad.toml:1:18: pose_rad[2]: invalid type: string \"x\", expected a number",
