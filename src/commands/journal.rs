@@ -347,14 +347,14 @@ pub fn fresh_folder(dir: &Path) -> Result<Lock, CommandError> {
 /// results folder, and not being written by another. Returns the lock and
 /// what the folder was.
 pub fn claim_folder(dir: &Path) -> Result<(Lock, Claimed), CommandError> {
-    let existed = replaceable(dir, &[JOURNAL, RECORD, LOCK])?;
-    let empty = existed && std::fs::read_dir(dir).map_err(io_at(dir))?.next().is_none();
-    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
-    let claimed = match (existed, empty) {
-        (false, _) => Claimed::New,
-        (true, true) => Claimed::Empty,
-        (true, false) => Claimed::Results,
+    let claimed = if !replaceable(dir, &[JOURNAL, RECORD, LOCK])? {
+        Claimed::New
+    } else if std::fs::read_dir(dir).map_err(io_at(dir))?.next().is_none() {
+        Claimed::Empty
+    } else {
+        Claimed::Results
     };
+    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
     Ok((lock(dir)?, claimed))
 }
 
@@ -381,10 +381,14 @@ impl Claimed {
 
 /// Removes everything in `dir` but its lock and the entries `keep`.
 pub fn clear_folder(dir: &Path, keep: &[&std::ffi::OsStr]) -> Result<(), CommandError> {
+    remove_entries(dir, |name| name != LOCK && !keep.contains(&name))
+}
+
+/// Removes the files and folders in `dir` whose names `remove` picks.
+fn remove_entries(dir: &Path, remove: impl Fn(&std::ffi::OsStr) -> bool) -> Result<(), CommandError> {
     for entry in std::fs::read_dir(dir).map_err(io_at(dir))? {
         let entry = entry.map_err(io_at(dir))?;
-        let name = entry.file_name();
-        if name == LOCK || keep.contains(&name.as_os_str()) {
+        if !remove(&entry.file_name()) {
             continue;
         }
         let path = entry.path();
@@ -416,13 +420,7 @@ pub fn part_file(dir: &Path) -> io::Result<tempfile::NamedTempFile> {
 
 /// Removes the part files that killed runs left in `dir`.
 fn remove_parts(dir: &Path) -> Result<(), CommandError> {
-    for entry in std::fs::read_dir(dir).map_err(io_at(dir))? {
-        let entry = entry.map_err(io_at(dir))?;
-        if entry.file_name().to_string_lossy().starts_with(PART_PREFIX) {
-            std::fs::remove_file(entry.path()).map_err(io_at(&entry.path()))?;
-        }
-    }
-    Ok(())
+    remove_entries(dir, |name| name.to_string_lossy().starts_with(PART_PREFIX))
 }
 
 /// An empty file in a study's folder, locked while a study or a merge
@@ -494,17 +492,15 @@ mod tests {
         let shard = Shard { k: 2, count: 3 };
         let in_shard = shard.len(3 * CHUNK * 3 + 15);
         assert_eq!(in_shard, 3 * CHUNK + 5);
-        // Chunk 1's first run stopped after its first 1000 positions (in
-        // completion order); chunk 2's after 7.
+        // Each chunk's positions in completion order; chunk 2 stopped
+        // after 7.
         let shuffled = |c: u64, n: u64| -> Vec<u64> {
             let mut p: Vec<u64> = (c * CHUNK..c * CHUNK + n).collect();
             p.sort_by_key(|&x| (x * 2654435761) % 4099);
             p
         };
         let mut order = shuffled(0, CHUNK);
-        let second = shuffled(1, CHUNK);
-        order.extend(&second[..1000]);
-        order.extend(&second[1000..]);
+        order.extend(shuffled(1, CHUNK));
         order.extend(shuffled(2, 7));
         order.insert(10, order[3]);
         let dir = tempfile::tempdir().unwrap();

@@ -76,12 +76,13 @@ pub(crate) struct Optimized {
 /// analysis names the arm's implausible inputs, which likely explain it.
 fn failed(problem: &Problem, e: OptimizeError) -> CommandError {
     match e {
-        OptimizeError::Modal(source) if !problem.arm.implausible().is_empty() => {
-            CommandError::OptimizeImplausible {
-                hints: problem.arm.implausible().join("; "),
+        OptimizeError::Modal(source) => match problem.arm.implausible() {
+            hints if hints.is_empty() => OptimizeError::Modal(source).into(),
+            hints => CommandError::OptimizeImplausible {
+                hints: hints.join("; "),
                 source,
-            }
-        }
+            },
+        },
         e => e.into(),
     }
 }

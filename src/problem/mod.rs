@@ -171,7 +171,7 @@ fn deserialize_from(map: &SourceMap, de: toml::de::Deserializer<'_>) -> Result<r
         for seg in e.path().iter() {
             match seg {
                 Segment::Seq { index } => {
-                    if let Some(table) = not_a_list(&segments) {
+                    if let Some(table) = wrong_kind(&segments, true) {
                         return map.error(e.inner().span().unwrap_or(0..0), &key, table);
                     }
                     key.push_str(&format!("[{}]", index + 1));
@@ -193,7 +193,7 @@ fn deserialize_from(map: &SourceMap, de: toml::de::Deserializer<'_>) -> Result<r
         if e.inner()
             .message()
             .starts_with("invalid type: map, expected a sequence")
-            && let Some(tables) = not_a_table(&segments)
+            && let Some(tables) = wrong_kind(&segments, false)
         {
             return map.error(e.inner().span().unwrap_or(0..0), &key, tables);
         }
@@ -205,36 +205,34 @@ fn deserialize_from(map: &SourceMap, de: toml::de::Deserializer<'_>) -> Result<r
     })
 }
 
-/// Why a table at the key `segments` is wrong, when the key holds a list
-/// of tables: `[links]` written for `[[links]]`.
-fn not_a_table(segments: &[String]) -> Option<String> {
-    let schema = raw::schema();
-    let names: Vec<&str> = segments.iter().map(String::as_str).collect();
-    if !document::names_a_list_of_tables(&schema, &names) {
-        return None;
-    }
-    let header = match names.as_slice() {
-        [name] => format!(" (write [[{name}]] for each entry, not [{name}])"),
-        _ => String::new(),
-    };
-    Some(format!("must be an array of tables, got a table{header}"))
-}
-
-/// Why an array at the key `segments` is wrong, when the key holds a table
+/// Why the TOML value at the key `segments` is the wrong kind, when the
+/// schema wants the other: an array (`given_array`) where a table belongs
 /// (serde reads a table's fields from an array too, and would complain of
-/// its first entry): `[[hub]]` written for `[hub]`.
-fn not_a_list(segments: &[String]) -> Option<String> {
+/// its first entry), or a table where an array of tables belongs. `[[hub]]`
+/// written for `[hub]`, `[links]` for `[[links]]`.
+fn wrong_kind(segments: &[String], given_array: bool) -> Option<String> {
     let schema = raw::schema();
     let names: Vec<&str> = segments.iter().map(String::as_str).collect();
-    let entry: Vec<&str> = names.iter().copied().chain(["1"]).collect();
-    if names.is_empty() || document::names_a_key(&schema, &entry).is_ok() {
-        return None;
-    }
-    let header = match names.as_slice() {
-        [name] => format!(" (write [{name}], not [[{name}]])"),
-        _ => String::new(),
+    // How to write it, for a top-level key, whose header is its name.
+    let top = match names.as_slice() {
+        [name] => Some(*name),
+        _ => None,
     };
-    Some(format!("must be a table, got an array{header}"))
+    if given_array {
+        let entry = [names.as_slice(), &["1"]].concat();
+        let table = !names.is_empty() && document::names_a_key(&schema, &entry).is_err();
+        table.then(|| {
+            let hint = top.map_or(String::new(), |n| format!(" (write [{n}], not [[{n}]])"));
+            format!("must be a table, got an array{hint}")
+        })
+    } else {
+        document::names_a_list_of_tables(&schema, &names).then(|| {
+            let hint = top.map_or(String::new(), |n| {
+                format!(" (write [[{n}]] for each entry, not [{n}])")
+            });
+            format!("must be an array of tables, got a table{hint}")
+        })
+    }
 }
 
 fn located(map: &SourceMap, e: &toml::de::Error, key: String) -> InputError {

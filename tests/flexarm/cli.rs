@@ -667,14 +667,22 @@ fn implausible_inputs_and_coarse_steps_warn() {
     // The hub's radius in mm typed as m, and a link of 1 µm: named. Link 1
     // then weighs nothing, so J_h = ½ β m r² = ½ · 5 · 0.2173 kg · (50 m)²
     // and m L² = 0.2173 kg · (2 m)².
-    let slips = std::fs::read_to_string(format!("{root}/problems/paper_uniform.toml"))
-        .unwrap()
-        .replace("radius_m = 0.05", "radius_m = 50.0")
-        .replacen("diameter_m = 0.01", "diameter_m = 1e-6", 1);
-    let file = input.path().join("slips.toml");
-    std::fs::write(&file, slips).unwrap();
-    let out = run_in(&["modes", file.to_str().unwrap()], tmp.path());
-    let e = String::from_utf8_lossy(&out.stderr);
+    let uniform = std::fs::read_to_string(format!("{root}/problems/paper_uniform.toml")).unwrap();
+    // What `modes` of `text` prints to stderr.
+    let modes_stderr = |name: &str, text: String| {
+        let file = input.path().join(name);
+        std::fs::write(&file, text).unwrap();
+        let out = run_in(&["modes", file.to_str().unwrap()], tmp.path());
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let e = modes_stderr(
+        "slips.toml",
+        uniform.replace("radius_m = 0.05", "radius_m = 50.0").replacen(
+            "diameter_m = 0.01",
+            "diameter_m = 1e-6",
+            1,
+        ),
+    );
     assert!(
         e.contains("the hub's inertia (1358 kg·m²) is over a thousand times the links' scale about it (m L² = 0.8692 kg·m²)"),
         "{e}"
@@ -684,14 +692,9 @@ fn implausible_inputs_and_coarse_steps_warn() {
         "{e}"
     );
     // A 2.5 kg payload typed in grams: 2500 kg at the tip of 0.2 kg links.
-    let grams = std::fs::read_to_string(format!("{root}/problems/paper_uniform.toml"))
-        .unwrap()
-        .replace("[payload]\nmass_ratio = 0.02", "[payload]\nmass_kg = 2500.0");
+    let grams = uniform.replace("[payload]\nmass_ratio = 0.02", "[payload]\nmass_kg = 2500.0");
     assert!(grams.contains("mass_kg = 2500.0"));
-    let file = input.path().join("grams.toml");
-    std::fs::write(&file, grams).unwrap();
-    let out = run_in(&["modes", file.to_str().unwrap()], tmp.path());
-    let e = String::from_utf8_lossy(&out.stderr);
+    let e = modes_stderr("grams.toml", grams);
     assert!(
         e.contains("the payload weighs 2500 kg, more than a tonne: a unit slip (g typed as kg)?"),
         "{e}"

@@ -381,10 +381,9 @@ fn issue_a_failed_modal_analysis_names_the_implausible_input() {
 
 /// Regression (a mutation run): link 1 at d = 4.6e18 m (4.6e40 kg, and a
 /// payload of 2 % of that at the tip of a 0.2 kg link 2) puts M beyond
-/// double precision. `simulate`'s dense
-/// solve returned a rigid motion as elastic mode 1 at 0 Hz, with exit 0;
-/// an elastic eigenvalue must be positive, so the run now fails and names
-/// the implausible input.
+/// double precision. `simulate`'s dense solve returned a rigid motion as
+/// elastic mode 1 at 0 Hz, with exit 0; an elastic eigenvalue must be
+/// positive, so the run now fails and names the implausible input.
 #[test]
 fn issue_an_elastic_mode_at_zero_frequency_is_refused() {
     let tmp = tempfile::tempdir().unwrap();

@@ -32,6 +32,26 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// Runs the study `file` as shards 1/n … n/n into `dir`/shard1 … shardn.
+fn run_shards(file: &Path, dir: &Path, n: u64) -> Vec<PathBuf> {
+    (1..=n)
+        .map(|k| {
+            let out = dir.join(format!("shard{k}"));
+            let shard = format!("{k}/{n}");
+            ok(&flexarm(&[
+                "study",
+                s(file),
+                "--shard",
+                &shard,
+                "--out",
+                s(&out),
+                "--quiet",
+            ]));
+            out
+        })
+        .collect()
+}
+
 /// The seed's two-link arm (Sec. 4) with the paper's sine torques, then `tail`.
 fn seed_arm(tail: &str) -> String {
     let link = "[[links]]\nlength_m = 1.0\nelements = 10\nyoungs_modulus_pa = 69.0e9\ndensity_kg_m3 = 2766.7\ndiameter_m = 0.01\n";
@@ -245,21 +265,7 @@ fn study_and_merge_files_have_the_users_permissions() {
     let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
     let users = mode(&write(tmp.path(), "mc.toml", &monte_carlo(6, 1)));
     let file = tmp.path().join("mc.toml");
-    let mut folders = Vec::new();
-    for k in 1..=2 {
-        let dir = tmp.path().join(format!("shard{k}"));
-        let shard = format!("{k}/2");
-        ok(&flexarm(&[
-            "study",
-            s(&file),
-            "--shard",
-            &shard,
-            "--out",
-            s(&dir),
-            "--quiet",
-        ]));
-        folders.push(dir);
-    }
+    let mut folders = run_shards(&file, tmp.path(), 2);
     let merged = tmp.path().join("merged");
     ok(&flexarm(&[
         "merge",
@@ -676,20 +682,7 @@ fn text_values_with_line_breaks_survive_journal_resume_and_merge() {
         "--quiet",
     ]));
     assert!(std::fs::read(whole.join("study.csv")).unwrap() == expected);
-    let mut shards = Vec::new();
-    for k in 1..=2 {
-        let dir = tmp.path().join(format!("shard{k}"));
-        ok(&flexarm(&[
-            "study",
-            s(&file),
-            "--shard",
-            &format!("{k}/2"),
-            "--out",
-            s(&dir),
-            "--quiet",
-        ]));
-        shards.push(dir);
-    }
+    let shards = run_shards(&file, tmp.path(), 2);
     let merged = tmp.path().join("merged");
     ok(&flexarm(&[
         "merge",
