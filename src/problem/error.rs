@@ -87,13 +87,24 @@ impl<'a> SourceMap<'a> {
         let line_end = self.text[start..]
             .find('\n')
             .map_or(self.text.len(), |i| start + i);
+        let (line, column) = self.position(start);
         InputError {
             file: self.file.to_path_buf(),
-            line: self.text[..start].matches('\n').count() + 1,
-            column: self.text[line_start..start].chars().count() + 1,
+            line,
+            column,
             key: key.to_string(),
             message: message.into(),
             source_line: self.text[line_start..line_end].trim_end().to_string(),
         }
+    }
+
+    /// The line and column (1-based, in characters) of byte `offset`.
+    pub fn position(&self, offset: usize) -> (usize, usize) {
+        let start = offset.min(self.text.len());
+        let line_start = self.text[..start].rfind('\n').map_or(0, |i| i + 1);
+        (
+            self.text[..start].matches('\n').count() + 1,
+            self.text[line_start..start].chars().count() + 1,
+        )
     }
 }

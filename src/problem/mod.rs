@@ -5,6 +5,7 @@
 mod check;
 mod document;
 mod drives;
+mod duplicate;
 mod error;
 mod optimization;
 mod raw;
@@ -150,7 +151,20 @@ impl Problem {
 
 /// serde with the path of the failing key, located by toml's span.
 fn deserialize(map: &SourceMap, text: &str) -> Result<raw::RawProblem, InputError> {
-    let de = toml::de::Deserializer::parse(text).map_err(|e| located(map, &e, "(syntax)".into()))?;
+    let de = toml::de::Deserializer::parse(text).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        if e.message() == "duplicate key"
+            && let Some((key, first)) = duplicate::first_definition(text, span.start)
+        {
+            let (line, column) = map.position(first);
+            return map.error(
+                span,
+                &key,
+                format!("defined twice (first at line {line}, column {column})"),
+            );
+        }
+        located(map, &e, "(syntax)".into())
+    })?;
     deserialize_from(map, de)
 }
 

@@ -329,6 +329,16 @@ fn fixtures_give_their_exact_messages() {
             "bad.toml:7:5: (syntax): unclosed table, expected `]`",
         ),
         (
+            "key defined twice",
+            format!("{two}elements = 8\n"),
+            "bad.toml:13:1: links[2].elements: defined twice (first at line 9, column 1)",
+        ),
+        (
+            "table defined twice",
+            format!("[hub]\nmass_ratio = 5.0\n{LINK}[hub]\n"),
+            "bad.toml:9:2: hub: defined twice (first at line 1, column 2)",
+        ),
+        (
             "drive count",
             format!("{two}[[drives]]\nkind = \"servo\"\nstiffness_nm_rad = 10.0\n"),
             "bad.toml:13:1: drives: needs 2 entries (hub, then each joint), got 1",
