@@ -8,6 +8,14 @@ use toml::Spanned;
 use super::error::{InputError, SourceMap};
 use crate::number::Num;
 
+/// "1 entry", "2 entries": how many a list needs.
+pub fn entries(count: usize) -> String {
+    match count {
+        1 => "1 entry".into(),
+        n => format!("{n} entries"),
+    }
+}
+
 /// An allowed range for a number.
 #[derive(Debug, Clone, Copy)]
 pub enum Allowed {
@@ -140,7 +148,7 @@ impl Checker<'_> {
         if found == actuators {
             Ok(())
         } else {
-            let msg = format!("needs {actuators} entries (hub, then each joint), got {found}");
+            let msg = format!("needs {} (hub, then each joint), got {found}", entries(actuators));
             Err(self.map.error(v.span(), key, msg))
         }
     }

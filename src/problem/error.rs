@@ -98,6 +98,11 @@ impl<'a> SourceMap<'a> {
         }
     }
 
+    /// The text of `span`, empty where it is not one of the text.
+    pub fn slice(&self, span: Range<usize>) -> &str {
+        self.text.get(span).unwrap_or("")
+    }
+
     /// The line and column (1-based, in characters) of byte `offset`.
     pub fn position(&self, offset: usize) -> (usize, usize) {
         let start = offset.min(self.text.len());

@@ -250,14 +250,25 @@ fn wrong_kind(segments: &[String], given_array: bool) -> Option<String> {
 }
 
 fn located(map: &SourceMap, e: &toml::de::Error, key: String) -> InputError {
-    let message = toml_words(&short_floats(e.message().trim()));
-    map.error(e.span().unwrap_or(0..0), &key, message)
+    let span = e.span().unwrap_or(0..0);
+    let mut message = toml_words(&short_floats(e.message().trim()));
+    // serde sees a TOML date-time as a table.
+    if message.starts_with("invalid type: table")
+        && map
+            .slice(span.clone())
+            .trim()
+            .parse::<toml::value::Datetime>()
+            .is_ok()
+    {
+        message = message.replacen("table", "date-time", 1);
+    }
+    map.error(span, &key, message)
 }
 
 /// serde's names for Rust's types ("expected i64", "invalid type:
 /// sequence") and struct fields in the words of a TOML file.
 fn toml_words(message: &str) -> String {
-    const WORDS: [(&str, &str); 12] = [
+    const WORDS: [(&str, &str); 13] = [
         ("unknown field `", "unknown key `"),
         ("missing field `", "missing key `"),
         ("expected f64", "expected a number"),
@@ -270,6 +281,10 @@ fn toml_words(message: &str) -> String {
         ("expected a map", "expected a table"),
         ("invalid type: map", "invalid type: table"),
         ("floating point `", "float `"),
+        (
+            "floating-point number overflowed",
+            "is beyond the largest 64-bit float (1.8e308)",
+        ),
     ];
     let mut m = message.to_string();
     for (rust, toml) in WORDS {

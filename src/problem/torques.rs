@@ -50,19 +50,19 @@ fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<T
     let k = |name: &'static str| Dotted(key, name);
     let profile = t.profile.as_ref().map_or("none", |p| p.get_ref().as_str());
     let only = |allowed: &[&str]| -> Result<(), InputError> {
+        // Where each key is given.
         let present = [
-            ("amplitude_nm", t.amplitude_nm.is_some()),
-            ("duration_s", t.duration_s.is_some()),
-            ("ramp_fraction", t.ramp_fraction.is_some()),
-            ("times_s", t.times_s.is_some()),
-            ("values_nm", t.values_nm.is_some()),
+            ("amplitude_nm", t.amplitude_nm.as_ref().map(Spanned::span)),
+            ("duration_s", t.duration_s.as_ref().map(Spanned::span)),
+            ("ramp_fraction", t.ramp_fraction.as_ref().map(Spanned::span)),
+            ("times_s", t.times_s.as_ref().map(Spanned::span)),
+            ("values_nm", t.values_nm.as_ref().map(Spanned::span)),
         ];
-        match present.iter().find(|(name, p)| *p && !allowed.contains(name)) {
-            Some((name, _)) => Err(c.error(
-                span.clone(),
-                k(name),
-                format!("does not apply to profile \"{profile}\""),
-            )),
+        let misplaced = present
+            .into_iter()
+            .find_map(|(name, at)| at.filter(|_| !allowed.contains(&name)).map(|at| (name, at)));
+        match misplaced {
+            Some((name, at)) => Err(c.error(at, k(name), format!("does not apply to profile \"{profile}\""))),
             None => Ok(()),
         }
     };

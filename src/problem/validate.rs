@@ -6,7 +6,7 @@ use std::ops::Range;
 use toml::Spanned;
 
 use super::Problem;
-use super::check::{Allowed, Checker, Dotted};
+use super::check::{Allowed, Checker, Dotted, entries};
 use super::error::InputError;
 use super::raw::{RawGravity, RawHub, RawLink, RawLumped, RawProblem};
 use super::torques::torques;
@@ -81,12 +81,14 @@ pub fn problem(
         None => vec![LumpedBody::default(); links.len() - 1],
         Some(js) => {
             if js.get_ref().len() != links.len() - 1 {
-                let msg = format!(
-                    "needs {} entries (one per joint between {} links), got {}",
-                    links.len() - 1,
-                    links.len(),
-                    js.get_ref().len()
-                );
+                let msg = match links.len() {
+                    1 => format!("needs none (one link has no joints), got {}", js.get_ref().len()),
+                    n => format!(
+                        "needs {} (one per joint between {n} links), got {}",
+                        entries(n - 1),
+                        js.get_ref().len()
+                    ),
+                };
                 return Err(c.error(js.span(), "joints", msg));
             }
             js.get_ref()
@@ -360,7 +362,7 @@ fn link(c: &Checker, l: &RawLink, span: Range<usize>, key: &str) -> Result<Link,
             return Err(c.error(
                 span,
                 key,
-                "needs a section: one of diameter_m, diameters_m, taper",
+                "needs its diameter: one of diameter_m, diameters_m or taper",
             ));
         }
     };

@@ -118,7 +118,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "no section",
             with("diameter_m = 0.01\n", ""),
-            "bad.toml:1:1: links[1]: needs a section: one of diameter_m, diameters_m, taper",
+            "bad.toml:1:1: links[1]: needs its diameter: one of diameter_m, diameters_m or taper",
         ),
         (
             "missing key",
@@ -128,7 +128,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "wrong joint count",
             format!("{two}[[joints]]\nmass_kg = 0.1\n[[joints]]\nmass_kg = 0.1\n"),
-            "bad.toml:13:1: joints: needs 1 entries (one per joint between 2 links), got 2",
+            "bad.toml:13:1: joints: needs 1 entry (one per joint between 2 links), got 2",
         ),
         (
             "hub ratio without radius",
@@ -173,7 +173,7 @@ fn fixtures_give_their_exact_messages() {
         (
             "key of another profile",
             format!("{LINK}[[torques]]\nprofile = \"sine\"\nramp_fraction = 0.2\n"),
-            "bad.toml:7:1: torques[1].ramp_fraction: does not apply to profile \"sine\"",
+            "bad.toml:9:17: torques[1].ramp_fraction: does not apply to profile \"sine\"",
         ),
         (
             "ramp fraction",
@@ -327,6 +327,26 @@ fn fixtures_give_their_exact_messages() {
             "syntax",
             format!("{LINK}[hub\n"),
             "bad.toml:7:5: (syntax): unclosed table, expected `]`",
+        ),
+        (
+            "number beyond a double",
+            LINK.replace("length_m = 1.0", "length_m = 1e400"),
+            "bad.toml:2:12: links[1].length_m: is beyond the largest 64-bit float (1.8e308)",
+        ),
+        (
+            "date for a number",
+            LINK.replace("length_m = 1.0", "length_m = 1979-05-27"),
+            "bad.toml:2:12: links[1].length_m: invalid type: date-time, expected a number",
+        ),
+        (
+            "joints of one link",
+            format!("{LINK}[[joints]]\nmass_ratio = 0.01\n"),
+            "bad.toml:7:1: joints: needs none (one link has no joints), got 1",
+        ),
+        (
+            "torques of one link",
+            format!("{LINK}[[torques]]\n[[torques]]\n"),
+            "bad.toml:7:1: torques: needs 1 entry (hub, then each joint), got 2",
         ),
         (
             "key defined twice",
