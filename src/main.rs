@@ -45,7 +45,7 @@ enum Command {
         #[command(flatten)]
         common: Common,
         /// Exit 1 unless f_optimized ≥ G · f_initial (a CI gate).
-        #[arg(long, value_name = "G")]
+        #[arg(long, value_name = "G", allow_hyphen_values = true)]
         require_gain: Option<f64>,
     },
     /// The [study]: many variants (grid, latin-hypercube, monte-carlo) of

@@ -17,7 +17,7 @@ use std::sync::Mutex;
 
 use super::CommandError;
 use super::shard::Shard;
-use crate::report::{RowSpan, complete_rows, replaceable};
+use crate::report::{OutputError, RowSpan, complete_rows, replaceable};
 
 pub const JOURNAL: &str = "study.journal";
 pub const TABLE: &str = "study.csv";
@@ -349,13 +349,25 @@ pub fn fresh_folder(dir: &Path) -> Result<Lock, CommandError> {
 pub fn claim_folder(dir: &Path) -> Result<(Lock, Claimed), CommandError> {
     let claimed = if !replaceable(dir, &[JOURNAL, RECORD, LOCK])? {
         Claimed::New
-    } else if std::fs::read_dir(dir).map_err(io_at(dir))?.next().is_none() {
+    } else if std::fs::read_dir(dir).map_err(unusable(dir))?.next().is_none() {
         Claimed::Empty
     } else {
         Claimed::Results
     };
-    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+    std::fs::create_dir_all(dir).map_err(unusable(dir))?;
     Ok((lock(dir)?, claimed))
+}
+
+/// `dir` cannot hold results: found before any computation, like a single
+/// command's unusable `--out` (exit 2).
+fn unusable(dir: &Path) -> impl Fn(io::Error) -> CommandError + '_ {
+    move |source| {
+        OutputError::Io {
+            path: dir.to_path_buf(),
+            source,
+        }
+        .into()
+    }
 }
 
 /// What a folder [`claim_folder`] took was.
@@ -415,7 +427,10 @@ pub fn part_file(dir: &Path) -> io::Result<tempfile::NamedTempFile> {
     let mut builder = tempfile::Builder::new();
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    builder.prefix(PART_PREFIX).tempfile_in(dir)
+    builder
+        .prefix(PART_PREFIX)
+        .tempfile_in(dir)
+        .map_err(crate::report::without_temporary_name)
 }
 
 /// Removes the part files that killed runs left in `dir`.
@@ -442,7 +457,7 @@ fn lock(dir: &Path) -> Result<Lock, CommandError> {
         .truncate(false)
         .write(true)
         .open(&path)
-        .map_err(io_at(&path))?;
+        .map_err(unusable(dir))?;
     match file.try_lock() {
         Ok(()) => Ok(Some(file)),
         Err(std::fs::TryLockError::WouldBlock) => Err(CommandError::Usage(format!(

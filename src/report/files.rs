@@ -154,7 +154,10 @@ impl Staging {
         let mut builder = tempfile::Builder::new();
         #[cfg(unix)]
         builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
-        let dir = builder.prefix(&prefix).tempdir_in(&parent).map_err(io_error)?;
+        let dir = builder
+            .prefix(&prefix)
+            .tempdir_in(&parent)
+            .map_err(|e| io_error(without_temporary_name(e)))?;
         Ok(Self {
             target: target.to_path_buf(),
             dir,
@@ -202,6 +205,17 @@ impl Staging {
             .keep();
         std::fs::rename(&self.target, old.join("previous"))?;
         Ok(old)
+    }
+}
+
+/// tempfile's error without the temporary name it appends (` at path
+/// "…"`): errors name the file or folder the user asked for, not a hidden
+/// one (the callers give that name).
+pub fn without_temporary_name(e: io::Error) -> io::Error {
+    let text = e.to_string();
+    match text.rfind(" at path \"") {
+        Some(i) if e.get_ref().is_some() => io::Error::new(e.kind(), &text[..i]),
+        _ => e,
     }
 }
 
@@ -284,6 +298,23 @@ mod tests {
         assert_ne!(run.path(), target.join("01-run"));
         assert_eq!(run.shown("response.csv"), target.join("01-run/response.csv"));
         assert_eq!(staging.dir().shown("summary.json"), target.join("summary.json"));
+    }
+
+    /// A folder that cannot be made beside the target is reported without
+    /// the hidden staging name (/proc takes no new folders, even from root).
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn an_unmakeable_folder_is_named_as_asked() {
+        let e = Staging::new(Path::new("/proc/flexarm-results")).err().unwrap();
+        let text = format!("{e}: {}", std::error::Error::source(&e).unwrap());
+        assert!(
+            text.starts_with("cannot prepare the results folder /proc/flexarm-results: "),
+            "{text}"
+        );
+        assert!(
+            !text.contains("flexarm-tmp") && !text.contains("at path"),
+            "{text}"
+        );
     }
 
     /// The previous results, moved aside, are in a folder of this run's

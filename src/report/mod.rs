@@ -17,7 +17,7 @@ mod table;
 mod totals;
 
 pub use axis::SI_PREFIXES;
-pub use files::{NAME_MAX_BYTES, OutputDir, OutputError, Staging, replaceable};
+pub use files::{NAME_MAX_BYTES, OutputDir, OutputError, Staging, replaceable, without_temporary_name};
 pub use modes::{mode_shape_table, modes_figure, modes_table};
 pub use optimization::{
     Comparison, OptimizationSummary, history_table, pareto_figure, pareto_table, profile_table, shape_figure,

@@ -324,6 +324,28 @@ fn an_unreachable_gain_fails_the_gate_with_exit_1() {
     );
 }
 
+/// A gain that is not positive is refused in the gate's words, before any
+/// run, negative numbers too (clap took "-1" for an unknown flag).
+#[test]
+fn a_gain_that_is_not_positive_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    for gain in ["-1", "-inf", "0", "nan"] {
+        let args = ["optimize", "problems/paper_optimize.toml", "--require-gain", gain];
+        let out = run_in(&args, tmp.path());
+        assert_eq!(out.status.code(), Some(2), "{gain}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.starts_with("error: --require-gain must be a positive number, got "),
+            "{stderr}"
+        );
+        assert_eq!(
+            std::fs::read_dir(tmp.path()).unwrap().count(),
+            0,
+            "nothing written"
+        );
+    }
+}
+
 fn write_problem(dir: &Path, body: &str) -> PathBuf {
     let path = dir.join("study.toml");
     let link =

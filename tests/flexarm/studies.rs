@@ -652,6 +652,30 @@ fn a_folder_being_written_is_refused_to_a_second_run() {
     assert!(std::fs::read(dir.join("study.csv")).unwrap() == before);
 }
 
+/// A study or merge whose folder cannot be made is refused as a single
+/// command's is: exit 2, "cannot prepare the results folder", naming the
+/// folder asked for (a study said "cannot write results to", exit 1, as
+/// if it had failed while writing). /proc takes no new folders, even from
+/// root.
+#[cfg(target_os = "linux")]
+#[test]
+fn an_unmakeable_study_folder_is_refused_like_a_single_commands() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "mc.toml", &monte_carlo(4, 3));
+    let shard = tmp.path().join("shard");
+    ok(&flexarm(&["study", s(&file), "--out", s(&shard), "--quiet"]));
+    let expected = "error: cannot prepare the results folder /proc/flexarm-study: No such file or directory (os error 2)\n";
+    for args in [
+        vec!["study", s(&file), "--out", "/proc/flexarm-study"],
+        vec!["merge", s(&shard), "--out", "/proc/flexarm-study"],
+        vec!["modes", s(&file), "--out", "/proc/flexarm-study"],
+    ] {
+        let out = flexarm(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert_eq!(String::from_utf8_lossy(&out.stderr), expected, "{args:?}");
+    }
+}
+
 /// Text values with a line break, a quote and a comma are one field each
 /// in `study.csv` (quoted), through the journal, a resume and a merge of
 /// shards. The journal was read line by line: a line break in a value
