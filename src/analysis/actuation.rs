@@ -91,6 +91,37 @@ pub struct Loads<'a> {
 }
 
 impl<'a> Loads<'a> {
+    /// Why these loads cannot drive `model`, if they cannot: more torques,
+    /// moves or feed-forward flags than actuators, or a profile or move out
+    /// of its range (loads built in code are checked here; a problem
+    /// file's before).
+    pub fn invalid(&self, model: &Model) -> Option<String> {
+        let actuators = model.arm.links.len();
+        let a = self.actuation;
+        let lists = [
+            ("torques", self.torques.len()),
+            ("moves", a.moves.len()),
+            ("feed-forward flags", a.feedforward.len()),
+        ];
+        if let Some((what, n)) = lists.iter().find(|(_, n)| *n > actuators) {
+            return Some(format!(
+                "{n} {what} for {actuators} actuators (the hub, then each joint)"
+            ));
+        }
+        let torque = self
+            .torques
+            .iter()
+            .enumerate()
+            .find_map(|(k, t)| t.invalid().map(|why| format!("torques[{}]: {why}", k + 1)));
+        torque.or_else(|| {
+            a.moves.iter().enumerate().find_map(|(k, m)| {
+                m.as_ref()?
+                    .invalid()
+                    .map(|why| format!("move of actuator {}: {why}", k + 1))
+            })
+        })
+    }
+
     /// Open-loop torques only (no servo references).
     pub fn open_loop(model: &Model, torques: &'a [TorqueProfile]) -> Self {
         static NONE: Actuation = Actuation {

@@ -31,7 +31,7 @@ pub use metrics::{
     DEFAULT_SETTLE_BAND_M, MetricsRecorder, Residual, ResponseMetrics, StressPeak, TrackingError,
 };
 pub use modal::{DENSE_MAX_DOFS, MAX_RESOLVED_ELEMENTS, MODAL_NEWMARK_MAX_DOFS, ModalBasis, ModalError};
-pub use moves::{Move, MoveShape};
+pub use moves::{MAX_ANGLE_RAD, Move, MoveShape};
 pub use newmark::ModalNewmark;
 pub use newmark_direct::DirectNewmark;
 pub use nonlinear::{
@@ -45,8 +45,8 @@ pub use response::{
     OwnedSample, Response, Sample, SimulationError, Stepper, excitation_end_s, integrate, simulate,
     simulate_driven,
 };
-pub use settings::{Equations, Newmark, Rayleigh, Simulation};
+pub use settings::{Equations, MAX_STEPS, Newmark, Rayleigh, Simulation};
 pub use spectrum::{Prepared as PreparedSpectrum, dominant_frequency_hz};
 pub use statics::{StaticError, StaticPoint, Statics, solve_statics};
 pub use stress::{PeakStress, StressMax};
-pub use torque::TorqueProfile;
+pub use torque::{MAX_TORQUE_NM, TorqueProfile};

@@ -10,6 +10,11 @@
 
 use std::f64::consts::TAU;
 
+use crate::number::Num;
+
+/// Largest |angle| of a move, rad (docs/problem-file.md).
+pub const MAX_ANGLE_RAD: f64 = 100.0;
+
 /// The velocity profile of a move.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 #[serde(tag = "shape", rename_all = "kebab-case")]
@@ -33,6 +38,30 @@ pub struct Move {
 }
 
 impl Move {
+    /// Why this move cannot be commanded, if it cannot: the ranges of
+    /// docs/problem-file.md's `move`, which a problem file is checked
+    /// against key by key before this (moves built in code are checked here).
+    pub fn invalid(&self) -> Option<String> {
+        let ramp_ok = match self.shape {
+            MoveShape::Trapezoidal { ramp_fraction } => ramp_fraction > 0.0 && ramp_fraction <= 0.5,
+            _ => true,
+        };
+        if self.angle_rad.is_nan() || self.angle_rad.abs() > MAX_ANGLE_RAD {
+            Some(format!(
+                "angle_rad must be in [-{MAX_ANGLE_RAD}, {MAX_ANGLE_RAD}], got {}",
+                Num(self.angle_rad)
+            ))
+        } else if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            Some(format!("duration_s must be > 0, got {}", Num(self.duration_s)))
+        } else if !(self.start_s.is_finite() && self.start_s >= 0.0) {
+            Some(format!("start_s must be ≥ 0, got {}", Num(self.start_s)))
+        } else if !ramp_ok {
+            Some("ramp_fraction must be in (0, 0.5]".into())
+        } else {
+            None
+        }
+    }
+
     /// When the move has arrived.
     pub fn end_s(&self) -> f64 {
         self.start_s + self.duration_s

@@ -43,6 +43,10 @@ pub enum SimulationError {
         "the nonlinear run diverged by t = {time_s} s: its coordinates grew to {size:e} (rad, or link lengths) and the iteration matrix is no longer positive definite; a smaller time_step_s, or numerical damping (newmark gamma > 0.5), may help"
     )]
     Diverged { time_s: f64, size: f64 },
+    /// Settings or loads built in code out of their ranges (a problem
+    /// file's are refused, located, before a run).
+    #[error("invalid simulation input: {0}")]
+    Invalid(String),
     /// A sink failed (e.g. writing `response.csv`).
     #[error("recording the response failed")]
     Sink(#[source] std::io::Error),
@@ -233,6 +237,7 @@ pub fn integrate(
     sim: &Simulation,
     sink: &mut dyn FnMut(Sample<'_>) -> Result<(), SimulationError>,
 ) -> Result<(), SimulationError> {
+    check(model, loads, sim)?;
     if sim.model == Equations::Nonlinear {
         return super::nonlinear::integrate_nonlinear(model, loads, sim, sink);
     }
@@ -249,6 +254,16 @@ pub fn integrate(
         let mut stepper =
             DirectNewmark::new(model, loads, sim, &start, &zero).ok_or(SimulationError::EffectiveMatrix)?;
         record(&mut stepper, model, None, loads, sim, sink)
+    }
+}
+
+/// Settings and loads in their ranges ([`Simulation::invalid`],
+/// [`Loads::invalid`]): those built in code are checked before a run as a
+/// problem file's are.
+fn check(model: &Model, loads: &Loads<'_>, sim: &Simulation) -> Result<(), SimulationError> {
+    match sim.invalid().or_else(|| loads.invalid(model)) {
+        Some(why) => Err(SimulationError::Invalid(why)),
+        None => Ok(()),
     }
 }
 
@@ -277,6 +292,7 @@ pub fn simulate_driven(
     excitation_end_s: f64,
     sim: &Simulation,
 ) -> Result<Response, SimulationError> {
+    check(model, loads, sim)?;
     let links = model.arm.links.len();
     let steps = sim.steps() + 1;
     let mut response = Response {

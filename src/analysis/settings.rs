@@ -1,5 +1,10 @@
 //! Settings of a transient simulation (docs/problem-file.md, `[simulation]`).
 
+use crate::number::Num;
+
+/// Most steps of a simulation.
+pub const MAX_STEPS: f64 = 1e8;
+
 /// Newmark's parameters (Newmark 1959). The default is the average
 /// acceleration (trapezoidal) rule: unconditionally stable, second order,
 /// no numerical damping, and it conserves energy of undamped linear systems.
@@ -80,6 +85,47 @@ impl Default for Simulation {
 }
 
 impl Simulation {
+    /// Why these settings cannot run, if they cannot: the ranges of
+    /// docs/problem-file.md's `[simulation]`, which a problem file is
+    /// checked against key by key before this (settings built in code are
+    /// checked here).
+    pub fn invalid(&self) -> Option<String> {
+        let (end, dt) = (self.end_time_s, self.time_step_s);
+        let Newmark { beta, gamma } = self.newmark;
+        let Rayleigh { alpha, beta: r_beta } = self.rayleigh;
+        if !(end.is_finite() && end > 0.0) {
+            Some(format!("end_time_s must be > 0, got {}", Num(end)))
+        } else if !(dt > 0.0 && dt <= end) {
+            Some(format!(
+                "time_step_s must be in (0, end_time_s = {}], got {}",
+                Num(end),
+                Num(dt)
+            ))
+        } else if end / dt > MAX_STEPS {
+            Some(format!(
+                "end_time_s / time_step_s gives {:.3e} steps; at most {MAX_STEPS:e} allowed",
+                end / dt
+            ))
+        } else if !((0.5..=1.0).contains(&gamma)
+            && (0.0..=1.0).contains(&beta)
+            && self.newmark.is_unconditionally_stable())
+        {
+            Some(format!(
+                "newmark must have γ in [0.5, 1], β in [0, 1] and 2β ≥ γ (unconditional stability), got β = {}, γ = {}",
+                Num(beta),
+                Num(gamma)
+            ))
+        } else if !(alpha.is_finite() && alpha >= 0.0 && r_beta.is_finite() && r_beta >= 0.0) {
+            Some(format!(
+                "rayleigh must have finite α, β ≥ 0, got α = {}, β = {}",
+                Num(alpha),
+                Num(r_beta)
+            ))
+        } else {
+            None
+        }
+    }
+
     /// Number of steps: ⌈end / Δt⌉ (the last step may end just past end_time_s
     /// by less than roundoff of the division).
     pub fn steps(&self) -> usize {

@@ -12,6 +12,11 @@
 
 use std::f64::consts::TAU;
 
+use crate::number::Num;
+
+/// Largest |τ| a profile may reach, N·m (docs/problem-file.md).
+pub const MAX_TORQUE_NM: f64 = 1e12;
+
 /// One actuator's torque τ(t) in N·m.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "profile", rename_all = "kebab-case")]
@@ -59,6 +64,67 @@ impl TorqueProfile {
             Self::Triangular { .. } => "triangular",
             Self::Trapezoidal { .. } => "trapezoidal",
             Self::Table { .. } => "table",
+        }
+    }
+
+    /// Why this profile cannot drive a run, if it cannot: the ranges of
+    /// docs/problem-file.md's `[[torques]]`, which a problem file is checked
+    /// against key by key before this (profiles built in code are checked
+    /// here).
+    pub fn invalid(&self) -> Option<String> {
+        let torque = |name: &str, v: f64| {
+            (v.is_nan() || v.abs() > MAX_TORQUE_NM).then(|| {
+                format!(
+                    "{name} must be in [-{MAX_TORQUE_NM:e}, {MAX_TORQUE_NM:e}], got {}",
+                    Num(v)
+                )
+            })
+        };
+        let window =
+            |d: f64| (!(d.is_finite() && d > 0.0)).then(|| format!("duration_s must be > 0, got {}", Num(d)));
+        match *self {
+            Self::None => None,
+            Self::Sine {
+                amplitude_nm,
+                duration_s,
+            }
+            | Self::BangBang {
+                amplitude_nm,
+                duration_s,
+            }
+            | Self::Triangular {
+                amplitude_nm,
+                duration_s,
+            } => torque("amplitude_nm", amplitude_nm).or_else(|| window(duration_s)),
+            Self::Trapezoidal {
+                amplitude_nm,
+                duration_s,
+                ramp_fraction,
+            } => torque("amplitude_nm", amplitude_nm)
+                .or_else(|| window(duration_s))
+                .or_else(|| {
+                    (!(ramp_fraction > 0.0 && ramp_fraction <= 0.5))
+                        .then(|| format!("ramp_fraction must be in (0, 0.5], got {}", Num(ramp_fraction)))
+                }),
+            Self::Table {
+                ref times_s,
+                ref values_nm,
+            } => {
+                if times_s.len() < 2 || times_s.len() != values_nm.len() {
+                    return Some(format!(
+                        "a table needs as many values_nm as times_s (at least 2), got {} and {}",
+                        values_nm.len(),
+                        times_s.len()
+                    ));
+                }
+                let increasing = times_s[0] >= 0.0
+                    && times_s.windows(2).all(|w| w[1] > w[0])
+                    && times_s.iter().all(|t| t.is_finite());
+                if !increasing {
+                    return Some("times_s must be ≥ 0, finite and strictly increasing".into());
+                }
+                values_nm.iter().find_map(|&v| torque("values_nm", v))
+            }
         }
     }
 

@@ -21,7 +21,6 @@ use std::path::Path;
 
 pub use error::{InputError, ProblemError, SourceMap};
 pub use raw::json_schema;
-pub use simulation::MAX_STEPS;
 pub use study::{Design, Distribution, MAX_VARIANTS, Study, StudyParameter, StudyRun, display};
 pub use sweep::{Sweep, SweepRun, SweepValue, sweep_folder};
 pub use validate::{MAX_ELEMENTS, MAX_MODE_COUNT};

@@ -7,11 +7,8 @@ use toml::Spanned;
 use super::check::{Allowed, Checker};
 use super::error::InputError;
 use super::raw::RawSimulation;
-use crate::analysis::{Equations, Newmark, Rayleigh, Simulation};
+use crate::analysis::{Equations, MAX_STEPS, Newmark, Rayleigh, Simulation};
 use crate::number::Num;
-
-/// Most steps of a simulation.
-pub const MAX_STEPS: f64 = 1e8;
 /// Most output values a simulation keeps in memory: the residual tip
 /// deflections after the excitation window (the spectrum needs them all),
 /// 8 bytes each: 1 GiB.

@@ -7,8 +7,11 @@ use std::io::Read;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-use flexarm::analysis::{ModalBasis, ModalError};
-use flexarm::model::{Arm, ArmError, Hub, Link, LumpedBody, Model};
+use flexarm::analysis::{
+    Actuation, Loads, ModalBasis, ModalError, Move, MoveShape, Simulation, SimulationError, TorqueProfile,
+    simulate, simulate_driven,
+};
+use flexarm::model::{Arm, ArmError, Drive, Hub, Link, LumpedBody, Model};
 use flexarm::optimize::{OptimizeError, Parametrization, optimize};
 use flexarm::problem::{InputError, Problem};
 
@@ -710,6 +713,126 @@ fn library_construction_refuses_invalid_arms_and_settings() {
             ..
         })
     ));
+}
+
+/// Settings and loads built in code are checked as a problem file's are:
+/// a simulation out of range is an error naming it, never a panic or a run
+/// that never ends (found by a run of random arms through the library:
+/// end_time_s = inf ran until memory ran out, a table of two times and one
+/// value panicked).
+#[test]
+fn library_simulations_refuse_settings_and_loads_out_of_range() {
+    let model = Model::try_new(Arm {
+        links: vec![Link::uniform(1.0, 4, 69e9, 2766.7, 0.01)],
+        hub: Hub::Free { inertia_kg_m2: 0.003 },
+        joints: vec![],
+        payload: LumpedBody::default(),
+        drives: vec![Drive::Servo {
+            stiffness_nm_rad: 10.0,
+            damping_nms_rad: 1.0,
+        }],
+        pose_rad: Vec::new(),
+    })
+    .unwrap();
+    let basis = ModalBasis::for_dynamics(&model, 3).unwrap();
+    let sine = TorqueProfile::Sine {
+        amplitude_nm: 0.1,
+        duration_s: 0.05,
+    };
+    let short = Simulation {
+        end_time_s: 0.1,
+        ..Simulation::default()
+    };
+    let invalid = |torques: &[TorqueProfile], sim: &Simulation| match simulate(&model, &basis, torques, sim) {
+        Err(SimulationError::Invalid(why)) => why,
+        other => panic!("{:?}", other.map(|r| r.time_s.len())),
+    };
+    let with = |f: fn(&mut Simulation)| {
+        let mut s = short;
+        f(&mut s);
+        s
+    };
+    let sine = std::slice::from_ref(&sine);
+    for (sim, expected) in [
+        (
+            with(|s| s.end_time_s = f64::INFINITY),
+            "end_time_s must be > 0, got inf",
+        ),
+        (
+            with(|s| s.time_step_s = f64::NAN),
+            "time_step_s must be in (0, end_time_s = 0.1], got NaN",
+        ),
+        (
+            with(|s| s.end_time_s = 1e9),
+            "end_time_s / time_step_s gives 1.000e12 steps; at most 1e8 allowed",
+        ),
+        (
+            with(|s| s.newmark.beta = 0.1),
+            "newmark must have γ in [0.5, 1], β in [0, 1] and 2β ≥ γ (unconditional stability), got β = 0.1, γ = 0.5",
+        ),
+        (
+            with(|s| s.rayleigh.alpha = -1.0),
+            "rayleigh must have finite α, β ≥ 0, got α = -1, β = 0",
+        ),
+    ] {
+        assert_eq!(invalid(sine, &sim), expected);
+    }
+    let table = TorqueProfile::Table {
+        times_s: vec![0.0, 0.01],
+        values_nm: vec![1.0],
+    };
+    assert_eq!(
+        invalid(&[table], &short),
+        "torques[1]: a table needs as many values_nm as times_s (at least 2), got 1 and 2"
+    );
+    let backwards = TorqueProfile::Table {
+        times_s: vec![0.02, 0.01],
+        values_nm: vec![1.0, 1.0],
+    };
+    assert_eq!(
+        invalid(&[backwards], &short),
+        "torques[1]: times_s must be ≥ 0, finite and strictly increasing"
+    );
+    let ramp = TorqueProfile::Trapezoidal {
+        amplitude_nm: 0.1,
+        duration_s: 0.05,
+        ramp_fraction: 0.7,
+    };
+    assert_eq!(
+        invalid(&[ramp], &short),
+        "torques[1]: ramp_fraction must be in (0, 0.5], got 0.7"
+    );
+    assert_eq!(
+        invalid(&[sine[0].clone(), sine[0].clone()], &short),
+        "2 torques for 1 actuators (the hub, then each joint)"
+    );
+    let actuation = Actuation {
+        moves: vec![Some(Move {
+            angle_rad: 0.5,
+            duration_s: -1.0,
+            start_s: 0.0,
+            shape: MoveShape::Quintic,
+        })],
+        feedforward: vec![false],
+    };
+    let loads = Loads::new(&model, &[], &actuation);
+    match simulate_driven(&model, &basis, &loads, 0.0, &short) {
+        Err(SimulationError::Invalid(why)) => {
+            assert_eq!(why, "move of actuator 1: duration_s must be > 0, got -1")
+        }
+        other => panic!("{:?}", other.map(|r| r.time_s.len())),
+    }
+    // What a problem file accepts, the library accepts.
+    for name in std::fs::read_dir("problems").unwrap() {
+        let p = Problem::load(&name.unwrap().path()).unwrap();
+        assert_eq!(p.simulation.invalid(), None, "{}", p.name);
+        assert!(p.torques.iter().all(|t| t.invalid().is_none()), "{}", p.name);
+        assert!(
+            p.actuation.moves.iter().flatten().all(|m| m.invalid().is_none()),
+            "{}",
+            p.name
+        );
+    }
 }
 
 /// `StartInfeasible` names the link whose mass the bounds cannot hold.
