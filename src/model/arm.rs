@@ -310,6 +310,12 @@ impl Arm {
             .filter(|&k| self.moves(k) && self.drive(k) == Drive::Free)
             .count()
     }
+
+    /// Number of elastic modes: every coordinate but the rigid rotations
+    /// carries one (a clamped hub or a locked drive has no coordinate).
+    pub fn elastic_modes(&self) -> usize {
+        super::DofMap::new(self).len - self.rigid_modes()
+    }
 }
 
 /// What is wrong with an arm built in code.

@@ -131,8 +131,12 @@ impl OptimizationSettings {
                 "mass targets need one positive value per designed link, got {m:?}"
             ));
         }
-        if self.modes_in_bound == 0 {
-            return Err("modes_in_bound must be ≥ 1".into());
+        let elastic = arm.elastic_modes();
+        if !(1..=elastic).contains(&self.modes_in_bound) {
+            return Err(format!(
+                "modes_in_bound must be in 1..={elastic} (the arm's elastic modes), got {}",
+                self.modes_in_bound
+            ));
         }
         if !(self.move_limit > 0.0 && self.move_limit <= 1.0) {
             return Err(format!(

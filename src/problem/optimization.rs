@@ -7,7 +7,7 @@ use super::check::{Allowed, Checker};
 use super::error::InputError;
 use super::raw::RawOptimization;
 use super::validate::POSE_LIMIT_RAD;
-use crate::model::{Arm, Link};
+use crate::model::Arm;
 use crate::number::Num;
 use crate::optimize::{
     MassTarget, Objective, OptimizationSettings, Parametrization, ParetoLevels, StaticLimit,
@@ -127,7 +127,7 @@ pub fn settings(
             diameter_max_m,
         )?;
     }
-    let elastic = 2 * arm.links.iter().map(Link::elements).sum::<usize>() + n - arm.rigid_modes();
+    let elastic = arm.elastic_modes();
     let modes_in_bound = match &o.modes_in_bound {
         Some(m) => c.count(
             m,

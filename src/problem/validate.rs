@@ -129,8 +129,7 @@ pub fn problem(
         drives,
         pose_rad,
     };
-    // Every coordinate but the rigid rotations carries an elastic mode.
-    let elastic = crate::model::DofMap::new(&arm).len - arm.rigid_modes();
+    let elastic = arm.elastic_modes();
     let mode_count = match raw.modes.as_ref().and_then(|m| m.count.as_ref()) {
         Some(n) => c.count(
             n,

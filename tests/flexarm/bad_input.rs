@@ -339,6 +339,20 @@ fn fixtures_give_their_exact_messages() {
             "bad.toml:2:12: links[1].length_m: invalid type: date-time, expected a number",
         ),
         (
+            "more modes in the bound than a clamped arm has",
+            format!(
+                "{LINK}[hub]\nclamped = true\n[optimization]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\nmodes_in_bound = 9\n"
+            ),
+            "bad.toml:12:18: optimization.modes_in_bound: must be in 1..=8, got 9",
+        ),
+        (
+            "more modes in the bound than a locked joint leaves",
+            format!(
+                "{two}[[drives]]\n[[drives]]\nkind = \"locked\"\n[optimization]\ndiameter_min_m = 0.005\ndiameter_max_m = 0.02\nmodes_in_bound = 17\n"
+            ),
+            "bad.toml:19:18: optimization.modes_in_bound: must be in 1..=16, got 17",
+        ),
+        (
             "joints of one link",
             format!("{LINK}[[joints]]\nmass_ratio = 0.01\n"),
             "bad.toml:7:1: joints: needs none (one link has no joints), got 1",

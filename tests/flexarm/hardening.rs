@@ -12,7 +12,7 @@ use flexarm::analysis::{
     simulate, simulate_driven,
 };
 use flexarm::model::{Arm, ArmError, Drive, Hub, Link, LumpedBody, Model};
-use flexarm::optimize::{OptimizeError, Parametrization, optimize};
+use flexarm::optimize::{OptimizationSettings, OptimizeError, Parametrization, optimize};
 use flexarm::problem::{InputError, Problem};
 
 use crate::optimize::settings;
@@ -698,6 +698,16 @@ fn library_construction_refuses_invalid_arms_and_settings() {
     let e = optimize(&good, &bspline, None).unwrap_err();
     assert!(
         matches!(e, OptimizeError::Settings(ref m) if m.contains("needs 2 to 5")),
+        "{e}"
+    );
+    // More modes in the bound than the arm has panicked in the sensitivities.
+    let too_many = OptimizationSettings {
+        modes_in_bound: 9,
+        ..settings(vec![0], Parametrization::Nodal, 0.005, 0.02)
+    };
+    let e = optimize(&good, &too_many, None).unwrap_err();
+    assert!(
+        matches!(e, OptimizeError::Settings(ref m) if m == "modes_in_bound must be in 1..=8 (the arm's elastic modes), got 9"),
         "{e}"
     );
     // Count honoured on the dense path too.
