@@ -43,6 +43,18 @@ pub fn plain(x: f64, significant: usize) -> String {
     format!("{x:.decimals$}")
 }
 
+/// [`plain`] without trailing zeros: a computed time or length shown as a
+/// person would write it (`0.00325`, not `0.0032500000000000003` or
+/// `0.003250`).
+pub fn trimmed(x: f64, significant: usize) -> String {
+    let text = plain(x, significant);
+    if text.contains('.') && !text.contains('e') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
 /// Decimal exponents printed in plain notation; scientific outside.
 const PLAIN_MIN_EXPONENT: i64 = -12;
 const PLAIN_MAX_EXPONENT: i64 = 15;
@@ -50,6 +62,14 @@ const PLAIN_MAX_EXPONENT: i64 = 15;
 #[cfg(test)]
 mod tests {
     use super::Num;
+
+    #[test]
+    fn trimmed_drops_the_zeros_a_person_would_not_write() {
+        assert_eq!(super::trimmed(0.0032500000000000003, 7), "0.00325");
+        assert_eq!(super::trimmed(0.003, 7), "0.003");
+        assert_eq!(super::trimmed(120.0, 7), "120");
+        assert_eq!(super::trimmed(1.5e-20, 3), "1.50e-20");
+    }
 
     #[test]
     fn shortest_digits_plain_in_range_and_scientific_beyond() {

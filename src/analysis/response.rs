@@ -16,14 +16,14 @@ use super::settings::{Equations, Simulation};
 use super::stress::{PeakStress, StressMax};
 use super::torque::TorqueProfile;
 use crate::model::{Drive, Model, SparseRow};
-use crate::number::Num;
+use crate::number::trimmed;
 
 /// Why a simulation stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum SimulationError {
     #[error(
         "the response is not finite at t = {} s (the model's numbers overflow double precision)",
-        Num(*.time_s)
+        trimmed(*.time_s, 7)
     )]
     NonFinite { time_s: f64 },
     #[error("the effective matrix M + γΔt C + βΔt² K is not positive definite")]
@@ -31,7 +31,8 @@ pub enum SimulationError {
     #[error("under gravity every joint must be held: the stiffness matrix is singular")]
     Unheld,
     #[error(
-        "the nonlinear model's Newton iterations did not converge at t = {time_s} s: after {iterations} iterations the correction was {correction:e} and not shrinking to {tolerance:e} of the acceleration; a smaller time_step_s, or numerical damping (newmark gamma > 0.5), may help"
+        "the nonlinear model's Newton iterations did not converge at t = {} s: after {iterations} iterations the correction was {correction:.3e} and not shrinking to {tolerance:e} of the acceleration; a smaller time_step_s, or numerical damping (newmark gamma > 0.5), may help",
+        trimmed(*.time_s, 7)
     )]
     Newton {
         time_s: f64,
@@ -40,7 +41,8 @@ pub enum SimulationError {
         tolerance: f64,
     },
     #[error(
-        "the nonlinear run diverged by t = {time_s} s: its coordinates grew to {size:e} (rad, or link lengths) and the iteration matrix is no longer positive definite; a smaller time_step_s, or numerical damping (newmark gamma > 0.5), may help"
+        "the nonlinear run diverged by t = {} s: its coordinates grew to {size:.3e} (rad, or link lengths) and the iteration matrix is no longer positive definite; a smaller time_step_s, or numerical damping (newmark gamma > 0.5), may help",
+        trimmed(*.time_s, 7)
     )]
     Diverged { time_s: f64, size: f64 },
     /// Settings or loads built in code out of their ranges (a problem

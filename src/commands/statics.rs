@@ -77,7 +77,7 @@ pub(crate) fn equilibrium(
 }
 
 /// Whether the problem has a load and every actuator holds against it.
-fn held(problem: &Problem, file: &Path) -> Result<(), CommandError> {
+pub(super) fn held(problem: &Problem, file: &Path) -> Result<(), CommandError> {
     if problem.gravity_m_s2 == 0.0 {
         return Err(CommandError::Usage(format!(
             "{}: has no load for `static` (give [gravity] acceleration_m_s2)",

@@ -205,7 +205,12 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
             opts,
             "study: ",
             &[format!(
-                "{count} of {to_run} variants are not valid problems and get rows with their errors (the first, variant {i}: {e}); the others run"
+                "{count} of {to_run} variants are not valid problems and get rows with their errors (the first, variant {i}: {e}); {}",
+                if count < to_run {
+                    "the others run"
+                } else {
+                    "none runs"
+                }
             )],
         );
     }
@@ -262,9 +267,14 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     atomic_write(&dir, "summary.json", json.as_bytes()).map_err(stopped)?;
     if failed > 0 {
         return Err(CommandError::Variants(format!(
-            "{failed} of {} variants failed (the `error` column of {}); the others ran",
+            "{failed} of {} variants failed (the `error` column of {}){}",
             summary.rows,
-            dir.join(TABLE).display()
+            dir.join(TABLE).display(),
+            if failed < summary.rows {
+                "; the others ran"
+            } else {
+                ""
+            }
         )));
     }
     Ok(stdout(opts, json, || {
@@ -293,11 +303,21 @@ pub(crate) fn invalid_variants(
 ) -> Invalid {
     variants
         .filter_map(|i| {
-            let error = study.variant(i).err();
+            let error = valid_variant(study, i).err();
             each();
             error.map(|e| (1, Some((i, e))))
         })
         .reduce(|| (0, None), tally)
+}
+
+/// Variant `i` as a problem its run can take, or why not: a valid problem
+/// file, and for `static` every actuator held (which a study may vary).
+fn valid_variant(study: &Study, i: u64) -> Result<Problem, String> {
+    let problem = study.variant(i)?;
+    if study.run == StudyRun::Static {
+        super::statics::held(&problem, study.file()).map_err(|e| e.to_string())?;
+    }
+    Ok(problem)
 }
 
 /// Two tallies of invalid variants as one.
@@ -317,7 +337,7 @@ fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, Stri
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         // Validated first either way, so an invalid variant's error is
         // validation's and it leaves no files.
-        let problem = study.variant(i).map_err(CommandError::Usage)?;
+        let problem = valid_variant(study, i).map_err(CommandError::Usage)?;
         let Some(dir) = keep else {
             return compute(study.run, problem, study.file());
         };

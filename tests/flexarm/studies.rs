@@ -741,6 +741,45 @@ fn text_values_with_line_breaks_survive_journal_resume_and_merge() {
     assert!(std::fs::read(merged.join("summary.json")).unwrap() == summary);
 }
 
+/// A `static` study of an arm that cannot hold itself (free actuators:
+/// allowed with gravity only by the nonlinear model) is found invalid
+/// variant by variant before any run, by `check` too, which said "all
+/// valid" of a study whose every variant then failed.
+#[test]
+fn static_variants_with_free_actuators_are_invalid_before_any_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let tail = "model = \"nonlinear\"\n[gravity]\nacceleration_m_s2 = 9.81\n[study]\nrun = \"static\"\n\
+                [[study.parameters]]\npath = \"payload.mass_ratio\"\nvalues = [0.02, 0.2]\n";
+    let file = write(tmp.path(), "free.toml", &seed_arm(tail));
+    let why = format!(
+        "{}: actuator 1 is free, so the arm has no static equilibrium under gravity; give it a [[drives]] entry of kind \"servo\" or \"locked\"",
+        file.display()
+    );
+    let out = flexarm(&["check", s(&file)]);
+    ok(&out);
+    let expected = format!(
+        "\n  study: 2 variants, 2 not valid problems: they would get rows with their errors (the first, variant 0: {why})\n"
+    );
+    assert!(
+        String::from_utf8_lossy(&out.stdout).ends_with(&expected),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let dir = tmp.path().join("free");
+    let out = flexarm(&["study", s(&file), "--out", s(&dir)]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let expected = format!(
+        "warning: study: 2 of 2 variants are not valid problems and get rows with their errors (the first, variant 0: {why}); none runs\n\
+         error: 2 of 2 variants failed (the `error` column of {})\n",
+        dir.join("study.csv").display()
+    );
+    assert_eq!(stderr, expected);
+    let (header, rows) = table(&dir);
+    let error = column(&header, "error");
+    assert!(rows.iter().all(|r| r[error] == why), "{rows:?}");
+}
+
 /// `static` and `optimize` per variant report what the single commands
 /// report; `--keep runs` leaves each variant's problem file and results.
 #[test]
