@@ -6,7 +6,7 @@ use toml::Spanned;
 use super::check::{Allowed, Checker, Dotted};
 use super::error::InputError;
 use super::raw::{RawDrive, RawMove};
-use crate::analysis::{Actuation, Move, MoveShape};
+use crate::analysis::{Actuation, MAX_ANGLE_RAD, Move, MoveShape};
 use crate::model::{Drive, Hub};
 
 /// Largest servo gain accepted: far above any motor (a 1e9 N·m/rad servo
@@ -98,7 +98,11 @@ fn motion(c: &Checker, m: &Spanned<RawMove>, key: &str) -> Result<Move, InputErr
         }
     };
     Ok(Move {
-        angle_rad: c.real(&r.angle_rad, k("angle_rad"), Allowed::Within(-100.0, 100.0))?,
+        angle_rad: c.real(
+            &r.angle_rad,
+            k("angle_rad"),
+            Allowed::Within(-MAX_ANGLE_RAD, MAX_ANGLE_RAD),
+        )?,
         duration_s: c.real(&r.duration_s, k("duration_s"), Allowed::Positive)?,
         start_s: c.real_or(&r.start_s, k("start_s"), Allowed::NonNegative, 0.0)?,
         shape,

@@ -8,7 +8,7 @@ use toml::Spanned;
 use super::check::{Allowed, Checker, Dotted};
 use super::error::InputError;
 use super::raw::RawTorque;
-use crate::analysis::TorqueProfile;
+use crate::analysis::{MAX_TORQUE_NM, TorqueProfile};
 use crate::model::{Arm, Hub};
 use crate::number::Num;
 
@@ -70,7 +70,7 @@ fn torque(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<T
         c.real_or(
             &t.amplitude_nm,
             k("amplitude_nm"),
-            Allowed::Within(-1e12, 1e12),
+            Allowed::Within(-MAX_TORQUE_NM, MAX_TORQUE_NM),
             0.0,
         )
     };
@@ -135,7 +135,11 @@ fn table(c: &Checker, t: &RawTorque, span: Range<usize>, key: &str) -> Result<To
         return Err(c.error(span, key, "profile \"table\" needs times_s and values_nm"));
     };
     let times_s = c.reals(times, format!("{key}.times_s"), Allowed::NonNegative)?;
-    let values_nm = c.reals(values, format!("{key}.values_nm"), Allowed::Within(-1e12, 1e12))?;
+    let values_nm = c.reals(
+        values,
+        format!("{key}.values_nm"),
+        Allowed::Within(-MAX_TORQUE_NM, MAX_TORQUE_NM),
+    )?;
     if times_s.len() < 2 || times_s.len() != values_nm.len() {
         let msg = format!(
             "needs as many values as times_s ({}, at least 2), got {}",
