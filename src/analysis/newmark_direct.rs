@@ -17,7 +17,7 @@
 //! to the scheme for any damping, so it runs whenever D ≠ 0.
 
 use super::actuation::{ActuatorInputs, Loads};
-use super::response::Stepper;
+use super::response::{SimulationError, Stepper};
 use super::settings::Simulation;
 use crate::model::{Model, ProfileCholesky};
 
@@ -45,15 +45,15 @@ pub struct DirectNewmark<'a> {
 }
 
 impl<'a> DirectNewmark<'a> {
-    /// Starts at q(0) = q0, q̇(0) = v0; `None` when M or the effective
-    /// matrix is not positive definite.
+    /// Starts at q(0) = q0, q̇(0) = v0; an error when the effective matrix
+    /// is not positive definite, or M is not and the start needs it.
     pub fn new(
         model: &'a Model,
         loads: &'a Loads<'a>,
         sim: &Simulation,
         q0: &[f64],
         v0: &[f64],
-    ) -> Option<Self> {
+    ) -> Result<Self, SimulationError> {
         let (dt, beta, gamma) = (sim.time_step_s, sim.newmark.beta, sim.newmark.gamma);
         let (alpha, beta_rayleigh) = (sim.rayleigh.alpha, sim.rayleigh.beta);
         let effective = (
@@ -65,7 +65,7 @@ impl<'a> DirectNewmark<'a> {
         for &(i, kd) in &dampers {
             s_matrix.add(i, i, gamma * dt * kd);
         }
-        let factor = s_matrix.cholesky()?;
+        let factor = s_matrix.cholesky().ok_or(SimulationError::EffectiveMatrix)?;
         let mut s = Self {
             model,
             loads,
@@ -83,11 +83,19 @@ impl<'a> DirectNewmark<'a> {
             v: v0.to_vec(),
             a: vec![0.0; q0.len()],
         };
-        // Consistent start: M q̈₀ = F(0) − C q̇₀ − K q₀.
+        // Consistent start: M q̈₀ = F(0) − C q̇₀ − K q₀, which is exactly
+        // zero from rest without a force at t = 0 (a sine, a servo's hold):
+        // M is then not factored, as it may not factor where S does.
         let (q, v) = (s.q.clone(), s.v.clone());
         let rhs = s.residual_force(0.0, &q, &v);
-        s.a = model.mass.cholesky()?.solve(&rhs);
-        Some(s)
+        if rhs.iter().any(|&f| f != 0.0) {
+            s.a = model
+                .mass
+                .cholesky()
+                .ok_or(SimulationError::MassMatrix)?
+                .solve(&rhs);
+        }
+        Ok(s)
     }
 
     /// F(t) − C v − K q = F − M(α v) − K(β_R v + q); keeps the actuator

@@ -130,7 +130,7 @@ impl<'a> NewtonNewmark<'a> {
             stiffness: model.stiffness.sparse_rows(),
             inverse_scale: scale.iter().map(|s| 1.0 / s).collect(),
             scale,
-            factor: model.mass.cholesky().ok_or(SimulationError::EffectiveMatrix)?,
+            factor: model.mass.cholesky().ok_or(SimulationError::MassMatrix)?,
             factored_at: Vec::new(),
             step: 0,
             q: vec![0.0; n],

@@ -28,6 +28,14 @@ pub enum SimulationError {
     NonFinite { time_s: f64 },
     #[error("the effective matrix M + γΔt C + βΔt² K is not positive definite")]
     EffectiveMatrix,
+    /// M itself is needed (the start's accelerations, the nonlinear model's
+    /// chord) and does not factor: its condition grows as the elements
+    /// shorten and the links add lever arms (about 1e15 at 20 links of 100
+    /// elements), past what double precision resolves.
+    #[error(
+        "the mass matrix M does not factor to double precision (its condition grows with shorter elements and more links); use fewer elements per link"
+    )]
+    MassMatrix,
     #[error("under gravity every joint must be held: the stiffness matrix is singular")]
     Unheld,
     #[error(
@@ -253,8 +261,7 @@ pub fn integrate(
         let mut stepper = ModalNewmark::new(model, basis, loads, sim, &start, &zero);
         record(&mut stepper, model, Some(basis), loads, sim, sink)
     } else {
-        let mut stepper =
-            DirectNewmark::new(model, loads, sim, &start, &zero).ok_or(SimulationError::EffectiveMatrix)?;
+        let mut stepper = DirectNewmark::new(model, loads, sim, &start, &zero)?;
         record(&mut stepper, model, None, loads, sim, sink)
     }
 }

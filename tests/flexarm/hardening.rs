@@ -845,6 +845,49 @@ fn library_simulations_refuse_settings_and_loads_out_of_range() {
     }
 }
 
+/// Twenty links of 100 elements (4020 unknowns, well inside the limits):
+/// M's condition (about 1e15: the tip slope of a link and the next joint
+/// angle turn the next link alike, told apart only by the last element)
+/// passes double precision while the effective matrix's does not. From
+/// rest under a sine the start needs no factor of M and the run goes on;
+/// a bang-bang's torque at t = 0 needs M⁻¹ and is refused naming M. Both
+/// were refused as "the effective matrix ... is not positive definite".
+#[test]
+fn a_long_fine_chain_runs_from_rest_and_names_m_when_its_start_needs_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let link = LINK
+        .replace("length_m = 1.0", "length_m = 0.5")
+        .replace("elements = 10", "elements = 100");
+    let chain = format!(
+        "{}[simulation]\nend_time_s = 0.002\ntime_step_s = 1e-4\n[[torques]]\nprofile = \"PROFILE\"\namplitude_nm = 0.2\nduration_s = 0.005\n{}",
+        link.repeat(20),
+        "[[torques]]\n".repeat(19)
+    );
+    let o = run_text(
+        tmp.path(),
+        "sine.toml",
+        &chain.replace("PROFILE", "sine"),
+        "simulate",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let response = std::fs::read_to_string(tmp.path().join("out/response.csv")).unwrap();
+    assert_eq!(response.lines().count(), 1 + 21);
+    assert!(!response.contains("NaN") && !response.contains("inf"));
+    std::fs::remove_dir_all(tmp.path().join("out")).unwrap();
+    let o = run_text(
+        tmp.path(),
+        "bang.toml",
+        &chain.replace("PROFILE", "bang-bang"),
+        "simulate",
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(
+        stderr(&o),
+        "error: simulation failed: the mass matrix M does not factor to double precision (its condition grows with shorter elements and more links); use fewer elements per link\n"
+    );
+    assert_only(tmp.path(), &["bang.toml", "sine.toml"]);
+}
+
 /// `StartInfeasible` names the link whose mass the bounds cannot hold.
 #[test]
 fn issue_an_infeasible_start_names_its_link() {
