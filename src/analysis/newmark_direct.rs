@@ -98,13 +98,16 @@ impl<'a> DirectNewmark<'a> {
         Ok(s)
     }
 
-    /// F(t) − C v − K q = F − M(α v) − K(β_R v + q); keeps the actuator
-    /// inputs at t.
+    /// F(t) − C v − K q = F − M(α v) − K(β_R v + q), F the actuator forces
+    /// on the θ_k and gravity's F_g; keeps the actuator inputs at t.
     fn residual_force(&mut self, t: f64, q: &[f64], v: &[f64]) -> Vec<f64> {
         let av: Vec<f64> = v.iter().map(|x| self.alpha * x).collect();
         let kq: Vec<f64> = v.iter().zip(q).map(|(x, y)| self.beta_rayleigh * x + y).collect();
         let (m, k) = (self.model.mass.mul(&av), self.model.stiffness.mul(&kq));
         let mut f: Vec<f64> = m.iter().zip(&k).map(|(a, b)| -a - b).collect();
+        if let Some((_, weight)) = self.loads.gravity() {
+            f.iter_mut().zip(weight).for_each(|(f, w)| *f += w);
+        }
         for &(i, kd) in &self.dampers {
             f[i] -= kd * v[i];
         }

@@ -626,6 +626,64 @@ fn coupled_modal_newmark_equals_physical_newmark() {
     assert!(worst < 1e-9 * peak, "{worst:e} of {peak:e}");
 }
 
+/// Under gravity too: the physical-coordinate integrator (models past
+/// 500 unknowns) left gravity out of its forces, so a vertical arm started
+/// in its sagged equilibrium sprang up and drifted (the tube arm at 200
+/// elements per link: θ₁ from −0.0127 to −6.3 rad in 4 s, where the modal
+/// path holds it). Both integrators from the equilibrium under a sine
+/// disturbance agree to roundoff, and without one the direct path stays
+/// in the equilibrium.
+#[test]
+fn physical_newmark_carries_gravity_as_modal_newmark_does() {
+    let model = Model::new(small_arm(vec![servo(20.0, 0.3), servo(5.0, 0.05)]));
+    let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
+    assert!(basis.is_complete());
+    let hold = Actuation {
+        moves: vec![None, None],
+        feedforward: vec![false, false],
+    };
+    let torques = [
+        TorqueProfile::Sine {
+            amplitude_nm: 0.1,
+            duration_s: 0.2,
+        },
+        TorqueProfile::None,
+    ];
+    let sim = Simulation {
+        end_time_s: 0.4,
+        time_step_s: 1e-4,
+        ..Simulation::default()
+    };
+    let zero = vec![0.0; model.len()];
+    let still = Loads::new(&model, &[], &hold).with_gravity(&model, 9.81);
+    let start = still.equilibrium().unwrap().to_vec();
+    let mut resting = DirectNewmark::new(&model, &still, &sim, &start, &zero).unwrap();
+    let sag = start.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for _ in 0..4000 {
+        Stepper::advance(&mut resting);
+    }
+    let moved = resting
+        .state()
+        .iter()
+        .zip(&start)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(moved < 1e-12 * sag, "moved {moved:e} of a sag of {sag:e}");
+    let loads = Loads::new(&model, &torques, &hold).with_gravity(&model, 9.81);
+    let mut modal = flexarm::analysis::ModalNewmark::new(&model, &basis, &loads, &sim, &start, &zero);
+    let mut direct = DirectNewmark::new(&model, &loads, &sim, &start, &zero).unwrap();
+    let (mut worst, mut peak) = (0.0f64, 0.0f64);
+    for _ in 0..4000 {
+        modal.advance();
+        Stepper::advance(&mut direct);
+        let (q, _) = modal.physical_state();
+        for ((a, b), s) in q.iter().zip(direct.state()).zip(&start) {
+            worst = worst.max((a - b).abs());
+            peak = peak.max((b - s).abs());
+        }
+    }
+    assert!(worst < 1e-9 * peak, "{worst:e} of {peak:e}");
+}
+
 /// The damped modes against the plain first-order form of the same M, K
 /// and C, [0 I; −M⁻¹K −M⁻¹C], by a dense general eigensolver (nalgebra's
 /// real Schur form; the library's own solve uses the modal form instead).
