@@ -39,8 +39,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "residual tip vibration after {} s: peak {:.3e} m, RMS {:.3e} m, at {:.3} Hz",
         m.excitation_end_s,
-        r.peak_m,
-        r.rms_m,
+        r.peak_m.unwrap_or(f64::NAN),
+        r.rms_m.unwrap_or(f64::NAN),
         r.dominant_hz.unwrap_or(f64::NAN)
     );
     Ok(())

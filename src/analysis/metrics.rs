@@ -12,10 +12,11 @@ use crate::model::StressPoint;
 /// Residual vibration of one tip over t > end of excitation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Residual {
-    /// max |w_tip|, m.
-    pub peak_m: f64,
+    /// max |w_tip|, m; `null` when the run ends before the excitation does
+    /// (no residual window), as are all of these.
+    pub peak_m: Option<f64>,
     /// √(mean w_tip²), m.
-    pub rms_m: f64,
+    pub rms_m: Option<f64>,
     /// Largest spectral peak, Hz (`null` when the signal is constant or too short).
     pub dominant_hz: Option<f64>,
     /// Time after the end of the excitation at which |w| enters the
@@ -26,17 +27,23 @@ pub struct Residual {
 }
 
 impl Residual {
-    /// Metrics of samples `w` taken every `dt`.
+    /// Metrics of samples `w` taken every `dt`; none of an empty window
+    /// (not settled: nothing was seen after the excitation).
     pub fn of(w: &[f64], dt: f64) -> Self {
+        if w.is_empty() {
+            return Self {
+                peak_m: None,
+                rms_m: None,
+                dominant_hz: None,
+                settling_time_s: None,
+                settled: false,
+            };
+        }
         let peak_m = w.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let rms_m = if w.is_empty() {
-            0.0
-        } else {
-            (w.iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt()
-        };
+        let rms_m = (w.iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt();
         Self {
-            peak_m,
-            rms_m,
+            peak_m: Some(peak_m),
+            rms_m: Some(rms_m),
             dominant_hz: dominant_frequency_hz(w, dt),
             settling_time_s: Some(0.0),
             settled: true,
@@ -286,14 +293,17 @@ impl MetricsRecorder {
                 .residual
                 .iter()
                 .zip(&self.settling)
-                .map(|(w, st)| Residual {
-                    settling_time_s: if st.outside {
-                        None
-                    } else {
-                        Some(st.entered_s.map_or(0.0, |t| t - self.excitation_end_s))
+                .map(|(w, st)| match w.is_empty() {
+                    true => Residual::of(w, self.dt),
+                    false => Residual {
+                        settling_time_s: if st.outside {
+                            None
+                        } else {
+                            Some(st.entered_s.map_or(0.0, |t| t - self.excitation_end_s))
+                        },
+                        settled: !st.outside,
+                        ..Residual::of(w, self.dt)
                     },
-                    settled: !st.outside,
-                    ..Residual::of(w, self.dt)
                 })
                 .collect(),
             excitation_end_s: self.excitation_end_s,
@@ -330,13 +340,26 @@ mod tests {
     /// 1 − cos(π f Δt) ≈ 5e-6 relative; the RMS over 10 whole periods is exact
     /// to roundoff; the Hann-windowed peak is biased by the negative-frequency
     /// image's sidelobes (falling as 1/k³, k = 20 bins away): 1e-4 relative.
+    /// A run that ends before its excitation has no residual window: no
+    /// metric, and not settled (it reported a peak of 0 m, settled at once).
+    #[test]
+    fn an_empty_residual_window_has_no_metrics() {
+        let r = Residual::of(&[], 1e-3);
+        assert_eq!(
+            (r.peak_m, r.rms_m, r.dominant_hz, r.settling_time_s),
+            (None, None, None, None)
+        );
+        assert!(!r.settled);
+    }
+
     #[test]
     fn residual_of_a_synthetic_sine() {
         let (a, f, dt) = (3e-3, 5.0, 1e-4);
         let w: Vec<f64> = (0..20_000).map(|i| a * (TAU * f * i as f64 * dt).sin()).collect();
         let r = Residual::of(&w, dt);
-        assert!((r.peak_m - a).abs() < 1e-5 * a, "peak {}", r.peak_m);
-        assert!((r.rms_m - a / 2f64.sqrt()).abs() < 1e-9 * a, "rms {}", r.rms_m);
+        let (peak, rms) = (r.peak_m.unwrap(), r.rms_m.unwrap());
+        assert!((peak - a).abs() < 1e-5 * a, "peak {peak}");
+        assert!((rms - a / 2f64.sqrt()).abs() < 1e-9 * a, "rms {rms}");
         assert!(
             (r.dominant_hz.unwrap() - f).abs() < 1e-4 * f,
             "f {:?}",

@@ -142,8 +142,8 @@ mod tests {
     fn under_resolved_vibration_warns() {
         let mut m = metrics(vec![0.0], vec![0.0]);
         let residual = |f: f64| crate::analysis::Residual {
-            peak_m: 1e-3,
-            rms_m: 1e-4,
+            peak_m: Some(1e-3),
+            rms_m: Some(1e-4),
             dominant_hz: Some(f),
             settling_time_s: None,
             settled: false,

@@ -320,13 +320,21 @@ pub(crate) fn metrics_table(m: &ResponseMetrics) -> String {
         t.row(vec![(k + 1).to_string(), text::plain(*f, 6), text::plain(*p, 6)]);
     }
     let mut s = t.render();
+    if m.residual.iter().all(|r| r.peak_m.is_none()) {
+        s.push_str(&format!(
+            "  no residual vibration: the run ends before the excitation does (t = {} s)\n",
+            Num(m.excitation_end_s)
+        ));
+        return s + &tracking_table(m);
+    }
     s.push_str(&format!("  residual after t = {} s:\n", Num(m.excitation_end_s)));
     let mut t = TextTable::new(&["tip", "peak", "rms", "dominant", "settling"]);
+    let length = |x: Option<f64>| x.map_or("-".to_string(), |x| text::si(x, "m", 4));
     for (k, r) in m.residual.iter().enumerate() {
         t.row(vec![
             (k + 1).to_string(),
-            text::si(r.peak_m, "m", 4),
-            text::si(r.rms_m, "m", 4),
+            length(r.peak_m),
+            length(r.rms_m),
             r.dominant_hz
                 .map_or("-".to_string(), |f| format!("{} Hz", text::plain(f, 6))),
             r.settling_time_s
@@ -334,18 +342,23 @@ pub(crate) fn metrics_table(m: &ResponseMetrics) -> String {
         ]);
     }
     s.push_str(&t.render());
-    if m.tracking_error_rad.iter().any(Option::is_some) {
-        let mut t = TextTable::new(&["servo", "max_tracking_error_rad", "final_tracking_error_rad"]);
-        for (k, e) in m.tracking_error_rad.iter().enumerate() {
-            if let Some(e) = e {
-                t.row(vec![
-                    (k + 1).to_string(),
-                    text::plain(e.max_rad, 4),
-                    text::plain(e.final_rad, 4),
-                ]);
-            }
-        }
-        s.push_str(&t.render());
+    s + &tracking_table(m)
+}
+
+/// The servos' tracking errors of a response block (empty without moves).
+fn tracking_table(m: &ResponseMetrics) -> String {
+    if !m.tracking_error_rad.iter().any(Option::is_some) {
+        return String::new();
     }
-    s
+    let mut t = TextTable::new(&["servo", "max_tracking_error_rad", "final_tracking_error_rad"]);
+    for (k, e) in m.tracking_error_rad.iter().enumerate() {
+        if let Some(e) = e {
+            t.row(vec![
+                (k + 1).to_string(),
+                text::plain(e.max_rad, 4),
+                text::plain(e.final_rad, 4),
+            ]);
+        }
+    }
+    t.render()
 }

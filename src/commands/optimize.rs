@@ -263,18 +263,14 @@ fn table(summary: &Summary, dir: &Path) -> String {
         );
     }
     for k in 0..a.residual.len() {
-        line(
-            format!("residual peak tip {}", k + 1),
-            a.residual[k].peak_m,
-            b.residual[k].peak_m,
-            "m",
-        );
-        line(
-            format!("residual RMS tip {}", k + 1),
-            a.residual[k].rms_m,
-            b.residual[k].rms_m,
-            "m",
-        );
+        let (ra, rb) = (&a.residual[k], &b.residual[k]);
+        // None without a residual window (the run ends before the excitation).
+        if let (Some(x), Some(y)) = (ra.peak_m, rb.peak_m) {
+            line(format!("residual peak tip {}", k + 1), x, y, "m");
+        }
+        if let (Some(x), Some(y)) = (ra.rms_m, rb.rms_m) {
+            line(format!("residual RMS tip {}", k + 1), x, y, "m");
+        }
         if let (Some(x), Some(y)) = (a.residual[k].settling_time_s, b.residual[k].settling_time_s) {
             line(format!("settling time tip {}", k + 1), x, y, "s");
         }

@@ -275,7 +275,7 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
                 row.metrics
                     .residual
                     .iter()
-                    .map(|r| super::text::si(r.peak_m, "m", 3)),
+                    .map(|r| r.peak_m.map_or("-".to_string(), |x| super::text::si(x, "m", 3))),
             );
             t.row(cells);
         }

@@ -71,8 +71,10 @@ pub fn sweep_table(rows: &[SweepRow]) -> String {
         ]);
         row.extend(m.final_theta_rad.iter().map(f64::to_string));
         row.extend(m.peak_theta_rad.iter().map(f64::to_string));
-        row.extend(m.residual.iter().map(|x| x.peak_m.to_string()));
-        row.extend(m.residual.iter().map(|x| x.rms_m.to_string()));
+        // Empty without a residual window (the run ends before the excitation).
+        let cell = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+        row.extend(m.residual.iter().map(|x| cell(x.peak_m)));
+        row.extend(m.residual.iter().map(|x| cell(x.rms_m)));
         // Empty when the tip has not settled by the end of the run.
         row.extend(
             m.residual
@@ -132,12 +134,12 @@ pub fn metrics_figure(title: &str, parameter: &str, rows: &[SweepRow]) -> Figure
             panel(
                 "residual vibration peak",
                 Axis::new("max |w|", "m"),
-                per("tip ", &|r, k| r.metrics.residual[k].peak_m),
+                per("tip ", &|r, k| r.metrics.residual[k].peak_m.unwrap_or(f64::NAN)),
             ),
             panel(
                 "residual vibration RMS",
                 Axis::new("RMS w", "m"),
-                per("tip ", &|r, k| r.metrics.residual[k].rms_m),
+                per("tip ", &|r, k| r.metrics.residual[k].rms_m.unwrap_or(f64::NAN)),
             ),
         ],
     }

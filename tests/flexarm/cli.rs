@@ -346,6 +346,34 @@ fn a_gain_that_is_not_positive_is_refused() {
     }
 }
 
+/// A run that ends before its excitation does has no residual window: the
+/// residual metrics are null and not settled, the console says so, and the
+/// figure is still well-formed (they read 0 m, settled at once).
+#[test]
+fn a_run_shorter_than_its_excitation_has_no_residual_metrics() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("problems/paper_sine.toml")
+        .unwrap()
+        .replace("end_time_s = 4.0", "end_time_s = 0.5");
+    let file = tmp.path().join("short.toml");
+    std::fs::write(&file, text).unwrap();
+    let out_dir = tmp.path().join("out");
+    let out = run_in(&["simulate", file.to_str().unwrap()], &out_dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("\n  no residual vibration: the run ends before the excitation does (t = 2 s)\n"),
+        "{stdout}"
+    );
+    for tip in summary(&out_dir)["response"]["residual"].as_array().unwrap() {
+        for key in ["peak_m", "rms_m", "dominant_hz", "settling_time_s"] {
+            assert!(tip[key].is_null(), "{key}: {tip}");
+        }
+        assert_eq!(tip["settled"], false);
+    }
+    assert_svg(&out_dir.join("response.svg"));
+}
+
 fn write_problem(dir: &Path, body: &str) -> PathBuf {
     let path = dir.join("study.toml");
     let link =
