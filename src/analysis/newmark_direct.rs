@@ -83,11 +83,22 @@ impl<'a> DirectNewmark<'a> {
             v: v0.to_vec(),
             a: vec![0.0; q0.len()],
         };
-        // Consistent start: M q̈₀ = F(0) − C q̇₀ − K q₀, which is exactly
-        // zero from rest without a force at t = 0 (a sine, a servo's hold):
-        // M is then not factored, as it may not factor where S does.
+        // Consistent start: M q̈₀ = F(0) − C q̇₀ − K q₀. At rest in the
+        // static equilibrium (or at rest without gravity) K q₀ = F_g exactly,
+        // so only the actuators' forces at t = 0 remain (the sum would leave
+        // the equilibrium solve's roundoff); zero without a force at t = 0
+        // (a sine, a servo's hold), and M is then not factored, as it may
+        // not factor where S does.
         let (q, v) = (s.q.clone(), s.v.clone());
-        let rhs = s.residual_force(0.0, &q, &v);
+        let resting = v.iter().all(|&x| x == 0.0)
+            && loads
+                .equilibrium()
+                .map_or(q.iter().all(|&x| x == 0.0), |e| e == q.as_slice());
+        let rhs = if resting {
+            s.actuator_forces(0.0)
+        } else {
+            s.residual_force(0.0, &q, &v)
+        };
         if rhs.iter().any(|&f| f != 0.0) {
             s.a = model
                 .mass
@@ -111,13 +122,22 @@ impl<'a> DirectNewmark<'a> {
         for &(i, kd) in &self.dampers {
             f[i] -= kd * v[i];
         }
-        let n = self.model.dofs.theta.len();
-        let mut forces = vec![0.0; n];
+        f.iter_mut()
+            .zip(self.actuator_forces(t))
+            .for_each(|(f, a)| *f += a);
+        f
+    }
+
+    /// The actuator forces f_k(t) on the θ_k, over all of q; keeps the
+    /// actuator inputs at t.
+    fn actuator_forces(&mut self, t: f64) -> Vec<f64> {
+        let mut f = vec![0.0; self.q.len()];
+        let mut forces = vec![0.0; self.model.dofs.theta.len()];
         self.loads.inputs(t, &mut self.inputs);
         self.loads.forces(&self.inputs, &mut forces);
         for (theta, tau) in self.model.dofs.theta.iter().zip(forces) {
             if let Some(i) = theta {
-                f[*i] += tau;
+                f[*i] = tau;
             }
         }
         f

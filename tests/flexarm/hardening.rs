@@ -886,6 +886,33 @@ fn a_long_fine_chain_runs_from_rest_and_names_m_when_its_start_needs_it() {
         "error: simulation failed: the mass matrix M does not factor to double precision (its condition grows with shorter elements and more links); use fewer elements per link\n"
     );
     assert_only(tmp.path(), &["bang.toml", "sine.toml"]);
+    // Held by servos under gravity, the chain starts at rest in its static
+    // equilibrium: K q₀ = F_g exactly there, so the start needs no M⁻¹
+    // either (the sum left the equilibrium solve's roundoff, and M was
+    // factored), and it stays in the equilibrium (measured: 5e-10 of θ₁
+    // over the 20 steps, the equilibrium solve's roundoff; without gravity
+    // in the steps' forces it sprang up by O(1)).
+    let held = format!(
+        "{}{}[gravity]\nacceleration_m_s2 = 9.81\n[simulation]\nend_time_s = 0.002\ntime_step_s = 1e-4\n",
+        link.repeat(20),
+        "[[drives]]\nkind = \"servo\"\nstiffness_nm_rad = 500.0\n".repeat(20)
+    );
+    let o = run_text(tmp.path(), "held.toml", &held, "simulate");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let response = std::fs::read_to_string(tmp.path().join("out/response.csv")).unwrap();
+    let angles = |line: &str| -> Vec<f64> {
+        line.split(',')
+            .skip(1)
+            .take(20)
+            .map(|x| x.parse().unwrap())
+            .collect()
+    };
+    let lines: Vec<&str> = response.lines().collect();
+    let (first, last) = (angles(lines[1]), angles(lines[lines.len() - 1]));
+    assert!(first[0] < -0.1, "the chain sags: θ1 = {}", first[0]);
+    for (a, b) in first.iter().zip(&last) {
+        assert!((a - b).abs() < 1e-6 * first[0].abs(), "{a} moved to {b}");
+    }
 }
 
 /// `StartInfeasible` names the link whose mass the bounds cannot hold.
