@@ -293,17 +293,20 @@ impl MetricsRecorder {
                 .residual
                 .iter()
                 .zip(&self.settling)
-                .map(|(w, st)| match w.is_empty() {
-                    true => Residual::of(w, self.dt),
-                    false => Residual {
+                .map(|(w, st)| {
+                    let r = Residual::of(w, self.dt);
+                    if w.is_empty() {
+                        return r;
+                    }
+                    Residual {
                         settling_time_s: if st.outside {
                             None
                         } else {
                             Some(st.entered_s.map_or(0.0, |t| t - self.excitation_end_s))
                         },
                         settled: !st.outside,
-                        ..Residual::of(w, self.dt)
-                    },
+                        ..r
+                    }
                 })
                 .collect(),
             excitation_end_s: self.excitation_end_s,
@@ -335,11 +338,6 @@ mod tests {
     use super::*;
     use std::f64::consts::TAU;
 
-    /// w = A sin(2π f t) over whole periods: peak A, RMS A/√2, frequency f.
-    /// Sampled at 1e-4 s the sampled peak misses A by at most
-    /// 1 − cos(π f Δt) ≈ 5e-6 relative; the RMS over 10 whole periods is exact
-    /// to roundoff; the Hann-windowed peak is biased by the negative-frequency
-    /// image's sidelobes (falling as 1/k³, k = 20 bins away): 1e-4 relative.
     /// A run that ends before its excitation has no residual window: no
     /// metric, and not settled (it reported a peak of 0 m, settled at once).
     #[test]
@@ -352,6 +350,11 @@ mod tests {
         assert!(!r.settled);
     }
 
+    /// w = A sin(2π f t) over whole periods: peak A, RMS A/√2, frequency f.
+    /// Sampled at 1e-4 s the sampled peak misses A by at most
+    /// 1 − cos(π f Δt) ≈ 5e-6 relative; the RMS over 10 whole periods is exact
+    /// to roundoff; the Hann-windowed peak is biased by the negative-frequency
+    /// image's sidelobes (falling as 1/k³, k = 20 bins away): 1e-4 relative.
     #[test]
     fn residual_of_a_synthetic_sine() {
         let (a, f, dt) = (3e-3, 5.0, 1e-4);

@@ -95,7 +95,9 @@ impl<'a> DirectNewmark<'a> {
                 .equilibrium()
                 .map_or(q.iter().all(|&x| x == 0.0), |e| e == q.as_slice());
         let rhs = if resting {
-            s.actuator_forces(0.0)
+            let mut f = vec![0.0; q.len()];
+            s.add_actuator_forces(0.0, &mut f);
+            f
         } else {
             s.residual_force(0.0, &q, &v)
         };
@@ -122,25 +124,21 @@ impl<'a> DirectNewmark<'a> {
         for &(i, kd) in &self.dampers {
             f[i] -= kd * v[i];
         }
-        f.iter_mut()
-            .zip(self.actuator_forces(t))
-            .for_each(|(f, a)| *f += a);
+        self.add_actuator_forces(t, &mut f);
         f
     }
 
-    /// The actuator forces f_k(t) on the θ_k, over all of q; keeps the
-    /// actuator inputs at t.
-    fn actuator_forces(&mut self, t: f64) -> Vec<f64> {
-        let mut f = vec![0.0; self.q.len()];
+    /// f += the actuator forces f_k(t) on the θ_k; keeps the actuator
+    /// inputs at t.
+    fn add_actuator_forces(&mut self, t: f64, f: &mut [f64]) {
         let mut forces = vec![0.0; self.model.dofs.theta.len()];
         self.loads.inputs(t, &mut self.inputs);
         self.loads.forces(&self.inputs, &mut forces);
         for (theta, tau) in self.model.dofs.theta.iter().zip(forces) {
             if let Some(i) = theta {
-                f[*i] = tau;
+                f[*i] += tau;
             }
         }
-        f
     }
 }
 

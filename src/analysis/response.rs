@@ -248,6 +248,17 @@ pub fn integrate(
     sink: &mut dyn FnMut(Sample<'_>) -> Result<(), SimulationError>,
 ) -> Result<(), SimulationError> {
     check(model, loads, sim)?;
+    integrate_checked(model, basis, loads, sim, sink)
+}
+
+/// [`integrate`] of settings and loads already checked.
+fn integrate_checked(
+    model: &Model,
+    basis: &ModalBasis,
+    loads: &Loads<'_>,
+    sim: &Simulation,
+    sink: &mut dyn FnMut(Sample<'_>) -> Result<(), SimulationError>,
+) -> Result<(), SimulationError> {
     if sim.model == Equations::Nonlinear {
         return super::nonlinear::integrate_nonlinear(model, loads, sim, sink);
     }
@@ -314,7 +325,7 @@ pub fn simulate_driven(
         theta_ref_rad: vec![Vec::with_capacity(steps); links],
         excitation_end_s,
     };
-    integrate(model, basis, loads, sim, &mut |s| {
+    integrate_checked(model, basis, loads, sim, &mut |s| {
         response.time_s.push(s.time_s);
         for k in 0..links {
             response.theta_rad[k].push(s.theta_rad[k]);

@@ -610,20 +610,35 @@ fn coupled_modal_newmark_equals_physical_newmark() {
         ..Simulation::default()
     };
     let zero = vec![0.0; model.len()];
-    let mut modal = flexarm::analysis::ModalNewmark::new(&model, &basis, &loads, &sim, &zero, &zero);
-    let mut direct = DirectNewmark::new(&model, &loads, &sim, &zero, &zero).unwrap();
-    let mut worst = 0.0f64;
-    let mut peak = 0.0f64;
-    for _ in 0..4000 {
+    let (worst, peak) = modal_and_physical_gap(&model, &basis, &loads, &sim, &zero, 4000);
+    assert!(worst < 1e-9 * peak, "{worst:e} of {peak:e}");
+}
+
+/// Modal and physical-coordinate Newmark from rest at `start` over `steps`
+/// steps: the largest gap between their coordinates, and the largest
+/// motion away from `start`.
+fn modal_and_physical_gap(
+    model: &Model,
+    basis: &ModalBasis,
+    loads: &Loads,
+    sim: &Simulation,
+    start: &[f64],
+    steps: usize,
+) -> (f64, f64) {
+    let zero = vec![0.0; model.len()];
+    let mut modal = flexarm::analysis::ModalNewmark::new(model, basis, loads, sim, start, &zero);
+    let mut direct = DirectNewmark::new(model, loads, sim, start, &zero).unwrap();
+    let (mut worst, mut peak) = (0.0f64, 0.0f64);
+    for _ in 0..steps {
         modal.advance();
         Stepper::advance(&mut direct);
         let (q, _) = modal.physical_state();
-        for (a, b) in q.iter().zip(direct.state()) {
+        for ((a, b), s) in q.iter().zip(direct.state()).zip(start) {
             worst = worst.max((a - b).abs());
-            peak = peak.max(b.abs());
+            peak = peak.max((b - s).abs());
         }
     }
-    assert!(worst < 1e-9 * peak, "{worst:e} of {peak:e}");
+    (worst, peak)
 }
 
 /// Under gravity too: the physical-coordinate integrator (models past
@@ -669,18 +684,7 @@ fn physical_newmark_carries_gravity_as_modal_newmark_does() {
         .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
     assert!(moved < 1e-12 * sag, "moved {moved:e} of a sag of {sag:e}");
     let loads = Loads::new(&model, &torques, &hold).with_gravity(&model, 9.81);
-    let mut modal = flexarm::analysis::ModalNewmark::new(&model, &basis, &loads, &sim, &start, &zero);
-    let mut direct = DirectNewmark::new(&model, &loads, &sim, &start, &zero).unwrap();
-    let (mut worst, mut peak) = (0.0f64, 0.0f64);
-    for _ in 0..4000 {
-        modal.advance();
-        Stepper::advance(&mut direct);
-        let (q, _) = modal.physical_state();
-        for ((a, b), s) in q.iter().zip(direct.state()).zip(&start) {
-            worst = worst.max((a - b).abs());
-            peak = peak.max((b - s).abs());
-        }
-    }
+    let (worst, peak) = modal_and_physical_gap(&model, &basis, &loads, &sim, &start, 4000);
     assert!(worst < 1e-9 * peak, "{worst:e} of {peak:e}");
 }
 
