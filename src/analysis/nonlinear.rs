@@ -23,7 +23,7 @@
 
 use super::actuation::Loads;
 use super::anderson::Anderson;
-use super::response::{Sample, SimulationError};
+use super::response::{Sample, SimulationError, brake_rows};
 use super::settings::Simulation;
 use crate::model::{Drive, Inertia, Model, Motion, MotionState, ProfileCholesky};
 
@@ -485,6 +485,11 @@ pub fn integrate_nonlinear(
     let (mut theta, mut theta_dot, mut tips) = (vec![0.0; links], vec![0.0; links], vec![0.0; links]);
     let (mut tau, mut reference) = (vec![0.0; links], vec![0.0; links]);
     let mut stresses = super::stress::PeakStress::new(model, None);
+    // A brake also holds the mass-proportional damping force on its angle,
+    // α (M₀ q̇)[θ_k] of the arm with the joint released, as in the linear
+    // model: the limit of a stiff servo, whose coordinate that force acts on.
+    let locked = (0..links).any(|k| model.arm.drive(k) == Drive::Locked);
+    let damped_brakes = (locked && sim.rayleigh.alpha != 0.0).then(|| brake_rows(model, 0.0).0);
     for step in 0..=sim.steps() {
         if step > 0 {
             stepper.advance()?;
@@ -499,7 +504,12 @@ pub fn integrate_nonlinear(
             let (r, dr, _) = loads.reference(k, t);
             reference[k] = r;
             tau[k] = match model.arm.drive(k) {
-                Drive::Locked => stepper.inertia.joint_torque_nm[k],
+                Drive::Locked => {
+                    let damping = damped_brakes
+                        .as_ref()
+                        .map_or(0.0, |rows| crate::model::evaluate(&rows[k], &stepper.v));
+                    stepper.inertia.joint_torque_nm[k] + sim.rayleigh.alpha * damping
+                }
                 Drive::Free => loads.applied_nm(k, t),
                 Drive::Servo {
                     stiffness_nm_rad,

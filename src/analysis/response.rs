@@ -194,7 +194,7 @@ fn theta_rows(model: &Model) -> Vec<SparseRow> {
 /// arm with the joint released, where θ_k ≡ 0; and the weight it holds,
 /// −F_g[θ_k] of the released arm under gravity `g_m_s2`. Empty rows and
 /// zeros elsewhere.
-fn brake_rows(model: &Model, g_m_s2: f64) -> (Vec<SparseRow>, Vec<f64>) {
+pub(super) fn brake_rows(model: &Model, g_m_s2: f64) -> (Vec<SparseRow>, Vec<f64>) {
     let n = model.arm.links.len();
     let mut rows = vec![SparseRow::new(); n];
     let mut released = model.arm.clone();

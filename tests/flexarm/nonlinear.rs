@@ -587,6 +587,19 @@ fn a_free_link_falls_as_a_pendulum_and_keeps_its_energy() {
 /// to 1e-3 of its peak.
 #[test]
 fn a_locked_joint_is_the_limit_of_a_stiff_servo() {
+    assert_brake_is_a_stiff_servo(0.0);
+}
+
+/// The same limit under mass-proportional damping α M₀ q̇, which acts on
+/// the stiff servo's angle too: the brake holds that force as well (the
+/// linear model's brake row). At α = 2 /s a brake that left it out was
+/// off the servo by 0.92 N·m of its 3.7 N·m peak.
+#[test]
+fn a_damped_locked_joint_is_the_limit_of_a_stiff_servo() {
+    assert_brake_is_a_stiff_servo(2.0);
+}
+
+fn assert_brake_is_a_stiff_servo(rayleigh_alpha: f64) {
     let mut p = paper("servo_arm_3link.toml");
     p.arm.pose_rad = vec![0.2, 0.6, -0.8];
     let moves = vec![
@@ -609,7 +622,8 @@ fn a_locked_joint_is_the_limit_of_a_stiff_servo() {
         feedforward: vec![true, true, false],
     };
     let none = vec![TorqueProfile::None; 3];
-    let sim = nonlinear(Simulation::default(), 2e-4, 1.0);
+    let mut sim = nonlinear(Simulation::default(), 2e-4, 1.0);
+    sim.rayleigh.alpha = rayleigh_alpha;
     let response = |drive: Drive| {
         let mut arm = p.arm.clone();
         arm.drives[2] = drive;
