@@ -12,8 +12,13 @@
 //! with P the servos and F the free actuators,
 //!
 //! ```text
-//! θ̈_F = M_FF⁻¹ (τ_F(t) − M_FP θ̈_P,ref),   τ_ff,P = M_PP θ̈_P,ref + M_PF θ̈_F − τ_P(t)
+//! θ̈_F = M_FF⁻¹ (τ_F(t) + G_F − M_FP θ̈_P,ref),   τ_ff,P = M_PP θ̈_P,ref + M_PF θ̈_F − G_P − τ_P(t)
 //! ```
+//!
+//! with G = F_g[θ] the rigid arm's weight on the joint angles at the pose
+//! (zero without gravity): a servo with feed-forward holds its share of
+//! the weight itself instead of sagging by it, as the nonlinear model's
+//! rigid inverse dynamics does.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -56,6 +61,18 @@ struct RigidInverse {
     m_pf: DMatrix<f64>,
     m_fp: DMatrix<f64>,
     m_ff_inv: DMatrix<f64>,
+    /// G_P and G_F: F_g on the angles (zeros without gravity).
+    weight_p: DVector<f64>,
+    weight_f: DVector<f64>,
+}
+
+impl RigidInverse {
+    /// τ_P, the torques on the servos that make the rigid arm follow the
+    /// servos' accelerations `acc_p` with `tau_f` on the free actuators.
+    fn servo_torques(&self, acc_p: &DVector<f64>, tau_f: DVector<f64>) -> DVector<f64> {
+        let acc_f = &self.m_ff_inv * (tau_f + &self.weight_f - &self.m_fp * acc_p);
+        &self.m_pp * acc_p + &self.m_pf * acc_f - &self.weight_p
+    }
 }
 
 /// Gravity as a constant load, with the equilibrium it gives.
@@ -63,6 +80,9 @@ struct RigidInverse {
 struct Gravity {
     g_m_s2: f64,
     force: Vec<f64>,
+    /// Over q: the feed-forward's part at rest (the weight the servos with
+    /// feed-forward hold) on their angles, zeros elsewhere.
+    hold: Vec<f64>,
     equilibrium: Option<Vec<f64>>,
 }
 
@@ -86,7 +106,8 @@ pub struct Loads<'a> {
     gains: Vec<(f64, f64)>,
     rigid: Option<RigidInverse>,
     /// When the arm works in a vertical plane: g (m/s²), its generalized
-    /// force F_g over q, and the static equilibrium K q = F_g a run starts from.
+    /// force F_g over q, and the static equilibrium K q = F_g + the
+    /// feed-forward's hold that a run starts from.
     gravity: Option<Gravity>,
 }
 
@@ -152,20 +173,56 @@ impl<'a> Loads<'a> {
 
     /// The same loads with gravity `g_m_s2` along −Y (none for 0): the
     /// constant generalized force F_g of [`crate::model::gravity_load`] and
-    /// the linear model's static equilibrium (none when a free joint
+    /// the linear model's static equilibrium under [`Self::static_load`]
+    /// (none when a free joint
     /// cannot hold it: the linear model then refuses to run, the nonlinear
     /// one lets the arm fall).
     pub fn with_gravity(mut self, model: &Model, g_m_s2: f64) -> Self {
         if g_m_s2 > 0.0 {
             let force = crate::model::gravity_load(model, g_m_s2);
-            let equilibrium = model.stiffness.cholesky().map(|k| k.solve(&force));
+            let mut hold = vec![0.0; model.len()];
+            if let Some(r) = &mut self.rigid {
+                let weight = |ks: &[usize]| {
+                    DVector::from_iterator(
+                        ks.len(),
+                        ks.iter().map(|&k| model.dofs.theta[k].map_or(0.0, |i| force[i])),
+                    )
+                };
+                r.weight_p = weight(&r.servos);
+                r.weight_f = weight(&r.free);
+                let at_rest = r.servo_torques(&DVector::zeros(r.servos.len()), DVector::zeros(r.free.len()));
+                for (i, &k) in r.servos.iter().enumerate() {
+                    if let (true, Some(d)) = (
+                        self.actuation.feedforward.get(k) == Some(&true),
+                        model.dofs.theta[k],
+                    ) {
+                        hold[d] = at_rest[i];
+                    }
+                }
+            }
+            let load: Vec<f64> = force.iter().zip(&hold).map(|(f, h)| f + h).collect();
+            let equilibrium = model.stiffness.cholesky().map(|k| k.solve(&load));
             self.gravity = Some(Gravity {
                 g_m_s2,
                 force,
+                hold,
                 equilibrium,
             });
         }
         self
+    }
+
+    /// The constant load of the arm at rest under gravity, over q: F_g plus
+    /// the weight the servos with feed-forward hold (none without gravity).
+    pub fn static_load(&self) -> Option<Vec<f64>> {
+        let g = self.gravity.as_ref()?;
+        Some(g.force.iter().zip(&g.hold).map(|(f, h)| f + h).collect())
+    }
+
+    /// The feed-forward's part at rest over q (see [`Self::static_load`]);
+    /// empty without gravity.
+    pub fn gravity_hold(&self) -> &[f64] {
+        self.gravity.as_ref().map_or(&[], |g| g.hold.as_slice())
     }
 
     /// g and F_g, when there is gravity.
@@ -210,8 +267,7 @@ impl<'a> Loads<'a> {
         };
         let acc_p = DVector::from_iterator(r.servos.len(), r.servos.iter().map(|&k| out.reference[k].2));
         let tau_f = DVector::from_iterator(r.free.len(), r.free.iter().map(|&k| out.applied_nm[k]));
-        let acc_f = &r.m_ff_inv * (tau_f - &r.m_fp * &acc_p);
-        let tau_p = &r.m_pp * &acc_p + &r.m_pf * acc_f;
+        let tau_p = r.servo_torques(&acc_p, tau_f);
         for (i, &k) in r.servos.iter().enumerate() {
             if self.wants_feedforward(k) {
                 out.feedforward_nm[k] = tau_p[i] - out.applied_nm[k];
@@ -303,6 +359,8 @@ fn rigid_inverse(model: &Model) -> Option<RigidInverse> {
         m_ff.cholesky()?.inverse()
     };
     Some(RigidInverse {
+        weight_p: DVector::zeros(servos.len()),
+        weight_f: DVector::zeros(free.len()),
         m_pp: block(&servos, &servos),
         m_pf: block(&servos, &free),
         m_fp: block(&free, &servos),

@@ -47,6 +47,6 @@ pub use response::{
 };
 pub use settings::{Equations, MAX_STEPS, Newmark, Rayleigh, Simulation};
 pub use spectrum::{Prepared as PreparedSpectrum, dominant_frequency_hz};
-pub use statics::{StaticError, StaticPoint, Statics, solve_statics};
+pub use statics::{StaticError, StaticPoint, Statics, solve_statics, solve_statics_under};
 pub use stress::{PeakStress, StressMax};
 pub use torque::{MAX_TORQUE_NM, TorqueProfile};

@@ -84,11 +84,12 @@ impl<'a> DirectNewmark<'a> {
             a: vec![0.0; q0.len()],
         };
         // Consistent start: M q̈₀ = F(0) − C q̇₀ − K q₀. At rest in the
-        // static equilibrium (or at rest without gravity) K q₀ = F_g exactly,
-        // so only the actuators' forces at t = 0 remain (the sum would leave
-        // the equilibrium solve's roundoff); zero without a force at t = 0
-        // (a sine, a servo's hold), and M is then not factored, as it may
-        // not factor where S does.
+        // static equilibrium (or at rest without gravity) K q₀ = F_g + the
+        // feed-forward's hold exactly, so only the actuators' forces at
+        // t = 0 less that hold remain (the sum would leave the equilibrium
+        // solve's roundoff); zero without a force at t = 0 (a sine, a
+        // servo's hold), and M is then not factored, as it may not factor
+        // where S does.
         let (q, v) = (s.q.clone(), s.v.clone());
         let resting = v.iter().all(|&x| x == 0.0)
             && loads
@@ -97,6 +98,7 @@ impl<'a> DirectNewmark<'a> {
         let rhs = if resting {
             let mut f = vec![0.0; q.len()];
             s.add_actuator_forces(0.0, &mut f);
+            f.iter_mut().zip(loads.gravity_hold()).for_each(|(f, h)| *f -= h);
             f
         } else {
             s.residual_force(0.0, &q, &v)

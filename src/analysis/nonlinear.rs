@@ -61,6 +61,14 @@ const GROWTH: f64 = 1e3;
 
 /// Iterations of one step above which the chord matrix is refactored.
 const SLOW_ITERATIONS: usize = 4;
+/// Iterations allowed to the start's static equilibrium under gravity. At
+/// ω = 1 they take a few; each halving of ω adds about 1/ω more for the
+/// modes the weight barely couples (factor 1 − ω per iteration).
+const SETTLE_ITERATIONS: usize = 2_000;
+/// The smallest relaxation tried: it attracts equilibria with μ up to
+/// 2 / ω − 1 ≈ 500 (drives 500 times softer than the weight's moments
+/// change with the angles).
+const SMALLEST_RELAXATION: f64 = 1.0 / 256.0;
 
 /// Newmark–Newton on the nonlinear model.
 pub struct NewtonNewmark<'a> {
@@ -155,8 +163,15 @@ impl<'a> NewtonNewmark<'a> {
 
     /// Moves q to the static equilibrium K q + Q_g(q) = F(0) − τ(0) (the
     /// applied torques left out, as in the linear model) when every
-    /// actuator holds (K regular): fixed-point iterations on K, which
-    /// converge as the weight barely changes with the deflections.
+    /// actuator holds (K regular): relaxed fixed-point iterations
+    /// q ← q + ω (K⁻¹ (F − Q_g(q)) − q). Near an equilibrium the plain step
+    /// (ω = 1) multiplies each error mode by −μ, μ an eigenvalue of
+    /// K⁻¹ ∂Q_g/∂q, the relaxed one by 1 − ω (1 + μ): a stable equilibrium
+    /// (K + ∂Q_g/∂q positive definite, every 1 + μ > 0) attracts for every
+    /// ω < 2 / (1 + μ_max), and an unstable one repels for every ω. So ω
+    /// starts at 1 (drives far stiffer than the weight's moments change with
+    /// the angles: μ ≈ 0) and is halved, back at the best iterate, whenever
+    /// the step grows (soft drives whose arm hangs: μ > 1).
     fn settle(&mut self) -> Result<(), SimulationError> {
         let model = self.motion.model;
         let Some(k) = model.stiffness.cholesky() else {
@@ -170,27 +185,50 @@ impl<'a> NewtonNewmark<'a> {
                 f[*i] -= self.loads.applied_nm(k, 0.0);
             }
         }
-        const ITERATIONS: usize = 100;
-        let mut change = f64::INFINITY;
-        for _ in 0..ITERATIONS {
+        let tolerance = |q: &[f64], scale: &[f64]| NEWTON_FLOOR.max(1e-12 * q_size(q, scale));
+        let (mut omega, mut previous) = (1.0, f64::INFINITY);
+        // The smallest step so far: its size, the iterate, its plain next.
+        let mut best = (f64::INFINITY, self.q.clone(), self.q.clone());
+        let mut iterations = 0;
+        while iterations < SETTLE_ITERATIONS {
+            iterations += 1;
             self.motion
                 .evaluate(&self.q, &zero, &zero, self.g_m_s2, &mut self.state);
             self.motion.inertia(&self.state, &mut self.inertia);
             let rhs: Vec<f64> = (0..n).map(|i| f[i] - self.inertia.forces[i]).collect();
             let next = k.solve(&rhs);
-            change = (0..n)
+            let change = (0..n)
                 .map(|i| ((next[i] - self.q[i]) / self.scale[i]).abs())
                 .fold(0.0, f64::max);
-            self.q = next;
-            if change <= NEWTON_FLOOR.max(1e-12 * q_size(&self.q, &self.scale)) {
+            if change <= tolerance(&next, &self.scale) {
+                self.q = next;
                 return Ok(());
             }
+            if change < best.0 {
+                best = (change, self.q.clone(), next.clone());
+            } else if change >= previous || change.is_nan() {
+                // A step that grows (or overflows): a smaller relaxation of
+                // the best iterate's step.
+                if omega <= SMALLEST_RELAXATION {
+                    break;
+                }
+                omega *= 0.5;
+                previous = best.0;
+                let (_, from, to) = &best;
+                for ((q, a), b) in self.q.iter_mut().zip(from).zip(to) {
+                    *q = a + omega * (b - a);
+                }
+                continue;
+            }
+            previous = change;
+            for (q, x) in self.q.iter_mut().zip(&next) {
+                *q += omega * (x - *q);
+            }
         }
-        Err(SimulationError::Newton {
-            time_s: 0.0,
-            iterations: ITERATIONS,
-            correction: change,
-            tolerance: NEWTON_FLOOR.max(1e-12 * q_size(&self.q, &self.scale)),
+        Err(SimulationError::Equilibrium {
+            iterations,
+            change: best.0,
+            tolerance: tolerance(&best.1, &self.scale),
         })
     }
 

@@ -48,6 +48,17 @@ pub enum SimulationError {
         correction: f64,
         tolerance: f64,
     },
+    /// The nonlinear model's start under gravity ([`super::NewtonNewmark::new`]):
+    /// its relaxed fixed-point iterations converge to stable equilibria
+    /// only, so this says none lies near the pose that they reach.
+    #[error(
+        "the nonlinear model's static equilibrium under gravity, where its run starts, was not found: {iterations} relaxed fixed-point iterations on K came no closer than a change of {change:.3e} (link lengths, radians) to the tolerance {tolerance:.1e}; the drives may hold the arm too softly for its weight (no stable equilibrium near the pose): stiffer servos, or a pose nearer the arm's equilibrium"
+    )]
+    Equilibrium {
+        iterations: usize,
+        change: f64,
+        tolerance: f64,
+    },
     #[error(
         "the nonlinear run diverged by t = {} s: its coordinates grew to {size:.3e} (rad, or link lengths) and the iteration matrix is no longer positive definite; a smaller time_step_s, or numerical damping (newmark gamma > 0.5), may help",
         trimmed(*.time_s, 7)

@@ -55,11 +55,18 @@ impl Statics {
     }
 }
 
-/// The equilibrium of `model` under gravity `g_m_s2` along −Y.
+/// The equilibrium of `model` under gravity `g_m_s2` along −Y, its drives
+/// holding by their springs and brakes alone.
 pub fn solve_statics(model: &Model, g_m_s2: f64) -> Result<Statics, StaticError> {
-    let f = gravity_load(model, g_m_s2);
+    solve_statics_under(model, &gravity_load(model, g_m_s2))
+}
+
+/// The equilibrium K q = f of `model` under the constant load `f` over q:
+/// F_g, or [`super::Loads::static_load`], which adds the weight the servos
+/// with feed-forward hold.
+pub fn solve_statics_under(model: &Model, f: &[f64]) -> Result<Statics, StaticError> {
     let factor = model.stiffness.cholesky().ok_or(StaticError::Unheld)?;
-    let q = factor.solve(&f);
+    let q = factor.solve(f);
     if !q.iter().all(|v| v.is_finite()) {
         return Err(StaticError::NonFinite);
     }

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
-use crate::analysis::{Statics, solve_statics};
+use crate::analysis::{Loads, Statics, solve_statics_under};
 use crate::number::Num;
 use crate::problem::Problem;
 use crate::report::{StaticSummary, deflection_table, statics_figure};
@@ -69,7 +69,11 @@ pub(crate) fn equilibrium(
     held(&problem, file)?;
     let mut a = analyze(command, problem, false)?;
     let g = a.problem.gravity_m_s2;
-    let s = solve_statics(&a.model, g)?;
+    let loads = Loads::new(&a.model, &[], &a.problem.actuation).with_gravity(&a.model, g);
+    let s = solve_statics_under(
+        &a.model,
+        &loads.static_load().unwrap_or_else(|| vec![0.0; a.model.len()]),
+    )?;
     let yield_pa: Vec<Option<f64>> = a.problem.arm.links.iter().map(|l| l.yield_strength_pa).collect();
     let block = StaticSummary::new(&s, g, &yield_pa);
     a.summary.statics = Some(block.clone());

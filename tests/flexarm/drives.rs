@@ -435,6 +435,98 @@ fn a_stiff_arm_with_rigid_feedforward_tracks_its_moves() {
     }
 }
 
+/// Under gravity rigid feed-forward holds the rigid arm's weight too (the
+/// torque that makes it follow θ_ref exactly), as the nonlinear model's
+/// inverse dynamics does. The stiff arm of the test above, raised at
+/// θ = (0.4, −0.3) in a vertical plane, servo-held with feed-forward and
+/// no move: it starts at rest with its angles at the reference and stays
+/// there, each servo's feed-forward (τ_k + k_p θ_k) being the weight's
+/// moment about its joint in closed form (φ the absolute angles) to 1e-9.
+/// The linear model holds the angles to 1e-9 of the 0.2–0.3 rad it sags
+/// without feed-forward; the nonlinear one to 1e-5, its links bending by
+/// ~1e-5 m under their weight, which moves the weight's lever arms (the
+/// rigid feed-forward does not see that; measured 1.6e-6 of the sag).
+/// Without the weight in the feed-forward the linear servos sagged by that
+/// moment over k_p while the nonlinear ones held.
+#[test]
+fn rigid_feedforward_holds_the_weight_in_a_vertical_plane() {
+    let g = 9.81;
+    let (kp, pose) = ([20.0, 5.0], [0.4, -0.3]);
+    let mut arm = small_arm(vec![servo(kp[0], 0.5), servo(kp[1], 0.1)]);
+    arm.links.iter_mut().for_each(|l| l.youngs_modulus_pa *= 1e4);
+    arm.pose_rad = pose.to_vec();
+    let (m1, m2) = (arm.links[0].mass_kg(), arm.links[1].mass_kg());
+    let (mj, mp) = (arm.joints[0].mass_kg, arm.payload.mass_kg);
+    let (c1, c2) = (pose[0].cos(), (pose[0] + pose[1]).cos());
+    // Links of 1 m: the moments of the outer link and the payload about
+    // the joint, then everything about the hub.
+    let elbow = g * (m2 * 0.5 + mp) * c2;
+    let shoulder = g * (m1 * 0.5 + mj + m2 + mp) * c1 + elbow;
+    let model = Model::new(arm);
+    let actuation = Actuation {
+        moves: vec![None, None],
+        feedforward: vec![true, true],
+    };
+    let torques = [TorqueProfile::None, TorqueProfile::None];
+    let loads = Loads::new(&model, &torques, &actuation).with_gravity(&model, g);
+    // `static` under the same loads: the angles stay at the pose, the
+    // links bend as when the servos sag (w is measured in the links' frames).
+    let held = flexarm::analysis::solve_statics_under(&model, &loads.static_load().unwrap()).unwrap();
+    let sagging = flexarm::analysis::solve_statics(&model, g).unwrap();
+    for k in 0..2 {
+        let sag = [shoulder, elbow][k] / kp[k];
+        assert!(
+            (sagging.theta_rad[k] + sag).abs() < 1e-9 * sag,
+            "{} vs {}",
+            sagging.theta_rad[k],
+            -sag
+        );
+        assert!(
+            held.theta_rad[k].abs() < 1e-12 * sag,
+            "static θ{}: {}",
+            k + 1,
+            held.theta_rad[k]
+        );
+        let (a, b) = (held.tip_deflection_m[k], sagging.tip_deflection_m[k]);
+        assert!((a - b).abs() < 1e-12 * b.abs(), "tip {}: {a} vs {b}", k + 1);
+    }
+    for (sim, angle_tolerance) in [
+        (Simulation::default(), 1e-9),
+        (
+            Simulation {
+                model: flexarm::analysis::Equations::Nonlinear,
+                ..Simulation::default()
+            },
+            1e-5,
+        ),
+    ] {
+        let sim = Simulation {
+            end_time_s: 0.2,
+            time_step_s: 1e-3,
+            ..sim
+        };
+        let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
+        let r = simulate_driven(&model, &basis, &loads, 0.0, &sim).unwrap();
+        for (k, moment) in [shoulder, elbow].into_iter().enumerate() {
+            let sag = moment / kp[k];
+            let turned = r.theta_rad[k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(
+                turned < angle_tolerance * sag,
+                "{:?} θ{}: {turned:e} of a {sag} rad sag",
+                sim.model,
+                k + 1
+            );
+            let feedforward = r.tau_nm[k][0] + kp[k] * r.theta_rad[k][0];
+            assert!(
+                (feedforward - moment).abs() < 1e-9 * moment,
+                "{:?} τ_ff{}: {feedforward} vs {moment} N·m",
+                sim.model,
+                k + 1
+            );
+        }
+    }
+}
+
 /// A servo move with feed-forward on the flexible arm: Newmark converges
 /// to an independent RK4 integration of the same forced system at second
 /// order, in the joint angles and tip deflections.
@@ -647,15 +739,23 @@ fn modal_and_physical_gap(
 /// elements per link: θ₁ from −0.0127 to −6.3 rad in 4 s, where the modal
 /// path holds it). Both integrators from the equilibrium under a sine
 /// disturbance agree to roundoff, and without one the direct path stays
-/// in the equilibrium.
+/// in the equilibrium; with the servos sagging, or holding the weight by
+/// feed-forward (which also cancels a known torque on a servo: there the
+/// disturbance is a move).
 #[test]
 fn physical_newmark_carries_gravity_as_modal_newmark_does() {
+    for feedforward in [false, true] {
+        physical_newmark_under_gravity(feedforward);
+    }
+}
+
+fn physical_newmark_under_gravity(feedforward: bool) {
     let model = Model::new(small_arm(vec![servo(20.0, 0.3), servo(5.0, 0.05)]));
     let basis = ModalBasis::for_dynamics(&model, 6).unwrap();
     assert!(basis.is_complete());
     let hold = Actuation {
         moves: vec![None, None],
-        feedforward: vec![false, false],
+        feedforward: vec![feedforward; 2],
     };
     let torques = [
         TorqueProfile::Sine {
@@ -682,10 +782,17 @@ fn physical_newmark_carries_gravity_as_modal_newmark_does() {
         .iter()
         .zip(&start)
         .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-    assert!(moved < 1e-12 * sag, "moved {moved:e} of a sag of {sag:e}");
-    let loads = Loads::new(&model, &torques, &hold).with_gravity(&model, 9.81);
+    assert!(
+        moved < 1e-12 * sag,
+        "{feedforward}: moved {moved:e} of a sag of {sag:e}"
+    );
+    let moving = Actuation {
+        moves: vec![None, feedforward.then(|| cycloid(0.2, 0.2))],
+        ..hold.clone()
+    };
+    let loads = Loads::new(&model, &torques, &moving).with_gravity(&model, 9.81);
     let (worst, peak) = modal_and_physical_gap(&model, &basis, &loads, &sim, &start, 4000);
-    assert!(worst < 1e-9 * peak, "{worst:e} of {peak:e}");
+    assert!(worst < 1e-9 * peak, "{feedforward}: {worst:e} of {peak:e}");
 }
 
 /// The damped modes against the plain first-order form of the same M, K

@@ -740,3 +740,61 @@ fn under_gravity_the_held_arm_starts_and_stays_in_equilibrium() {
         );
     }
 }
+
+/// A soft servo lets a link hang: the start's equilibrium under gravity
+/// when the weight's moment changes with the angle faster than the servo's
+/// spring. A nearly rigid link (E × 1e4) level at the pose on a hub servo
+/// of k_p = m g c / 3 (c the centre of mass's distance): the rigid
+/// equilibrium is θ = −3 cos θ, θ ≈ −1.17 rad, where the plain fixed-point
+/// step multiplies the error by 3 |sin θ| ≈ 2.8 and diverges (the start was
+/// refused as a Newton failure, advising a smaller time step). Relaxed,
+/// it converges: θ is the closed form to 1e-6 (the link's bending under
+/// its weight moves the lever arm by ~1e-6 m), the run stays there (a
+/// stable equilibrium: to 1e-9 over 0.2 s) and the servo's torque balances
+/// the weight's moment.
+#[test]
+fn a_soft_servo_starts_with_its_link_hanging_in_equilibrium() {
+    let g = 9.81;
+    let link = Link::uniform(1.0, 8, 69e9 * 1e4, 2766.7, 0.01);
+    let moment = g * link.mass_kg() * 0.5;
+    let ratio = 3.0;
+    let kp = moment / ratio;
+    let arm = Arm {
+        links: vec![link],
+        hub: Hub::Free { inertia_kg_m2: 0.01 },
+        joints: vec![],
+        payload: Default::default(),
+        drives: vec![Drive::Servo {
+            stiffness_nm_rad: kp,
+            damping_nms_rad: 0.1,
+        }],
+        pose_rad: vec![],
+    };
+    let model = Model::new(arm);
+    // θ + 3 cos θ = 0 by Newton from −1.
+    let mut exact = -1.0f64;
+    for _ in 0..50 {
+        exact -= (exact + ratio * exact.cos()) / (1.0 - ratio * exact.sin());
+    }
+    assert!(
+        ratio * exact.sin().abs() > 2.5,
+        "the plain iteration would converge at {exact}"
+    );
+    let none = vec![TorqueProfile::None];
+    let loads = Loads::open_loop(&model, &none).with_gravity(&model, g);
+    let sim = nonlinear(Simulation::default(), 1e-3, 0.2);
+    let mut s = NewtonNewmark::new(&model, &loads, &sim, g).unwrap();
+    let i = model.dofs.theta[0].unwrap();
+    let theta = s.q[i];
+    assert!((theta - exact).abs() < 1e-6 * exact.abs(), "θ {theta} vs {exact}");
+    let q0 = s.q.clone();
+    let mut drift = 0.0f64;
+    for _ in 0..sim.steps() {
+        s.advance().unwrap();
+        drift = drift.max(s.q.iter().zip(&q0).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())));
+    }
+    assert!(drift < 1e-9 * theta.abs(), "drift {drift:e}");
+    let servo = -kp * theta;
+    let weight = moment * theta.cos();
+    assert!((servo - weight).abs() < 1e-5 * weight, "{servo} vs {weight} N·m");
+}
