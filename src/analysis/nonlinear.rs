@@ -171,7 +171,7 @@ impl<'a> NewtonNewmark<'a> {
     /// ω < 2 / (1 + μ_max), and an unstable one repels for every ω. So ω
     /// starts at 1 (drives far stiffer than the weight's moments change with
     /// the angles: μ ≈ 0) and is halved, back at the best iterate, whenever
-    /// the step grows (soft drives whose arm hangs: μ > 1).
+    /// the step's energy grows (soft drives whose arm hangs: μ > 1).
     fn settle(&mut self) -> Result<(), SimulationError> {
         let model = self.motion.model;
         let Some(k) = model.stiffness.cholesky() else {
@@ -187,8 +187,11 @@ impl<'a> NewtonNewmark<'a> {
         }
         let tolerance = |q: &[f64], scale: &[f64]| NEWTON_FLOOR.max(1e-12 * q_size(q, scale));
         let (mut omega, mut previous) = (1.0, f64::INFINITY);
-        // The smallest step so far: its size, the iterate, its plain next.
-        let mut best = (f64::INFINITY, self.q.clone(), self.q.clone());
+        // The step s is measured by its energy sᵀ K s = sᵀ (F − Q_g − K q),
+        // the norm in which the relaxed map contracts (K⁻¹ ∂Q_g/∂q is
+        // self-adjoint in it); the smallest so far: its energy and size,
+        // the iterate, its plain next.
+        let mut best = (f64::INFINITY, f64::INFINITY, self.q.clone(), self.q.clone());
         let mut iterations = 0;
         while iterations < SETTLE_ITERATIONS {
             iterations += 1;
@@ -204,9 +207,11 @@ impl<'a> NewtonNewmark<'a> {
                 self.q = next;
                 return Ok(());
             }
-            if change < best.0 {
-                best = (change, self.q.clone(), next.clone());
-            } else if change >= previous || change.is_nan() {
+            let kq = model.stiffness.mul(&self.q);
+            let energy: f64 = (0..n).map(|i| (next[i] - self.q[i]) * (rhs[i] - kq[i])).sum();
+            if energy < best.0 {
+                best = (energy, change, self.q.clone(), next.clone());
+            } else if energy >= previous || energy.is_nan() {
                 // A step that grows (or overflows): a smaller relaxation of
                 // the best iterate's step.
                 if omega <= SMALLEST_RELAXATION {
@@ -214,21 +219,21 @@ impl<'a> NewtonNewmark<'a> {
                 }
                 omega *= 0.5;
                 previous = best.0;
-                let (_, from, to) = &best;
+                let (_, _, from, to) = &best;
                 for ((q, a), b) in self.q.iter_mut().zip(from).zip(to) {
                     *q = a + omega * (b - a);
                 }
                 continue;
             }
-            previous = change;
+            previous = energy;
             for (q, x) in self.q.iter_mut().zip(&next) {
                 *q += omega * (x - *q);
             }
         }
         Err(SimulationError::Equilibrium {
             iterations,
-            change: best.0,
-            tolerance: tolerance(&best.1, &self.scale),
+            change: best.1,
+            tolerance: tolerance(&best.2, &self.scale),
         })
     }
 

@@ -52,7 +52,7 @@ pub enum SimulationError {
     /// its relaxed fixed-point iterations converge to stable equilibria
     /// only, so this says none lies near the pose that they reach.
     #[error(
-        "the nonlinear model's static equilibrium under gravity, where its run starts, was not found: {iterations} relaxed fixed-point iterations on K came no closer than a change of {change:.3e} (link lengths, radians) to the tolerance {tolerance:.1e}; the drives may hold the arm too softly for its weight (no stable equilibrium near the pose): stiffer servos, or a pose nearer the arm's equilibrium"
+        "the nonlinear model's static equilibrium under gravity, where its run starts, was not found: {iterations} relaxed fixed-point iterations on K came no closer than a change of {change:.3e} (link lengths, radians) to the tolerance {tolerance:.1e}; the arm may be too soft for its weight (servos or links: no stable equilibrium near the pose; `flexarm static` gives the linear model's sag): stiffer servos or links, or a pose nearer the arm's equilibrium"
     )]
     Equilibrium {
         iterations: usize,
