@@ -86,6 +86,13 @@ struct Gravity {
     equilibrium: Option<Vec<f64>>,
 }
 
+impl Gravity {
+    /// F_g plus the hold.
+    fn load(&self) -> Vec<f64> {
+        self.force.iter().zip(&self.hold).map(|(f, h)| f + h).collect()
+    }
+}
+
 /// What the actuators are given at one instant, per actuator: τ_k(t) of
 /// `[[torques]]`, the reference (θ_ref, θ̇_ref, θ̈_ref) and the rigid
 /// feed-forward τ_ff,k (0 where none). An integrator evaluates them once per
@@ -181,33 +188,31 @@ impl<'a> Loads<'a> {
         if g_m_s2 > 0.0 {
             let force = crate::model::gravity_load(model, g_m_s2);
             let mut hold = vec![0.0; model.len()];
+            let wants: Vec<bool> = (0..self.gains.len()).map(|k| self.wants_feedforward(k)).collect();
             if let Some(r) = &mut self.rigid {
-                let weight = |ks: &[usize]| {
+                let on_angles = |ks: &[usize]| {
                     DVector::from_iterator(
                         ks.len(),
                         ks.iter().map(|&k| model.dofs.theta[k].map_or(0.0, |i| force[i])),
                     )
                 };
-                r.weight_p = weight(&r.servos);
-                r.weight_f = weight(&r.free);
+                r.weight_p = on_angles(&r.servos);
+                r.weight_f = on_angles(&r.free);
                 let at_rest = r.servo_torques(&DVector::zeros(r.servos.len()), DVector::zeros(r.free.len()));
                 for (i, &k) in r.servos.iter().enumerate() {
-                    if let (true, Some(d)) = (
-                        self.actuation.feedforward.get(k) == Some(&true),
-                        model.dofs.theta[k],
-                    ) {
+                    if let (true, Some(d)) = (wants[k], model.dofs.theta[k]) {
                         hold[d] = at_rest[i];
                     }
                 }
             }
-            let load: Vec<f64> = force.iter().zip(&hold).map(|(f, h)| f + h).collect();
-            let equilibrium = model.stiffness.cholesky().map(|k| k.solve(&load));
-            self.gravity = Some(Gravity {
+            let mut gravity = Gravity {
                 g_m_s2,
                 force,
                 hold,
-                equilibrium,
-            });
+                equilibrium: None,
+            };
+            gravity.equilibrium = model.stiffness.cholesky().map(|k| k.solve(&gravity.load()));
+            self.gravity = Some(gravity);
         }
         self
     }
@@ -215,8 +220,7 @@ impl<'a> Loads<'a> {
     /// The constant load of the arm at rest under gravity, over q: F_g plus
     /// the weight the servos with feed-forward hold (none without gravity).
     pub fn static_load(&self) -> Option<Vec<f64>> {
-        let g = self.gravity.as_ref()?;
-        Some(g.force.iter().zip(&g.hold).map(|(f, h)| f + h).collect())
+        self.gravity.as_ref().map(Gravity::load)
     }
 
     /// The feed-forward's part at rest over q (see [`Self::static_load`]);
