@@ -70,6 +70,15 @@ const SETTLE_ITERATIONS: usize = 2_000;
 /// change with the angles).
 const SMALLEST_RELAXATION: f64 = 1.0 / 256.0;
 
+/// The smallest step of [`NewtonNewmark::settle`] so far: its energy sᵀKs
+/// and scaled size, the iterate it was taken from and its plain next.
+struct SettleStep {
+    energy: f64,
+    change: f64,
+    from: Vec<f64>,
+    to: Vec<f64>,
+}
+
 /// Newmark–Newton on the nonlinear model.
 pub struct NewtonNewmark<'a> {
     motion: Motion<'a>,
@@ -189,9 +198,13 @@ impl<'a> NewtonNewmark<'a> {
         let (mut omega, mut previous) = (1.0, f64::INFINITY);
         // The step s is measured by its energy sᵀ K s = sᵀ (F − Q_g − K q),
         // the norm in which the relaxed map contracts (K⁻¹ ∂Q_g/∂q is
-        // self-adjoint in it); the smallest so far: its energy and size,
-        // the iterate, its plain next.
-        let mut best = (f64::INFINITY, f64::INFINITY, self.q.clone(), self.q.clone());
+        // self-adjoint in it).
+        let mut best = SettleStep {
+            energy: f64::INFINITY,
+            change: f64::INFINITY,
+            from: self.q.clone(),
+            to: self.q.clone(),
+        };
         let mut iterations = 0;
         while iterations < SETTLE_ITERATIONS {
             iterations += 1;
@@ -209,8 +222,13 @@ impl<'a> NewtonNewmark<'a> {
             }
             let kq = model.stiffness.mul(&self.q);
             let energy: f64 = (0..n).map(|i| (next[i] - self.q[i]) * (rhs[i] - kq[i])).sum();
-            if energy < best.0 {
-                best = (energy, change, self.q.clone(), next.clone());
+            if energy < best.energy {
+                best = SettleStep {
+                    energy,
+                    change,
+                    from: self.q.clone(),
+                    to: next.clone(),
+                };
             } else if energy >= previous || energy.is_nan() {
                 // A step that grows (or overflows): a smaller relaxation of
                 // the best iterate's step.
@@ -218,9 +236,8 @@ impl<'a> NewtonNewmark<'a> {
                     break;
                 }
                 omega *= 0.5;
-                previous = best.0;
-                let (_, _, from, to) = &best;
-                for ((q, a), b) in self.q.iter_mut().zip(from).zip(to) {
+                previous = best.energy;
+                for ((q, a), b) in self.q.iter_mut().zip(&best.from).zip(&best.to) {
                     *q = a + omega * (b - a);
                 }
                 continue;
@@ -232,8 +249,8 @@ impl<'a> NewtonNewmark<'a> {
         }
         Err(SimulationError::Equilibrium {
             iterations,
-            change: best.1,
-            tolerance: tolerance(&best.2, &self.scale),
+            change: best.change,
+            tolerance: tolerance(&best.from, &self.scale),
         })
     }
 

@@ -352,9 +352,7 @@ fn a_gain_that_is_not_positive_is_refused() {
 #[test]
 fn a_run_shorter_than_its_excitation_has_no_residual_metrics() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string("problems/paper_sine.toml")
-        .unwrap()
-        .replace("end_time_s = 4.0", "end_time_s = 0.5");
+    let text = crate::problem_text("paper_sine.toml").replace("end_time_s = 4.0", "end_time_s = 0.5");
     let file = tmp.path().join("short.toml");
     std::fs::write(&file, text).unwrap();
     let out_dir = tmp.path().join("out");
@@ -531,14 +529,10 @@ fn simulate_runs_the_nonlinear_model_end_to_end() {
     let last = rows.last().unwrap();
     // 25× the hub torque as bang-bang bends link 1 by ~17 % of its length:
     // the model says that this is beyond its moderate deflections.
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/problems/paper_sine_nonlinear.toml"
-    ))
-    .unwrap()
-    .replacen("amplitude_nm = 0.2", "amplitude_nm = 5.0", 1)
-    .replace("profile = \"sine\"", "profile = \"bang-bang\"")
-    .replace("time_step_s = 1.0e-4", "time_step_s = 1.0e-3");
+    let text = crate::problem_text("paper_sine_nonlinear.toml")
+        .replacen("amplitude_nm = 0.2", "amplitude_nm = 5.0", 1)
+        .replace("profile = \"sine\"", "profile = \"bang-bang\"")
+        .replace("time_step_s = 1.0e-4", "time_step_s = 1.0e-3");
     let violent = tmp.path().join("violent.toml");
     std::fs::write(&violent, text).unwrap();
     let hard = tmp.path().join("hard");
