@@ -58,7 +58,8 @@ pub struct OptimizationSettings {
     pub max_iterations: u64,
     /// Largest relative change of a design variable per iteration. Default 0.1.
     pub move_limit: f64,
-    /// Relative step and objective change at which to stop. Default 1e-6.
+    /// Relative step, or relative objective change achieved and predicted
+    /// by the step's subproblem, at which to stop. Default 1e-6.
     pub tolerance: f64,
     /// The poses whose lowest fundamental frequency is maximized; empty
     /// means the arm's own pose.

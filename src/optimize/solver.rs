@@ -10,9 +10,12 @@
 //! target, a deflection limit): for max-fundamental without a deflection
 //! limit, only if the true fundamental frequency rises. The move limit
 //! grows after an accepted step whose gain matches the prediction and
-//! shrinks after a rejected one. It stops when the accepted step or the
-//! relative merit change falls below the tolerance, when the move limit
-//! does, or at `max_iterations`.
+//! shrinks after a rejected one. It stops when the accepted step falls
+//! below the tolerance, or the relative merit change does together with
+//! the change the subproblem predicted for that step (a small gain the
+//! subproblem did not expect is a step cut short by the linearization,
+//! not an optimum); when the move limit falls below the tolerance; or at
+//! `max_iterations`.
 
 use argmin::core::{Error, IterState, KV, Problem, Solver, State as _, TerminationReason, TerminationStatus};
 
@@ -300,6 +303,10 @@ impl Solver<Design, State> for BoundScp {
             },
         );
         let change = (m0 - m1) / m0.abs();
+        // What the subproblem expected of this step: a small change it did
+        // not expect is a step cut short by the linearization's error (a
+        // poor model of the merit at this move limit), not an optimum.
+        let expected = predicted / m0.abs();
         if design.soft_violation(&eval) > FEASIBILITY_TOLERANCE {
             // Small steps towards a requirement not yet met are progress.
         } else if rel_step < self.tolerance {
@@ -307,9 +314,9 @@ impl Solver<Design, State> for BoundScp {
                 "relative step {rel_step:.3e} < tolerance {:e}",
                 self.tolerance
             )));
-        } else if change < self.tolerance {
+        } else if change < self.tolerance && expected < self.tolerance {
             self.stop = Some(Stop::Converged(format!(
-                "relative objective change {change:.3e} < tolerance {:e}",
+                "relative objective change {change:.3e} (predicted {expected:.3e}) < tolerance {:e}",
                 self.tolerance
             )));
         }

@@ -343,11 +343,11 @@ fn min_mass(mut s: OptimizationSettings, hz: f64) -> OptimizationSettings {
 }
 
 /// Duality on one designed link: the max-fundamental cantilever at mass m
-/// reaches f*; the min-mass cantilever for f* weighs m again. Both are
-/// solved to the tolerance 1e-6 of the objective's relative change, so
-/// the masses agree to 1e-4 (the optimum is flat to first order: a
+/// reaches f*; the min-mass cantilever for f* weighs m again. Both stop
+/// when neither the achieved nor the predicted relative change reaches
+/// τ = 1e-6, so the masses agree to 10 τ (measured 2.2e-7; a
 /// max-fundamental design short of its optimum by ε in f needs ~2ε less
-/// mass at that f).
+/// mass at that f, and the stop on the achieved change alone left 7.9e-5).
 #[test]
 fn min_mass_at_the_max_fundamental_frequency_returns_the_mass() {
     let arm = cantilever(20);
@@ -358,15 +358,17 @@ fn min_mass_at_the_max_fundamental_frequency_returns_the_mass() {
     assert!(light.unmet.is_none(), "{:?}", light.unmet);
     assert!(light.optimized_fundamental_hz >= f_star * (1.0 - 1e-6));
     let (m, m_star) = (light.optimized_mass_kg[0], best.optimized_mass_kg[0]);
-    assert!((m / m_star - 1.0).abs() < 1e-4, "min-mass {m} kg vs {m_star} kg");
+    assert!((m / m_star - 1.0).abs() < 1e-5, "min-mass {m} kg vs {m_star} kg");
 }
 
 /// The scaling law of the solid circular cantilever (EI ∝ d⁴, m ∝ d²,
 /// so scaling every diameter and both bounds by c scales λ by c² and the
 /// mass by c²): the min-mass cantilever for c·f* with bounds c·[lo, hi] is
 /// the max-fundamental optimum at mass m scaled by c, weighing c²·m. With
-/// c = 1.3 from the 3.6×-gain cantilever above: the mass to 1e-4 and the
-/// shape to 1e-3 of the root diameter.
+/// c = 1.3 from the 3.6×-gain cantilever above: the mass to 10 τ as in the
+/// duality test (measured 2.3e-7) and the shape to 1e-3 of the root
+/// diameter (measured 3.8e-4: the optimum is flat, so the shape converges
+/// only as the square root of the objective).
 #[test]
 fn min_mass_cantilever_is_the_max_frequency_cantilever_scaled() {
     let arm = cantilever(20);
@@ -379,7 +381,7 @@ fn min_mass_cantilever_is_the_max_frequency_cantilever_scaled() {
     let light = optimize(&arm, &s, None).unwrap();
     assert!(light.unmet.is_none(), "{:?}", light.unmet);
     let ratio = light.optimized_mass_kg[0] / (c * c * best.optimized_mass_kg[0]);
-    assert!((ratio - 1.0).abs() < 1e-4, "mass ratio {ratio}");
+    assert!((ratio - 1.0).abs() < 1e-5, "mass ratio {ratio}");
     let (d, d_star) = (
         &light.optimized_arm.links[0].diameters_m,
         &best.optimized_arm.links[0].diameters_m,
@@ -459,4 +461,96 @@ fn min_mass_holds_its_target_at_every_pose() {
             posed.pose_rad
         );
     }
+}
+
+/// Regression, found by probing generated optima: the stop on a small
+/// relative objective change fired on one step that gained 5e-7 while the
+/// step sat at the move limit and the subproblem expected far more (a
+/// step cut short by the linearization, not an optimum). On this short,
+/// stubby link with a heavy payload (nodal, 4 elements) the design
+/// returned at τ = 1e-6 was 2.2e-4 below the optimum. The test now also
+/// asks the subproblem's predicted gain to be below τ. Two oracles:
+/// - the same design solved at τ = 1e-12 (the optimum to roundoff): the
+///   default stop must lie within 10 τ of it (measured 1.5e-7);
+/// - random feasible designs near the returned one, independent of the
+///   optimizer (nodal diameters perturbed by 0.1–3 %, each link scaled back
+///   to its mass, m ∝ d² for a solid link, inside the bounds): none
+///   raises f₁ by more than 10 τ.
+#[test]
+fn a_small_step_the_subproblem_did_not_expect_is_not_convergence() {
+    let link = Link::uniform(
+        0.7131958670608056,
+        4,
+        101759234371.31816,
+        5103.309481019923,
+        0.02538576866084468,
+    );
+    let link_mass = link.mass_kg();
+    let arm = Arm {
+        links: vec![link],
+        hub: Hub::Free {
+            inertia_kg_m2: 0.015519539796088751,
+        },
+        joints: vec![],
+        payload: LumpedBody {
+            mass_kg: 0.3668724449179925 * link_mass,
+            inertia_kg_m2: 0.0006308132749092006,
+        },
+        drives: vec![],
+        pose_rad: Vec::new(),
+    };
+    let (lo, hi) = (0.008002439194570133, 0.0643528992234117);
+    let s = settings(vec![0], Parametrization::Nodal, lo, hi);
+    let tolerance = s.tolerance;
+    let out = optimize(&arm, &s, None).unwrap();
+    let tight = optimize(
+        &arm,
+        &OptimizationSettings {
+            tolerance: 1e-12,
+            max_iterations: 2000,
+            ..s
+        },
+        None,
+    )
+    .unwrap();
+    let f = out.optimized_fundamental_hz;
+    let gap = tight.optimized_fundamental_hz / f - 1.0;
+    assert!(
+        gap < 10.0 * tolerance,
+        "{gap:e} below the optimum: {}",
+        out.termination
+    );
+    let d = out.optimized_arm.links[0].diameters_m.clone();
+    let mut seed = 12345u64;
+    let mut gauss = || {
+        // Box–Muller on a 64-bit LCG: reproducible, no dependency.
+        let mut uniform = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let (u, v) = (uniform(), uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    };
+    let mut probed = 0;
+    for (i, delta) in [1e-3, 3e-3, 1e-2, 3e-2].iter().cycle().take(40).enumerate() {
+        let mut probe = out.optimized_arm.clone();
+        let trial: Vec<f64> = d.iter().map(|v| v * (1.0 + delta * gauss())).collect();
+        probe.links[0].diameters_m = trial;
+        let c = (out.optimized_mass_kg[0] / probe.links[0].mass_kg()).sqrt();
+        probe.links[0].diameters_m.iter_mut().for_each(|v| *v *= c);
+        if probe.links[0].diameters_m.iter().any(|&v| v < lo || v > hi) {
+            continue;
+        }
+        probed += 1;
+        let mass_error = probe.links[0].mass_kg() / out.optimized_mass_kg[0] - 1.0;
+        assert!(mass_error.abs() < 1e-12, "probe {i}: mass off by {mass_error:e}");
+        let g = flexarm::optimize::fundamental_hz(&probe).unwrap();
+        assert!(
+            g < f * (1.0 + 10.0 * tolerance),
+            "probe {i} (δ = {delta}): {g} Hz beats {f} Hz"
+        );
+    }
+    assert!(probed >= 20, "only {probed} probes inside the bounds");
 }
