@@ -473,8 +473,8 @@ fn min_mass_holds_its_target_at_every_pose() {
 /// - the same design solved at τ = 1e-12 (the optimum to roundoff): the
 ///   default stop must lie within 10 τ of it (measured 1.5e-7);
 /// - random feasible designs near the returned one, independent of the
-///   optimizer (nodal diameters perturbed by 0.1–3 %, each link scaled back
-///   to its mass, m ∝ d² for a solid link, inside the bounds): none
+///   optimizer (nodal diameters perturbed by up to 0.1–3 %, scaled back
+///   to the link's mass, m ∝ d² for a solid link, inside the bounds): none
 ///   raises f₁ by more than 10 τ.
 #[test]
 fn a_small_step_the_subproblem_did_not_expect_is_not_convergence() {
@@ -521,22 +521,18 @@ fn a_small_step_the_subproblem_did_not_expect_is_not_convergence() {
         out.termination
     );
     let d = out.optimized_arm.links[0].diameters_m.clone();
+    // A 64-bit LCG's high bits: uniform in (−1, 1), reproducible.
     let mut seed = 12345u64;
-    let mut gauss = || {
-        // Box–Muller on a 64-bit LCG: reproducible, no dependency.
-        let mut uniform = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        let (u, v) = (uniform(), uniform());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    let mut symmetric = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        2.0 * ((seed >> 11) as f64 + 0.5) / (1u64 << 53) as f64 - 1.0
     };
     let mut probed = 0;
     for (i, delta) in [1e-3, 3e-3, 1e-2, 3e-2].iter().cycle().take(40).enumerate() {
         let mut probe = out.optimized_arm.clone();
-        let trial: Vec<f64> = d.iter().map(|v| v * (1.0 + delta * gauss())).collect();
+        let trial: Vec<f64> = d.iter().map(|v| v * (1.0 + delta * symmetric())).collect();
         probe.links[0].diameters_m = trial;
         let c = (out.optimized_mass_kg[0] / probe.links[0].mass_kg()).sqrt();
         probe.links[0].diameters_m.iter_mut().for_each(|v| *v *= c);
