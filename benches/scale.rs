@@ -6,7 +6,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use flexarm::analysis::{ModalBasis, Simulation, TorqueProfile, simulate};
 use flexarm::model::Model;
 use flexarm::optimize::{
-    Design, MassTarget, Objective, OptimizationSettings, Parametrization, solve_subproblem,
+    Design, MassTarget, Objective, OptimizationSettings, PENALTY, Parametrization, solve_subproblem,
 };
 
 mod common;
@@ -83,7 +83,7 @@ fn optimization_iteration(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::from_parameter(n), &design, |b, d| {
             b.iter(|| {
                 let e = d.evaluate(&x).unwrap();
-                solve_subproblem(d, &x, &e, 0.1).unwrap()
+                solve_subproblem(d, &x, &e, 0.1, PENALTY).unwrap()
             })
         });
     }

@@ -6,6 +6,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::parametrization::Parametrization;
 use super::settings::{MassTarget, Objective, OptimizationSettings};
 use crate::analysis::{ModalBasis, ModalError};
 use crate::model::{Arm, Model, eigenvalue_gradient, gravity_load, static_deflection_gradient};
@@ -142,11 +143,19 @@ impl Design {
     }
 
     /// The relative violation of the soft requirements at `eval` (0 when
-    /// met): the larger of [`Self::frequency_violation`] and
-    /// [`Self::deflection_violation`].
+    /// met): the sum of [`Self::frequency_violation`] and
+    /// [`Self::deflection_violation`] (an ℓ1 penalty: each counts, so one
+    /// out of reach does not make the other free).
     pub fn soft_violation(&self, eval: &Evaluation) -> f64 {
+        self.frequency_violation(eval) + self.deflection_violation(eval)
+    }
+
+    /// Whether `eval` misses a soft requirement by more than
+    /// [`FEASIBILITY_TOLERANCE`] (each tested on its own).
+    pub fn misses_requirement(&self, eval: &Evaluation) -> bool {
         self.frequency_violation(eval)
             .max(self.deflection_violation(eval))
+            > FEASIBILITY_TOLERANCE
     }
 
     /// How far `eval` falls short of min-mass's frequency target, 1 − λ₁/λ*
@@ -168,6 +177,24 @@ impl Design {
             (Some(limit), Some((w, _))) => (w.abs() / limit.tip_deflection_max_m - 1.0).max(0.0),
             _ => 0.0,
         }
+    }
+
+    /// Clamps the variables into the diameter bounds where that keeps every
+    /// node within them exactly: for the nodal and linear
+    /// parametrizations, whose variables are nodal diameters (the linear
+    /// one's interior nodes lie between its root and tip). The subproblem
+    /// meets its bound rows only to Clarabel's tolerance, so a step that
+    /// holds a node at a bound may overshoot it by ~1e-12 m; such steps were
+    /// rejected, and a run whose optimum lies on the bounds stalled short of
+    /// it (5 % of the frequency on the seed-like arm of the tests). A
+    /// B-spline's control points may lie outside while its curve stays
+    /// inside, so they are left to the bound check.
+    pub fn clamp_to_bounds(&self, x: &mut [f64]) {
+        if matches!(self.settings.parametrization, Parametrization::Bspline(_)) {
+            return;
+        }
+        let (lo, hi) = (self.settings.diameter_min_m, self.settings.diameter_max_m);
+        x.iter_mut().for_each(|v| *v = v.clamp(lo, hi));
     }
 
     /// Largest violation of the nodal bounds, m (0 when inside).

@@ -20,4 +20,6 @@ pub use pareto::{ParetoLevels, ParetoPoint, pareto};
 pub use run::{OptimizationOutcome, OptimizeError, fundamental_hz, optimize, worst_fundamental_hz};
 pub use settings::{MassTarget, Objective, OptimizationSettings, StaticLimit};
 pub use solver::{BoundScp, Stop};
-pub use subproblem::{ClarabelStatus, Step, SubproblemError, solve as solve_subproblem, status_name};
+pub use subproblem::{
+    ClarabelStatus, PENALTY, Step, SubproblemError, solve as solve_subproblem, status_name,
+};

@@ -23,44 +23,23 @@ impl Design {
         x: &mut [f64],
         mut eval: Evaluation,
     ) -> Result<Evaluation, ModalError> {
-        let (lo, hi) = (self.settings.diameter_min_m, self.settings.diameter_max_m);
         for _ in 0..REQUIREMENT_PASSES {
-            let Some((r, g)) = self.worst_requirement(&eval) else {
+            // The most violated requirement that a step can reduce (one
+            // out of reach, e.g. a sag the designed links do not carry,
+            // must not keep the others from being corrected).
+            let mut missed = self.missed_requirements(&eval);
+            missed.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let Some((r, v, slope)) = missed
+                .into_iter()
+                .map(|(r, g)| {
+                    let v = self.correction(x, &eval, &g);
+                    let slope: f64 = g.iter().zip(&v).map(|(a, b)| a * b).sum();
+                    (r, v, slope)
+                })
+                .find(|&(_, _, slope)| slope < 0.0)
+            else {
                 break;
             };
-            if r <= 0.1 * FEASIBILITY_TOLERANCE {
-                break;
-            }
-            // v = −g without the variables that push a node at a bound
-            // outwards and, with mass equalities, without the mass gradient.
-            let mut v: Vec<f64> = g.iter().map(|gj| -gj).collect();
-            for (i, b) in self.blocks.iter().enumerate() {
-                let d = b.diameters(x);
-                let range = b.offset..b.offset + b.basis.ncols();
-                for (node, &dn) in d.iter().enumerate() {
-                    for c in 0..b.basis.ncols() {
-                        let out = (dn >= hi * (1.0 - 1e-12) && v[b.offset + c] > 0.0)
-                            || (dn <= lo * (1.0 + 1e-12) && v[b.offset + c] < 0.0);
-                        if out && b.basis[(node, c)] > 0.0 {
-                            v[b.offset + c] = 0.0;
-                        }
-                    }
-                }
-                if self.mass_targets.get(i).is_some_and(|t| t.1) {
-                    let gm = &eval.mass_gradients[i][range.clone()];
-                    let (dot, norm): (f64, f64) = (
-                        gm.iter().zip(&v[range.clone()]).map(|(a, b)| a * b).sum(),
-                        gm.iter().map(|a| a * a).sum(),
-                    );
-                    for (vj, gj) in v[range].iter_mut().zip(gm) {
-                        *vj -= dot / norm * gj;
-                    }
-                }
-            }
-            let slope: f64 = g.iter().zip(&v).map(|(a, b)| a * b).sum();
-            if slope >= 0.0 {
-                break;
-            }
             // r + slope t = −FEASIBILITY_TOLERANCE / 10: just inside.
             let mut t = -(r + 0.1 * FEASIBILITY_TOLERANCE) / slope;
             for b in &self.blocks {
@@ -97,22 +76,54 @@ impl Design {
         t
     }
 
-    /// The most violated soft requirement as (relative violation r, ∇ₓr).
-    fn worst_requirement(&self, eval: &Evaluation) -> Option<(f64, Vec<f64>)> {
-        let mut worst: Option<(f64, Vec<f64>)> = None;
+    /// The direction of a correction along −g (the gradient of a relative
+    /// violation): without the variables that push a node at a bound
+    /// outwards and, with mass equalities, without the mass gradient.
+    fn correction(&self, x: &[f64], eval: &Evaluation, g: &[f64]) -> Vec<f64> {
+        let (lo, hi) = (self.settings.diameter_min_m, self.settings.diameter_max_m);
+        let mut v: Vec<f64> = g.iter().map(|gj| -gj).collect();
+        for (i, b) in self.blocks.iter().enumerate() {
+            let d = b.diameters(x);
+            let range = b.offset..b.offset + b.basis.ncols();
+            for (node, &dn) in d.iter().enumerate() {
+                for c in 0..b.basis.ncols() {
+                    let out = (dn >= hi * (1.0 - 1e-12) && v[b.offset + c] > 0.0)
+                        || (dn <= lo * (1.0 + 1e-12) && v[b.offset + c] < 0.0);
+                    if out && b.basis[(node, c)] > 0.0 {
+                        v[b.offset + c] = 0.0;
+                    }
+                }
+            }
+            if self.mass_targets.get(i).is_some_and(|t| t.1) {
+                let gm = &eval.mass_gradients[i][range.clone()];
+                let (dot, norm): (f64, f64) = (
+                    gm.iter().zip(&v[range.clone()]).map(|(a, b)| a * b).sum(),
+                    gm.iter().map(|a| a * a).sum(),
+                );
+                for (vj, gj) in v[range].iter_mut().zip(gm) {
+                    *vj -= dot / norm * gj;
+                }
+            }
+        }
+        v
+    }
+
+    /// The soft requirements missed by more than a tenth of
+    /// [`FEASIBILITY_TOLERANCE`], as (relative violation r, ∇ₓr).
+    fn missed_requirements(&self, eval: &Evaluation) -> Vec<(f64, Vec<f64>)> {
+        let mut missed = Vec::new();
         if let Objective::MinMass { fundamental_min_hz } = self.settings.objective {
             let target = (std::f64::consts::TAU * fundamental_min_hz).powi(2);
             let g = eval.eigenvalue_gradients[0].iter().map(|v| -v / target).collect();
-            worst = Some((1.0 - eval.eigenvalues[0] / target, g));
+            missed.push((1.0 - eval.eigenvalues[0] / target, g));
         }
         if let (Some(limit), Some((w, gw))) = (self.settings.static_limit, &eval.static_deflection) {
             let w_max = limit.tip_deflection_max_m;
             let r = w.abs() / w_max - 1.0;
-            if worst.as_ref().is_none_or(|(rf, _)| r > *rf) {
-                worst = Some((r, gw.iter().map(|v| w.signum() * v / w_max).collect()));
-            }
+            missed.push((r, gw.iter().map(|v| w.signum() * v / w_max).collect()));
         }
-        worst
+        missed.retain(|(r, _)| *r > 0.1 * FEASIBILITY_TOLERANCE);
+        missed
     }
 
     /// Restores each mass constraint exactly by 1-D corrections along the

@@ -75,7 +75,7 @@ impl OptimizationOutcome {
 
 /// What the design at `end` misses, in words (`None` when it meets every
 /// requirement to [`FEASIBILITY_TOLERANCE`]). The same tests as the
-/// solver's ([`Design::soft_violation`]), so a failed run always says why.
+/// solver's ([`Design::misses_requirement`]), so a failed run always says why.
 fn unmet(design: &Design, end: &Evaluation) -> Option<String> {
     let settings = &design.settings;
     let mut missed = Vec::new();
@@ -282,7 +282,7 @@ mod tests {
         let d = design();
         let target = (std::f64::consts::TAU * 25.0).powi(2);
         let short = evaluation(target * (1.0 - 1.5e-6), -1e-3);
-        assert!(d.soft_violation(&short) > FEASIBILITY_TOLERANCE);
+        assert!(d.misses_requirement(&short));
         let why = unmet(&d, &short).expect("the solver counts it as failed");
         assert!(
             why.starts_with("fundamental_min_hz = 25 Hz is not reached (best 24.99998 Hz) within"),
@@ -295,7 +295,7 @@ mod tests {
             "{why}"
         );
         let met = evaluation(target * (1.0 - 0.5e-6), 1e-3 * (1.0 + 0.5e-6));
-        assert!(d.soft_violation(&met) <= FEASIBILITY_TOLERANCE);
+        assert!(!d.misses_requirement(&met));
         assert_eq!(unmet(&d, &met), None);
     }
 }

@@ -22,7 +22,7 @@ use argmin::core::{Error, IterState, KV, Problem, Solver, State as _, Terminatio
 use super::design::{Design, Evaluation, FEASIBILITY_TOLERANCE};
 use super::history::{self, IterationRecord, Records};
 use super::settings::Objective;
-use super::subproblem::{self, ClarabelStatus, PENALTY, Step};
+use super::subproblem::{self, ClarabelStatus, PENALTY, PENALTY_UNREACHABLE, Step};
 
 /// argmin's state: design variables as `Vec<f64>` (argmin-math does not
 /// follow nalgebra 0.35); the cost is the solver's merit.
@@ -54,6 +54,9 @@ pub struct BoundScp {
     /// The start's fundamental frequency (Hz) and designed mass (kg): the
     /// merit's scales.
     scale: (f64, f64),
+    /// The weight of the soft requirements' violation in the merit and of
+    /// their slack in the subproblem.
+    penalty: f64,
 }
 
 /// Why the solver stops.
@@ -78,17 +81,18 @@ impl BoundScp {
             last_failure: None,
             records: Records::default(),
             scale: (1.0, 1.0),
+            penalty: PENALTY,
         }
     }
 
-    /// The objective in units of the start's plus [`PENALTY`] times the
+    /// The objective in units of the start's plus the penalty times the
     /// violation of the soft requirements: lower is better.
     fn merit(&self, design: &Design, eval: &Evaluation) -> f64 {
         let objective = match design.settings.objective {
             Objective::MaxFundamental => -eval.fundamental_hz() / self.scale.0,
             Objective::MinMass { .. } => eval.total_mass_kg() / self.scale.1,
         };
-        objective + PENALTY * design.soft_violation(eval)
+        objective + self.penalty * design.soft_violation(eval)
     }
 
     /// The merit the subproblem predicts after `step` from `eval`.
@@ -99,7 +103,7 @@ impl BoundScp {
             }
             Objective::MinMass { .. } => eval.total_mass_kg() * (1.0 + step.bound) / self.scale.1,
         };
-        objective + PENALTY * step.slack
+        objective + self.penalty * step.slack
     }
 
     /// The evaluation at the current design.
@@ -157,7 +161,12 @@ impl BoundScp {
                     ((m - t) / t).max(0.0)
                 }
             })
-            .fold(design.soft_violation(o.eval), f64::max);
+            .fold(
+                design
+                    .frequency_violation(o.eval)
+                    .max(design.deflection_violation(o.eval)),
+                f64::max,
+            );
         history::push(
             &self.records,
             IterationRecord {
@@ -233,6 +242,7 @@ impl Solver<Design, State> for BoundScp {
             .into());
         };
         let m0 = self.merit(&design, &current);
+        let missed = design.misses_requirement(&current);
         let rejected = |solver: &mut Self, step: f64, status: Option<ClarabelStatus>| {
             solver.move_limit *= SHRINK;
             solver.record(
@@ -246,10 +256,10 @@ impl Solver<Design, State> for BoundScp {
                     order: "-".into(),
                 },
             );
-            solver.check_move_limit();
+            solver.check_move_limit(missed);
         };
         let lp = problem.problem("subproblem", |d| {
-            Ok(subproblem::solve(d, &x, &current, self.move_limit))
+            Ok(subproblem::solve(d, &x, &current, self.move_limit, self.penalty))
         })?;
         let step = match lp {
             Ok(step) => {
@@ -270,14 +280,21 @@ impl Solver<Design, State> for BoundScp {
             .iter()
             .zip(&x)
             .fold(0.0f64, |m, (d, v)| m.max((d / v).abs()));
+        design.clamp_to_bounds(&mut trial);
         let restored = design.restore_masses(&mut trial).is_ok();
         let evaluated = if restored && design.bound_violation_m(&trial) <= BOUND_SLACK_M {
             let eval = problem.problem("evaluate", |d| Ok(d.evaluate(&trial)?))?;
-            Some(if design.soft_violation(&eval) > FEASIBILITY_TOLERANCE {
-                problem.problem("restore", |d| Ok(d.restore_requirements(&mut trial, eval)?))?
-            } else {
-                eval
-            })
+            // The corrections take back the linearization's O(step²) miss
+            // of a requirement the subproblem expected to meet; one it
+            // expected to miss (out of reach at this move limit) is left
+            // to the merit, or they would drag the trial to the bounds.
+            Some(
+                if design.misses_requirement(&eval) && step.slack <= FEASIBILITY_TOLERANCE {
+                    problem.problem("restore", |d| Ok(d.restore_requirements(&mut trial, eval)?))?
+                } else {
+                    eval
+                },
+            )
         } else {
             None
         };
@@ -307,7 +324,7 @@ impl Solver<Design, State> for BoundScp {
         // not expect is a step cut short by the linearization's error (a
         // poor model of the merit at this move limit), not an optimum.
         let expected = predicted / m0.abs();
-        if design.soft_violation(&eval) > FEASIBILITY_TOLERANCE {
+        if design.misses_requirement(&eval) {
             // Small steps towards a requirement not yet met are progress.
         } else if rel_step < self.tolerance {
             self.stop = Some(Stop::Converged(format!(
@@ -342,9 +359,18 @@ impl BoundScp {
     /// A collapsed move limit ends the run: converged when steps were
     /// found but none improved (no improving step nearby), a solver failure
     /// when it collapsed on failed subproblems (at a feasible design Δ = 0
-    /// is always feasible, so a sound subproblem never fails).
-    fn check_move_limit(&mut self) {
+    /// is always feasible, so a sound subproblem never fails). Collapsed on
+    /// steps that were solved but not taken while a soft requirement is
+    /// `missed`, the run goes on once from here at the full move limit with
+    /// [`PENALTY_UNREACHABLE`], which makes its end the design that misses
+    /// the requirement least.
+    fn check_move_limit(&mut self, missed: bool) {
         if self.move_limit >= self.tolerance {
+            return;
+        }
+        if missed && self.failures_in_a_row == 0 && self.penalty < PENALTY_UNREACHABLE {
+            self.penalty = PENALTY_UNREACHABLE;
+            self.move_limit = self.max_move;
             return;
         }
         let collapsed = format!(
@@ -378,7 +404,7 @@ mod tests {
         failed.last_failure =
             Some("the subproblem solver stopped without a solution (Clarabel: numerical error)".into());
         failed.move_limit = 1e-7;
-        failed.check_move_limit();
+        failed.check_move_limit(false);
         match failed.terminate(&State::new()) {
             TerminationStatus::Terminated(TerminationReason::SolverExit(why)) => {
                 assert!(
@@ -390,13 +416,30 @@ mod tests {
         }
         let mut rejected = BoundScp::new(0.1, 1e-6);
         rejected.move_limit = 1e-7;
-        rejected.check_move_limit();
+        rejected.check_move_limit(false);
         assert_eq!(
             rejected.terminate(&State::new()),
             TerminationStatus::Terminated(TerminationReason::SolverConverged)
         );
         let mut running = BoundScp::new(0.1, 1e-6);
-        running.check_move_limit();
+        running.check_move_limit(false);
         assert_eq!(running.terminate(&State::new()), TerminationStatus::NotTerminated);
+    }
+
+    /// A collapse while a requirement is missed goes on once, from the
+    /// full move limit at the larger penalty; the next collapse ends it.
+    #[test]
+    fn a_collapse_short_of_a_requirement_raises_the_penalty_once() {
+        let mut missing = BoundScp::new(0.1, 1e-6);
+        missing.move_limit = 1e-7;
+        missing.check_move_limit(true);
+        assert_eq!(missing.terminate(&State::new()), TerminationStatus::NotTerminated);
+        assert_eq!((missing.penalty, missing.move_limit), (PENALTY_UNREACHABLE, 0.1));
+        missing.move_limit = 1e-7;
+        missing.check_move_limit(true);
+        assert_eq!(
+            missing.terminate(&State::new()),
+            TerminationStatus::Terminated(TerminationReason::SolverConverged)
+        );
     }
 }

@@ -1,14 +1,15 @@
 //! The linearized subproblem of one sequential-convex iteration, solved by
 //! Clarabel (the only file that talks to it). In relative steps
-//! δ_j = Δ_j / x_j, with a slack s ≥ 0 on the soft rows at a penalty P:
+//! δ_j = Δ_j / x_j, with a slack s ≥ 0 per soft requirement (s_f on the
+//! frequency target, s_w on the deflection limit) at a penalty P:
 //!
 //! ```text
-//! max-fundamental:  maximize β − P s
+//! max-fundamental:  maximize β − P s_w
 //!   s.t.  (λ_i + ∇λ_iᵀ Δ) / λ_ref ≥ β          i = 1..m (every pose)
 //!         m_k + ∇m_kᵀ Δ = m_k*  (or ≤ m_k*)     each designed link
-//! min-mass:         minimize Σ_k ∇m_kᵀ Δ / M_ref + P s
-//!   s.t.  (λ_i + ∇λ_iᵀ Δ) / λ* ≥ 1 − s          i = 1..m (every pose)
-//! both:   |w + ∇wᵀ Δ| / w_max ≤ 1 + s           with a static deflection limit
+//! min-mass:         minimize Σ_k ∇m_kᵀ Δ / M_ref + P (s_f + s_w)
+//!   s.t.  (λ_i + ∇λ_iᵀ Δ) / λ* ≥ 1 − s_f        i = 1..m (every pose)
+//! both:   |w + ∇wᵀ Δ| / w_max ≤ 1 + s_w         with a static deflection limit
 //!         d_min ≤ B (x + Δ) ≤ d_max             at every node
 //!         |δ_j| ≤ move limit
 //! ```
@@ -18,7 +19,12 @@
 //! (Olhoff 1989, bound formulation). The slack keeps the subproblem
 //! feasible from a design that violates a soft row (a start below the
 //! frequency target, or sagging too much); P is an exact penalty, larger
-//! than any multiplier of these scaled rows. Every row is scaled to O(1).
+//! than any multiplier of these scaled rows. One slack per requirement
+//! (an ℓ1 penalty) rather than one for all (ℓ∞): with a shared slack, a
+//! requirement the design cannot meet (or not influence) let the other be
+//! missed by as much for free: a min-mass run whose sag limit was out of
+//! reach gave up a frequency target that its start met. Every row is
+//! scaled to O(1).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -34,7 +40,8 @@ pub struct Step {
     /// max-fundamental: β, the predicted least eigenvalue after the step
     /// over λ_ref; min-mass: the predicted mass change over M_ref.
     pub bound: f64,
-    /// The slack of the soft rows (0 when the linearized rows all hold).
+    /// The slacks of the soft rows, summed (0 when the linearized rows
+    /// all hold).
     pub slack: f64,
     /// Clarabel's status (`Solved` or `AlmostSolved`).
     pub status: SolverStatus,
@@ -46,6 +53,13 @@ pub struct Step {
 /// section λ ∝ d² and m ∝ d², so a relative unit of frequency costs about
 /// a relative unit of mass.
 pub const PENALTY: f64 = 10.0;
+/// The penalty once no step lowers the merit while a soft requirement is
+/// still missed: the target is then out of reach, and the merit's minimum
+/// at [`PENALTY`] trades violation for objective (1.4e-3 of the best
+/// frequency left unused on a generated arm). At this penalty the returned
+/// design misses the requirement by as little as the bounds allow, to
+/// second order in 1/penalty.
+pub const PENALTY_UNREACHABLE: f64 = 1e4;
 
 /// Clarabel's status, re-exported: the typed value the history keeps.
 pub use clarabel::solver::SolverStatus as ClarabelStatus;
@@ -71,23 +85,34 @@ impl SubproblemError {
     }
 }
 
-/// Solves the subproblem at `x` (evaluated as `eval`) with `move_limit`.
+/// Solves the subproblem at `x` (evaluated as `eval`) with `move_limit`,
+/// the soft rows' slack weighted by `penalty` ([`PENALTY`] unless the
+/// requirement is out of reach).
 pub fn solve(
     design: &Design,
     x: &[f64],
     eval: &Evaluation,
     move_limit: f64,
+    penalty: f64,
 ) -> Result<Step, SubproblemError> {
     let n = design.len;
     let min_mass = match design.settings.objective {
         Objective::MinMass { fundamental_min_hz } => Some(fundamental_min_hz),
         Objective::MaxFundamental => None,
     };
-    // Columns: Δ/x, then β (max-fundamental), then the slack (soft rows only).
+    // Columns: Δ/x, then β (max-fundamental), then a slack per soft
+    // requirement: the frequency target's (min-mass), the deflection limit's.
     let beta = n;
-    let soft = min_mass.is_some() || design.settings.static_limit.is_some();
-    let slack = if min_mass.is_some() { n } else { n + 1 };
-    let columns = slack + usize::from(soft);
+    let mut columns = if min_mass.is_some() { n } else { n + 1 };
+    let mut slack_column = |wanted: bool| {
+        wanted.then(|| {
+            columns += 1;
+            columns - 1
+        })
+    };
+    let frequency_slack = slack_column(min_mass.is_some());
+    let deflection_slack = slack_column(design.settings.static_limit.is_some());
+    let slacks: Vec<usize> = frequency_slack.iter().chain(&deflection_slack).copied().collect();
     let d_ref = design.settings.diameter_max_m;
     let mut rows = Rows::default();
     // Equality rows first (Clarabel's ZeroCone), then inequalities.
@@ -113,18 +138,22 @@ pub fn solve(
     };
     for (lambda, g) in eval.eigenvalues.iter().zip(&eval.eigenvalue_gradients) {
         let coeffs = (0..n).map(|j| (j, -g[j] * x[j] / lambda_ref));
-        match min_mass {
-            // −∇λᵀΔ/λ* − s ≤ λ/λ* − 1
-            Some(_) => rows.push(coeffs.chain([(slack, -1.0)]), lambda / lambda_ref - 1.0),
+        match frequency_slack {
+            // −∇λᵀΔ/λ* − s_f ≤ λ/λ* − 1
+            Some(s) => rows.push(coeffs.chain([(s, -1.0)]), lambda / lambda_ref - 1.0),
             // −∇λᵀΔ/λ_ref + β ≤ λ/λ_ref
             None => rows.push(coeffs.chain([(beta, 1.0)]), lambda / lambda_ref),
         }
     }
-    if let (Some(limit), Some((w, g))) = (design.settings.static_limit, &eval.static_deflection) {
+    if let (Some(limit), Some((w, g)), Some(s)) = (
+        design.settings.static_limit,
+        &eval.static_deflection,
+        deflection_slack,
+    ) {
         let w_max = limit.tip_deflection_max_m;
         for sign in [1.0, -1.0] {
             let coeffs = (0..n).map(|j| (j, sign * g[j] * x[j] / w_max));
-            rows.push(coeffs.chain([(slack, -1.0)]), 1.0 - sign * w / w_max);
+            rows.push(coeffs.chain([(s, -1.0)]), 1.0 - sign * w / w_max);
         }
     }
     let (lo, hi) = (design.settings.diameter_min_m, design.settings.diameter_max_m);
@@ -144,15 +173,15 @@ pub fn solve(
         rows.push(std::iter::once((j, 1.0)), move_limit);
         rows.push(std::iter::once((j, -1.0)), move_limit);
     }
-    if soft {
-        rows.push(std::iter::once((slack, -1.0)), 0.0);
+    for &s in &slacks {
+        rows.push(std::iter::once((s, -1.0)), 0.0);
     }
     let m = rows.len();
     let a = CscMatrix::new_from_triplets(m, columns, rows.i, rows.j, rows.v);
     let p = CscMatrix::zeros((columns, columns));
     let mut q = vec![0.0; columns];
-    if soft {
-        q[slack] = PENALTY;
+    for &s in &slacks {
+        q[s] = penalty;
     }
     let mass_ref = eval.total_mass_kg();
     match min_mass {
@@ -186,7 +215,7 @@ pub fn solve(
                 Some(_) => (0..n).map(|j| (q[j]) * sol.x[j]).sum(),
                 None => sol.x[beta],
             },
-            slack: if soft { sol.x[slack].max(0.0) } else { 0.0 },
+            slack: slacks.iter().map(|&s| sol.x[s].max(0.0)).sum(),
             status,
         }),
         SolverStatus::PrimalInfeasible

@@ -134,7 +134,7 @@ fn returned_design_admits_no_improving_step() {
     let rate = |x: &[f64]| {
         let e = design.evaluate(x).unwrap();
         let mu = 1e-3;
-        let step = solve_subproblem(&design, x, &e, mu).unwrap();
+        let step = solve_subproblem(&design, x, &e, mu, flexarm::optimize::PENALTY).unwrap();
         (step.bound - 1.0) / mu
     };
     let start = rate(&design.initial_variables());
@@ -549,4 +549,82 @@ fn a_small_step_the_subproblem_did_not_expect_is_not_convergence() {
         );
     }
     assert!(probed >= 20, "only {probed} probes inside the bounds");
+}
+
+/// Regression, found by probing generated designs: the soft requirements
+/// shared one slack and their merit took the larger violation (ℓ∞), so a
+/// requirement out of reach let the other be missed for free. Here link 1
+/// alone is designed while the limit is on link 2's sag in its own frame,
+/// which link 1 does not carry: the limit cannot be met, and the old
+/// min-mass run slimmed link 1 until f₁ fell to 0.40 Hz, a fifth of a
+/// target (2.13 Hz) that the start met, reporting both as missed. Now each requirement counts (ℓ1):
+/// the target holds, only the sag is reported, and the mass is that of
+/// the same run without the limit (1e-5: both stop at τ = 1e-6, see the
+/// duality test).
+#[test]
+fn a_requirement_out_of_reach_leaves_the_other_in_force() {
+    let arm = held_vertical(false);
+    let s = settings(vec![0], Parametrization::Nodal, 0.004, 0.02);
+    let model = flexarm::model::Model::new(arm.clone());
+    let sag = flexarm::analysis::solve_statics(&model, 9.81)
+        .unwrap()
+        .tip_deflection_m[1]
+        .abs();
+    let f0 = flexarm::optimize::fundamental_hz(&arm).unwrap();
+    let target = 0.9 * f0;
+    let free = optimize(&arm, &min_mass(s.clone(), target), None).unwrap();
+    assert!(free.unmet.is_none(), "{:?}", free.unmet);
+    let limited = optimize(&arm, &with_static_limit(min_mass(s, target), 0.5 * sag), None).unwrap();
+    let why = limited.unmet.expect("link 2's sag is out of link 1's reach");
+    assert!(why.starts_with("static_tip_deflection_max_m"), "{why}");
+    assert!(!why.contains("fundamental_min_hz"), "{why}");
+    assert!(
+        limited.optimized_fundamental_hz >= target * (1.0 - 1e-6),
+        "{} Hz below the target {target} Hz",
+        limited.optimized_fundamental_hz
+    );
+    let (m, m_free) = (limited.optimized_mass_kg[0], free.optimized_mass_kg[0]);
+    assert!(
+        (m / m_free - 1.0).abs() < 1e-5,
+        "{m} kg vs {m_free} kg without the limit"
+    );
+}
+
+/// Regression, found by probing generated designs: a frequency target out
+/// of reach was reported with the frequency of the penalized merit's
+/// minimum, which still trades frequency for mass at P = 10 ("best 3.431
+/// Hz" where the bounds allow 3.436 Hz). Once no step helps, the run goes
+/// on with a far larger penalty, so the design returned misses the target
+/// by as little as the bounds allow: the frequency of the max-fundamental
+/// optimum with the mass left free (each link under its mass at d_max),
+/// to 1e-6 (the penalty 1e4 leaves ~1e-4 in the diameters, ~1e-8 in f at
+/// an optimum; measured 8.5e-8). On this arm two more faults showed: the
+/// corrections towards a requirement dragged every trial to the bounds
+/// (49.54 Hz), and steps that overshot a bound by ~1e-12 m (the LP's
+/// tolerance) were rejected, so both runs stalled (46.69 and 52.13 Hz
+/// where 53.17 Hz is reached).
+#[test]
+fn a_target_out_of_reach_returns_the_highest_frequency_the_bounds_allow() {
+    let arm = two_link(false);
+    let (lo, hi) = (0.004, 0.02);
+    let s = settings(vec![0, 1], Parametrization::Nodal, lo, hi);
+    let f0 = flexarm::optimize::fundamental_hz(&arm).unwrap();
+    let out = optimize(&arm, &min_mass(s.clone(), 3.0 * f0), None).unwrap();
+    assert!(out.unmet.is_some(), "3 f0 is out of reach");
+    let heaviest: Vec<f64> = arm
+        .links
+        .iter()
+        .map(|l| l.clone().with_diameters(vec![hi; l.diameters_m.len()]).mass_kg() * 1.01)
+        .collect();
+    let mut any_mass = s;
+    any_mass.mass = MassTarget::Max(heaviest);
+    any_mass.max_iterations = 1000;
+    let best = optimize(&arm, &any_mass, None).unwrap();
+    let gap = out.optimized_fundamental_hz / best.optimized_fundamental_hz - 1.0;
+    assert!(
+        gap.abs() < 1e-6,
+        "returned {} Hz where the bounds allow {} Hz",
+        out.optimized_fundamental_hz,
+        best.optimized_fundamental_hz
+    );
 }
