@@ -6,9 +6,12 @@
 //! [`super::subproblem`] within a move limit, restores the mass
 //! constraints exactly (max-fundamental), and evaluates the trial design.
 //! The step is accepted only if it lowers the merit, the objective plus
-//! [`PENALTY`] times the violation of the soft requirements (a frequency
-//! target, a deflection limit): for max-fundamental without a deflection
-//! limit, only if the true fundamental frequency rises. The move limit
+//! [`PENALTY`] times the summed violations of the soft requirements (a
+//! frequency target, a deflection limit): for max-fundamental without a
+//! deflection limit, only if the true fundamental frequency rises. A run
+//! whose move limit collapses short of a requirement goes on once at
+//! [`PENALTY_UNREACHABLE`], so that it returns the design that misses it
+//! least. The move limit
 //! grows after an accepted step whose gain matches the prediction and
 //! shrinks after a rejected one. It stops when the accepted step falls
 //! below the tolerance, or the relative merit change does together with
