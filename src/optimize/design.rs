@@ -150,12 +150,17 @@ impl Design {
         self.frequency_violation(eval) + self.deflection_violation(eval)
     }
 
+    /// The larger of [`Self::frequency_violation`] and
+    /// [`Self::deflection_violation`].
+    pub fn worst_violation(&self, eval: &Evaluation) -> f64 {
+        self.frequency_violation(eval)
+            .max(self.deflection_violation(eval))
+    }
+
     /// Whether `eval` misses a soft requirement by more than
     /// [`FEASIBILITY_TOLERANCE`] (each tested on its own).
     pub fn misses_requirement(&self, eval: &Evaluation) -> bool {
-        self.frequency_violation(eval)
-            .max(self.deflection_violation(eval))
-            > FEASIBILITY_TOLERANCE
+        self.worst_violation(eval) > FEASIBILITY_TOLERANCE
     }
 
     /// How far `eval` falls short of min-mass's frequency target, 1 − λ₁/λ*

@@ -115,12 +115,12 @@ impl Design {
         if let Objective::MinMass { fundamental_min_hz } = self.settings.objective {
             let target = (std::f64::consts::TAU * fundamental_min_hz).powi(2);
             let g = eval.eigenvalue_gradients[0].iter().map(|v| -v / target).collect();
-            missed.push((1.0 - eval.eigenvalues[0] / target, g));
+            missed.push((self.frequency_violation(eval), g));
         }
         if let (Some(limit), Some((w, gw))) = (self.settings.static_limit, &eval.static_deflection) {
             let w_max = limit.tip_deflection_max_m;
-            let r = w.abs() / w_max - 1.0;
-            missed.push((r, gw.iter().map(|v| w.signum() * v / w_max).collect()));
+            let g = gw.iter().map(|v| w.signum() * v / w_max).collect();
+            missed.push((self.deflection_violation(eval), g));
         }
         missed.retain(|(r, _)| *r > 0.1 * FEASIBILITY_TOLERANCE);
         missed

@@ -164,12 +164,7 @@ impl BoundScp {
                     ((m - t) / t).max(0.0)
                 }
             })
-            .fold(
-                design
-                    .frequency_violation(o.eval)
-                    .max(design.deflection_violation(o.eval)),
-                f64::max,
-            );
+            .fold(design.worst_violation(o.eval), f64::max);
         history::push(
             &self.records,
             IterationRecord {

@@ -286,6 +286,15 @@ fn held_vertical(tapered: bool) -> Arm {
     }
 }
 
+/// |w| of link 2's tip under gravity (9.81 m/s²), in its own frame.
+fn tip_sag_m(arm: &Arm) -> f64 {
+    let model = flexarm::model::Model::new(arm.clone());
+    flexarm::analysis::solve_statics(&model, 9.81)
+        .unwrap()
+        .tip_deflection_m[1]
+        .abs()
+}
+
 fn with_static_limit(mut s: OptimizationSettings, max_m: f64) -> OptimizationSettings {
     s.static_limit = Some(flexarm::optimize::StaticLimit {
         tip_deflection_max_m: max_m,
@@ -427,11 +436,7 @@ fn deflection_limit_binds_and_holds() {
     let arm = held_vertical(false);
     let s = settings(vec![0, 1], Parametrization::Nodal, 0.004, 0.02);
     let free = optimize(&arm, &s, None).unwrap();
-    let model = flexarm::model::Model::new(free.optimized_arm.clone());
-    let sag = flexarm::analysis::solve_statics(&model, 9.81)
-        .unwrap()
-        .tip_deflection_m[1]
-        .abs();
+    let sag = tip_sag_m(&free.optimized_arm);
     let limit = 0.7 * sag;
     let held = optimize(&arm, &with_static_limit(s, limit), None).unwrap();
     assert!(held.unmet.is_none(), "{:?}", held.unmet);
@@ -565,11 +570,7 @@ fn a_small_step_the_subproblem_did_not_expect_is_not_convergence() {
 fn a_requirement_out_of_reach_leaves_the_other_in_force() {
     let arm = held_vertical(false);
     let s = settings(vec![0], Parametrization::Nodal, 0.004, 0.02);
-    let model = flexarm::model::Model::new(arm.clone());
-    let sag = flexarm::analysis::solve_statics(&model, 9.81)
-        .unwrap()
-        .tip_deflection_m[1]
-        .abs();
+    let sag = tip_sag_m(&arm);
     let f0 = flexarm::optimize::fundamental_hz(&arm).unwrap();
     let target = 0.9 * f0;
     let free = optimize(&arm, &min_mass(s.clone(), target), None).unwrap();
