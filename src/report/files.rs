@@ -6,7 +6,7 @@
 //! The staging folder is created exclusively (`mkdir`, never through an
 //! existing name or link) with a unique name; it is removed when the run
 //! fails, and staging folders of runs that were killed are removed by the
-//! next run into the same target.
+//! next process that writes results beside them.
 //!
 //! The swap is atomic, not durable: files are not synced to disk (as a
 //! compiler's outputs are not), so a power cut right after a run may lose
@@ -147,7 +147,7 @@ impl Staging {
             _ => PathBuf::from("."),
         };
         std::fs::create_dir_all(&parent).map_err(io_error)?;
-        remove_abandoned(&parent, &staging_prefix(name));
+        remove_abandoned(&parent);
         let prefix = format!("{}{}-", staging_prefix(name), std::process::id());
         // A folder's permissions (0777 less the umask), not a temporary
         // folder's owner-only ones: it becomes the results folder.
@@ -219,27 +219,50 @@ pub fn without_temporary_name(e: io::Error) -> io::Error {
     }
 }
 
+/// What marks a temporary folder beside a target: `.<name>` + this + the
+/// PID, then `-` and tempfile's random letters (or `old-` and them).
+const STAGING_MARK: &str = ".flexarm-tmp-";
+
 /// `.<name>.flexarm-tmp-`: the temporary folders of one target (staged
 /// results, and previous results on their way out), then the PID.
 fn staging_prefix(name: &str) -> String {
-    format!(".{name}.flexarm-tmp-")
+    format!(".{name}{STAGING_MARK}")
 }
 
-/// Removes staging folders of `prefix` whose process is gone (Linux: no
-/// `/proc/<pid>`); elsewhere, and for live processes, leaves them.
-fn remove_abandoned(parent: &Path, prefix: &str) {
+/// The PID in the name of a temporary folder of any target, `None` for any
+/// other name. The mark is the last in the name: the random letters after
+/// it hold no `.`, whatever the target's name holds.
+fn staging_pid(name: &str) -> Option<u32> {
+    let rest = &name[name.strip_prefix('.')?.rfind(STAGING_MARK)? + 1 + STAGING_MARK.len()..];
+    let (pid, _) = rest.split_once('-')?;
+    pid.parse().ok()
+}
+
+/// The parents this process has swept ([`remove_abandoned`]).
+static SWEPT: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Removes the temporary folders in `parent`, of any target, whose process
+/// is gone (Linux: no `/proc/<pid>`); elsewhere, and for live processes,
+/// leaves them. Once per parent and process: a study that keeps its runs
+/// puts thousands of results folders in one parent, and reading the
+/// parent for each of them made the study quadratic in its variants
+/// (4,000 kept runs took 7.5 times as long as 1,000). A folder that a
+/// process killed later leaves is the next process's to remove.
+fn remove_abandoned(parent: &Path) {
     if !Path::new("/proc/self").exists() {
         return;
     }
+    // Held while sweeping, so that concurrent runs sweep a parent once.
+    let mut swept = SWEPT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    if swept.iter().any(|p| p == parent) {
+        return;
+    }
+    swept.push(parent.to_path_buf());
     let Ok(entries) = std::fs::read_dir(parent) else {
         return;
     };
     for entry in entries.flatten() {
-        let name = entry.file_name();
-        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(prefix)) else {
-            continue;
-        };
-        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+        let Some(pid) = entry.file_name().to_str().and_then(staging_pid) else {
             continue;
         };
         let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
@@ -283,6 +306,27 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, ["out"]);
+    }
+
+    /// The PID of a temporary folder's name, for any target name (one with
+    /// the mark in it too), and none for other names.
+    #[test]
+    fn a_staging_folders_pid_is_read_from_its_name() {
+        let pid = |target: &str, rest: &str| staging_pid(&format!("{}{rest}", staging_prefix(target)));
+        assert_eq!(pid("out", "12-AbC9xy"), Some(12));
+        assert_eq!(pid("out", "12-old-AbC9xy"), Some(12));
+        assert_eq!(pid("a.flexarm-tmp-7-b", "12-AbC9xy"), Some(12));
+        assert_eq!(pid(".hidden", "4294967294-x"), Some(4294967294));
+        for name in [
+            "out",
+            ".out",
+            ".out.flexarm-tmp-",
+            ".out.flexarm-tmp-12",
+            ".out.flexarm-tmp-x-1",
+            "out.flexarm-tmp-12-a",
+        ] {
+            assert_eq!(staging_pid(name), None, "{name}");
+        }
     }
 
     /// Files are written in the staging folder, and named (for errors) by

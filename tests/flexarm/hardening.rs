@@ -614,7 +614,10 @@ fn issue_foreign_folders_links_and_unwritable_targets_are_refused() {
 }
 
 /// Regression: killed runs left hidden temporary files behind forever. The
-/// next run into the same target removes the staging folders of dead runs.
+/// next run beside them removes the staging folders of dead runs, whatever
+/// target they were for (a study's kept runs are swept once, not once per
+/// run: reading the folder for each run made such a study quadratic), and
+/// leaves those of live processes.
 #[test]
 fn issue_staging_folders_of_killed_runs_are_removed() {
     let tmp = tempfile::tempdir().unwrap();
@@ -627,6 +630,16 @@ fn issue_staging_folders_of_killed_runs_are_removed() {
     let aside = tmp.path().join(".out.flexarm-tmp-4294967294-old-xyz789");
     std::fs::create_dir_all(aside.join("previous")).unwrap();
     std::fs::write(aside.join("previous/summary.json"), "{}").unwrap();
+    // A dead run's staging for another target.
+    let other = tmp.path().join(".0007.flexarm-tmp-4294967294-def456");
+    std::fs::create_dir(&other).unwrap();
+    // A live process's (this test's), for a target whose own name holds
+    // the mark and a dead PID: the PID is the one after the last mark.
+    let live = tmp.path().join(format!(
+        ".x.flexarm-tmp-4294967294-y.flexarm-tmp-{}-ghi789",
+        std::process::id()
+    ));
+    std::fs::create_dir(&live).unwrap();
     for _ in 0..2 {
         // The second run replaces the first's results (and moves them aside).
         assert!(
@@ -636,7 +649,8 @@ fn issue_staging_folders_of_killed_runs_are_removed() {
         );
     }
     if Path::new("/proc/self").exists() {
-        assert!(!stale.exists() && !aside.exists());
+        assert!(!stale.exists() && !aside.exists() && !other.exists());
+        std::fs::remove_dir(&live).unwrap();
         assert_only(tmp.path(), &["out", "p.toml"]);
     }
 }
