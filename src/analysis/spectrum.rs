@@ -28,6 +28,7 @@ const REFINE_MAX_EVALUATIONS: usize = 100;
 /// the latest length and the buffers. The tips of a run, and the variants
 /// of a sweep, share their length; fresh buffers that large are fresh
 /// pages, which the kernel clears on every call.
+#[derive(Default)]
 struct Workspace {
     planner: RealFftPlanner<f64>,
     /// A plan made on another thread ([`Prepared`]), by its size.
@@ -35,31 +36,52 @@ struct Workspace {
     /// The sizes this thread has plans for (in the planner or adopted).
     planned: Vec<usize>,
     hann: Vec<f64>,
+    buffers: Buffers,
+}
+
+/// The spectrum's working memory.
+#[derive(Default)]
+struct Buffers {
     windowed: Vec<f64>,
     input: Vec<f64>,
     spectrum: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+}
+
+impl Buffers {
+    /// Room for `n` samples transformed by `fft`, every page written once:
+    /// the first touch of a fresh page is a fault that the kernel serves
+    /// by clearing it, about 1 ms for the 0.8 MB of the seed run's tips.
+    fn touched(n: usize, fft: &dyn RealToComplex<f64>) -> Self {
+        fn written<T: Clone>(len: usize, value: T) -> Vec<T> {
+            let mut v = Vec::with_capacity(len);
+            v.resize(len, value);
+            v
+        }
+        let mut windowed = written(n, 0.0);
+        windowed.clear();
+        Self {
+            windowed,
+            input: written(fft.len(), 0.0),
+            spectrum: written(fft.len() / 2 + 1, Complex::default()),
+            scratch: written(fft.get_scratch_len(), Complex::default()),
+        }
+    }
 }
 
 thread_local! {
-    static WORKSPACE: RefCell<Workspace> = RefCell::new(Workspace {
-        planner: RealFftPlanner::new(),
-        adopted: None,
-        planned: Vec::new(),
-        hann: Vec::new(),
-        windowed: Vec::new(),
-        input: Vec::new(),
-        spectrum: Vec::new(),
-    });
+    static WORKSPACE: RefCell<Workspace> = RefCell::new(Workspace::default());
 }
 
 /// What the spectrum of `n` samples needs before any sample is known, the
-/// FFT plan and the Hann window (about 0.6 ms for 2·10⁴ samples, as much
-/// as the spectrum itself): made on any thread, e.g. beside the
-/// integration whose samples it will take, then handed to the thread that
-/// computes the spectra ([`Prepared::adopt`]).
+/// FFT plan, the Hann window and the buffers (about 1.5 ms for 2·10⁴
+/// samples, more than the spectrum itself): made on any thread, e.g.
+/// beside the integration whose samples it will take, then handed to the
+/// thread that computes the spectra ([`Prepared::adopt`]).
 pub struct Prepared {
     fft: Arc<dyn RealToComplex<f64>>,
     hann: Vec<f64>,
+    buffers: Buffers,
 }
 
 impl Prepared {
@@ -70,19 +92,23 @@ impl Prepared {
     }
 
     pub fn new(n: usize) -> Self {
+        let fft = RealFftPlanner::new().plan_fft_forward(smooth_size(PADDING * n));
         Self {
-            fft: RealFftPlanner::new().plan_fft_forward(smooth_size(PADDING * n)),
+            buffers: Buffers::touched(n, fft.as_ref()),
+            fft,
             hann: hann(n),
         }
     }
 
-    /// Makes this thread's spectra of `n` samples use the plan and window.
+    /// Makes this thread's spectra of `n` samples use the plan, window and
+    /// buffers.
     pub fn adopt(self) {
         WORKSPACE.with(|w| {
             let w = &mut *w.borrow_mut();
             w.planned.push(self.fft.len());
             w.adopted = Some((self.fft.len(), self.fft));
             w.hann = self.hann;
+            w.buffers = self.buffers;
         });
     }
 }
@@ -108,10 +134,11 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
         if w.hann.len() != n {
             w.hann = hann(n);
         }
-        w.windowed.clear();
-        w.windowed
+        let b = &mut w.buffers;
+        b.windowed.clear();
+        b.windowed
             .extend(x.iter().zip(&w.hann).map(|(v, h)| (v - mean) * h));
-        if w.windowed.iter().all(|v| v.abs() < f64::MIN_POSITIVE) {
+        if b.windowed.iter().all(|v| v.abs() < f64::MIN_POSITIVE) {
             return None;
         }
         let size = smooth_size(PADDING * n);
@@ -122,16 +149,19 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
         if !w.planned.contains(&size) {
             w.planned.push(size);
         }
-        w.input.clear();
-        w.input.extend_from_slice(&w.windowed);
-        w.input.resize(size, 0.0);
-        w.spectrum.resize(size / 2 + 1, Complex::default());
-        fft.process(&mut w.input, &mut w.spectrum).ok()?;
-        let spectrum = &w.spectrum;
+        let b = &mut w.buffers;
+        b.input.clear();
+        b.input.extend_from_slice(&b.windowed);
+        b.input.resize(size, 0.0);
+        b.spectrum.resize(size / 2 + 1, Complex::default());
+        b.scratch.resize(fft.get_scratch_len(), Complex::default());
+        fft.process_with_scratch(&mut b.input, &mut b.spectrum, &mut b.scratch)
+            .ok()?;
+        let spectrum = &b.spectrum;
         let bin = (1..spectrum.len() - 1)
             .max_by(|&a, &b| spectrum[a].norm_sqr().total_cmp(&spectrum[b].norm_sqr()))?;
         let df = 1.0 / (size as f64 * dt);
-        let minus_magnitude = |f: f64| -dtft_magnitude(&w.windowed, TAU * f * dt);
+        let minus_magnitude = |f: f64| -dtft_magnitude(&b.windowed, TAU * f * dt);
         let (lo, hi) = ((bin as f64 - 1.0) * df, (bin as f64 + 1.0) * df);
         let f = brent_minimum(minus_magnitude, lo, hi, REFINE_TOLERANCE * df);
         // A peak below one period per window is a trend (a slow creep after a

@@ -17,6 +17,10 @@ const CELL_BYTES: usize = 32;
 /// of the seed run's 320,000 numbers).
 const ROW_CHUNK: usize = 8;
 
+/// +0.0 in shortest round-trip form, written without the formatter: an
+/// eighth of the seed run's numbers (its torques after the excitation).
+const ZERO: &[u8] = b"0.0";
+
 /// A CSV table streamed to `W`.
 pub struct CsvStream<W: Write> {
     columns: usize,
@@ -81,7 +85,12 @@ impl<W: Write> CsvStream<W> {
         for chunk in cells.chunks(ROW_CHUNK) {
             let mut digits: [&[u8]; ROW_CHUNK] = [&[]; ROW_CHUNK];
             for ((d, b), &c) in digits.iter_mut().zip(self.numbers.iter_mut()).zip(chunk) {
-                *d = b.format(c).as_bytes();
+                // +0 (a torque off, a clamped output) as Żmij writes it.
+                *d = if c.to_bits() == 0 {
+                    ZERO
+                } else {
+                    b.format(c).as_bytes()
+                };
             }
             for d in &digits[..chunk.len()] {
                 copy_short(&mut self.pending[end..end + CELL_BYTES], d);
@@ -255,6 +264,16 @@ mod tests {
             }
         }
         assert_eq!(String::from_utf8(stream.finish().unwrap()).unwrap(), expected);
+    }
+
+    /// The zero written without the formatter is the formatter's, and −0
+    /// keeps its sign.
+    #[test]
+    fn zeros_are_written_as_the_formatter_writes_them() {
+        assert_eq!(zmij::Buffer::new().format(0.0).as_bytes(), ZERO);
+        let mut t = Table::new(&["a", "b", "c"]);
+        t.numbers(&[0.0, -0.0, 1.5]);
+        assert_eq!(t.into_string(), "a,b,c\n0.0,-0.0,1.5\n");
     }
 
     #[test]
