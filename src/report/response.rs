@@ -106,7 +106,9 @@ const BATCHES: usize = 3;
 /// writing overlap the integration and memory stays bounded (a few batches).
 /// Written batches come back to be filled again: a batch is larger than
 /// the allocator's threshold for fresh pages, which the kernel would
-/// otherwise clear for every batch.
+/// otherwise clear for every batch. The thread, idle until the first batch
+/// is full, makes the other batches and writes their pages once, so that
+/// the integration does not stop for those page faults.
 pub struct BackgroundCsv<'scope, W: Write + Send> {
     layout: RowLayout,
     width: usize,
@@ -125,6 +127,12 @@ impl<'scope, W: Write + Send + 'scope> BackgroundCsv<'scope, W> {
         let width = layout.width(links);
         let mut table = csv.table;
         let thread = scope.spawn(move || {
+            for _ in 1..BATCHES {
+                let mut batch = Vec::with_capacity(BATCH_ROWS * width);
+                batch.resize(BATCH_ROWS * width, 0.0);
+                batch.clear();
+                let _ = give_back.try_send(batch);
+            }
             for mut batch in receiver {
                 for row in batch.chunks_exact(width) {
                     table.numbers(row)?;
