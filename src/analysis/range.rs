@@ -1,7 +1,9 @@
-//! Where the linear model stops describing a run (docs/model.md, "Range of
-//! the linear model"): it is built about its pose with small rotations, and without the centrifugal stiffening of a spinning link.
-//! A run that leaves that range gets a warning, not an error: its numbers
-//! are the linear model's, exactly, but no longer the arm's.
+//! Where the models stop describing a run (docs/model.md, "Range of the
+//! linear model"): the linear model is built about its pose with small
+//! rotations, and without the centrifugal stiffening of a spinning link;
+//! both models keep moderate deflections in each link's frame. A run that
+//! leaves that range gets a warning, not an error: its numbers are the
+//! model's, exactly, but no longer the arm's.
 
 use super::metrics::ResponseMetrics;
 use crate::number::plain;
@@ -82,15 +84,16 @@ pub fn resolution_warnings(metrics: &ResponseMetrics, dt: f64) -> Vec<String> {
 }
 
 /// Largest tip deflection, relative to its link's length, for which the
-/// nonlinear model's moderate-deflection kinematics (curvature w″, slopes
-/// w′ as rotations, no axial strain) stay within about 1 % (w′² ~ 1e-2).
+/// models' kinematics in each link's frame (curvature w″, slopes w′ as
+/// rotations, no axial strain; the linear model's and the nonlinear
+/// one's alike) stay within about 1 % (w′² ~ 1e-2).
 pub const DEFLECTION_RANGE: f64 = 0.05;
 
-/// The warnings for a run of the nonlinear model: tips that deflect by
-/// more than [`DEFLECTION_RANGE`] of their link's length.
-pub fn deflection_warnings(metrics: &ResponseMetrics, lengths_m: &[f64]) -> Vec<String> {
-    metrics
-        .peak_tip_m
+/// The warnings for tip deflections `tips_m` (one per link: a run's peaks,
+/// or the static equilibrium's) past [`DEFLECTION_RANGE`] of their link's
+/// length.
+pub fn deflection_warnings(tips_m: &[f64], lengths_m: &[f64]) -> Vec<String> {
+    tips_m
         .iter()
         .zip(lengths_m)
         .enumerate()
@@ -98,7 +101,7 @@ pub fn deflection_warnings(metrics: &ResponseMetrics, lengths_m: &[f64]) -> Vec<
         .map(|(k, (w, l))| {
             format!(
                 "tip {} deflects by {} % of its link's length ({} m): beyond the moderate deflections \
-                 the nonlinear model keeps in each link's frame (±{:.0} %), its numbers lose accuracy",
+                 the model keeps in each link's frame (±{:.0} %), its numbers lose accuracy",
                 k + 1,
                 plain(100.0 * w.abs() / l, 2),
                 plain(*w, 4),
@@ -172,9 +175,7 @@ mod tests {
     /// A tip past 5 % of its link's length is named with its share.
     #[test]
     fn deflections_past_five_percent_are_named() {
-        let mut m = metrics(vec![0.0, 0.0], vec![0.0, 0.0]);
-        m.peak_tip_m = vec![0.049, -0.06];
-        let w = deflection_warnings(&m, &[1.0, 1.0]);
+        let w = deflection_warnings(&[0.049, -0.06], &[1.0, 1.0]);
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(w[0].starts_with("tip 2 deflects by 6.0 %"), "{w:?}");
     }

@@ -60,7 +60,7 @@ pub enum SimulationError {
         tolerance: f64,
     },
     #[error(
-        "the nonlinear run diverged by t = {} s: its coordinates grew to {size:.3e} (rad, or link lengths) and the iteration matrix is no longer positive definite; a smaller time_step_s, or numerical damping (newmark gamma > 0.5), may help",
+        "the nonlinear run diverged by t = {} s: its coordinates grew to {size:.3e} (rad, or link lengths); a smaller time_step_s, or numerical damping (newmark gamma > 0.5), may help",
         trimmed(*.time_s, 7)
     )]
     Diverged { time_s: f64, size: f64 },

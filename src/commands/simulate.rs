@@ -115,12 +115,13 @@ pub(crate) fn run(
         .insert("simulate".into(), t0.elapsed().as_secs_f64());
     if let Some(metrics) = &response {
         let f1 = a.basis.frequencies_hz().first().copied();
-        if nonlinear {
-            let lengths: Vec<f64> = a.problem.arm.links.iter().map(|l| l.length_m).collect();
-            a.summary.warnings.extend(deflection_warnings(metrics, &lengths));
-        } else {
+        if !nonlinear {
             a.summary.warnings.extend(linear_range_warnings(metrics, f1));
         }
+        let lengths: Vec<f64> = a.problem.arm.links.iter().map(|l| l.length_m).collect();
+        a.summary
+            .warnings
+            .extend(deflection_warnings(&metrics.peak_tip_m, &lengths));
         a.summary
             .warnings
             .extend(resolution_warnings(metrics, sim.time_step_s));

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
-use crate::analysis::{Loads, Statics, solve_statics_under};
+use crate::analysis::{Loads, Statics, deflection_warnings, solve_statics_under};
 use crate::number::Num;
 use crate::problem::Problem;
 use crate::report::{StaticSummary, deflection_table, statics_figure};
@@ -77,6 +77,10 @@ pub(crate) fn equilibrium(
     let yield_pa: Vec<Option<f64>> = a.problem.arm.links.iter().map(|l| l.yield_strength_pa).collect();
     let block = StaticSummary::new(&s, g, &yield_pa);
     a.summary.statics = Some(block.clone());
+    let lengths: Vec<f64> = a.problem.arm.links.iter().map(|l| l.length_m).collect();
+    a.summary
+        .warnings
+        .extend(deflection_warnings(&s.tip_deflection_m, &lengths));
     Ok((a, s, block))
 }
 

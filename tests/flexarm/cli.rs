@@ -1009,3 +1009,49 @@ fn damped_modes_are_listed_with_their_own_frequencies() {
         "{stdout}"
     );
 }
+
+/// Both models keep moderate deflections in each link's frame (docs/model.md,
+/// "Range of the linear model"): a horizontal cantilever whose tip mass
+/// sags it by 8 % of its length warns in `static` and in the linear
+/// `simulate` (it warned in the nonlinear model only: a 27 % sag at 700 MPa
+/// ran silently), with the share of the closed form
+/// w = qL⁴/8EI + PL³/3EI to the warning's two digits; at 2 % neither warns.
+#[test]
+fn a_sag_beyond_moderate_deflections_warns_in_both_models() {
+    use std::f64::consts::PI;
+    let tmp = tempfile::tempdir().unwrap();
+    let (e, rho, d, g): (f64, f64, f64, f64) = (69e9, 2766.7, 0.01, 9.81);
+    let ei = e * PI * d.powi(4) / 64.0;
+    let q = rho * PI * d * d / 4.0 * g;
+    for (tip_kg, warns) in [(0.75, true), (0.12, false)] {
+        let share = 100.0 * (q / (8.0 * ei) + tip_kg * g / (3.0 * ei));
+        let file = tmp.path().join(format!("sag{tip_kg}.toml"));
+        std::fs::write(
+            &file,
+            format!(
+                "[[links]]\nlength_m = 1.0\nelements = 10\nyoungs_modulus_pa = {e:e}\ndensity_kg_m3 = {rho}\n\
+                 diameter_m = {d}\n[hub]\nclamped = true\n[payload]\nmass_kg = {tip_kg}\n\
+                 [gravity]\nacceleration_m_s2 = {g}\n[simulation]\nend_time_s = 0.05\n"
+            ),
+        )
+        .unwrap();
+        for command in ["static", "simulate"] {
+            let dir = tmp.path().join(format!("{command}{tip_kg}"));
+            let out = run_in(&[command, file.to_str().unwrap()], &dir);
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            let warnings = summary(&dir)["warnings"].to_string();
+            let found = warnings
+                .split("tip 1 deflects by ")
+                .nth(1)
+                .and_then(|w| w.split(" %").next())
+                .and_then(|w| w.parse::<f64>().ok());
+            match found {
+                Some(pct) => {
+                    assert!(warns, "{command}, {share:.2} %: {warnings}");
+                    assert!((pct / share - 1.0).abs() < 0.01, "{command}: {pct} vs {share}");
+                }
+                None => assert!(!warns, "{command}, {share:.2} %: {warnings}"),
+            }
+        }
+    }
+}

@@ -294,8 +294,15 @@ impl<'a> NewtonNewmark<'a> {
             }
             let relative = largest_delta / largest_a;
             correction = c * largest_delta;
+            // An overflowing correction: the iteration diverged (the
+            // model's own numbers are finite, checked before the run).
             if !correction.is_finite() {
-                return Err(SimulationError::NonFinite { time_s: t });
+                return Err(SimulationError::Newton {
+                    time_s: t,
+                    iterations: iteration,
+                    correction,
+                    tolerance: NEWTON_TOLERANCE,
+                });
             }
             let floor = NEWTON_FLOOR * q_size(&self.q, &self.scale).max(1.0);
             // Corrections that grow well past the smallest one: the chord
@@ -486,7 +493,12 @@ pub fn integrate_nonlinear(
         let [x, y] = stepper.state.tip_m();
         let finite = x.is_finite() && y.is_finite();
         if !(finite && theta.iter().chain(&tips).chain(&tau).all(|v| v.is_finite())) {
-            return Err(SimulationError::NonFinite { time_s: t });
+            // The model's numbers are finite (checked before the run): the
+            // step's iterations ran away.
+            return Err(SimulationError::Diverged {
+                time_s: t,
+                size: q_size(&stepper.q, &stepper.scale),
+            });
         }
         sink(Sample {
             step,
