@@ -21,6 +21,7 @@ mod stress;
 mod subspace;
 mod torque;
 mod tridiagonal;
+mod weight;
 
 pub use actuation::{Actuation, ActuatorInputs, Loads};
 pub use damped::{
@@ -39,7 +40,8 @@ pub use nonlinear::{
     integrate_nonlinear,
 };
 pub use range::{
-    DEFLECTION_RANGE, JOINT_RANGE_RAD, deflection_warnings, linear_range_warnings, resolution_warnings,
+    DEFLECTION_RANGE, JOINT_RANGE_RAD, WEIGHT_RANGE, deflection_warnings, linear_range_warnings,
+    resolution_warnings, weight_warnings,
 };
 pub use response::{
     OwnedSample, Response, Sample, SimulationError, Stepper, excitation_end_s, integrate, simulate,
@@ -50,3 +52,4 @@ pub use spectrum::{Prepared as PreparedSpectrum, dominant_frequency_hz};
 pub use statics::{StaticError, StaticPoint, Statics, solve_statics, solve_statics_under};
 pub use stress::{PeakStress, StressMax};
 pub use torque::{MAX_TORQUE_NM, TorqueProfile};
+pub use weight::{WeightStiffness, weight_stiffness};

@@ -6,6 +6,7 @@
 //! model's, exactly, but no longer the arm's.
 
 use super::metrics::ResponseMetrics;
+use super::weight::WeightStiffness;
 use crate::number::plain;
 
 /// Largest joint rotation (k ≥ 2) from the pose the linear model is
@@ -51,6 +52,35 @@ pub fn linear_range_warnings(metrics: &ResponseMetrics, fundamental_hz: Option<f
         }
     }
     warnings
+}
+
+/// Relative change of f₁ by the weight's stiffness above which the linear
+/// model (its gravity a constant load) is out of range.
+pub const WEIGHT_RANGE: f64 = 0.01;
+
+/// The warnings for the weight's stiffness ([`super::weight_stiffness`]):
+/// a pose that is no stable equilibrium, or a fundamental frequency that
+/// it changes by more than [`WEIGHT_RANGE`].
+pub fn weight_warnings(w: WeightStiffness) -> Vec<String> {
+    let leaves_out = "the weight's moment changes as the arm turns and bends, which the linear model leaves out \
+                      (its gravity is a constant load at the pose)";
+    if w.with_weight <= 0.0 {
+        return vec![format!(
+            "under gravity the pose is no stable equilibrium: {leaves_out}, and with that stiffness the lowest mode's \
+             ω² is {} rad²/s², below zero: the arm falls or buckles away from the pose; stiffer servos or links, or another pose",
+            plain(w.with_weight, 4)
+        )];
+    }
+    let change = (w.with_weight / w.without).sqrt() - 1.0;
+    if change.abs() <= WEIGHT_RANGE {
+        return vec![];
+    }
+    vec![format!(
+        "{leaves_out}: it changes the fundamental frequency by {} % (to {} Hz); \
+         [simulation] model = \"nonlinear\" includes it",
+        plain(100.0 * change, 3),
+        plain(w.with_weight.sqrt() / std::f64::consts::TAU, 5)
+    )]
 }
 
 /// Largest period elongation of average-acceleration Newmark accepted

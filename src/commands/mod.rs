@@ -37,7 +37,7 @@ pub fn schema() -> String {
 
 use crate::analysis::{
     ModalBasis, ModalError, PROJECTED_MIN_MODES, PROJECTED_MODES_PER_MODE, ResponseMetrics, SimulationError,
-    damped_modes, is_damped,
+    damped_modes, is_damped, weight_stiffness, weight_warnings,
 };
 use crate::model::Model;
 use crate::problem::{Problem, ProblemError};
@@ -197,6 +197,9 @@ pub(crate) fn analyze(command: &str, problem: Problem, dynamics: bool) -> Result
         None => {}
     }
     summary.warnings.extend(problem.arm.implausible());
+    if let Some(w) = weight_stiffness(&model, &basis, problem.gravity_m_s2) {
+        summary.warnings.extend(weight_warnings(w));
+    }
     summary.inputs = Some(Inputs::new(
         &problem.arm,
         &problem.torques,

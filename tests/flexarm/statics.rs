@@ -3,7 +3,7 @@
 
 use std::f64::consts::PI;
 
-use flexarm::analysis::solve_statics;
+use flexarm::analysis::{ModalBasis, solve_statics, weight_stiffness};
 use flexarm::model::{Arm, Drive, Hub, Link, LumpedBody, Model};
 
 const G: f64 = 9.81;
@@ -137,6 +137,87 @@ fn a_servo_hub_sags_by_the_gravity_moment_over_its_stiffness() {
     let mut free = model.arm.clone();
     free.drives = vec![Drive::Free];
     assert!(solve_statics(&Model::new(free), G).is_err());
+}
+
+/// The weight's stiffness (docs/model.md, "Range of the linear model"),
+/// which the linear model leaves out, against three closed forms. A nearly
+/// rigid link (E × 1e4) on a servo hub, upright and hanging, is a
+/// pendulum: ω² = (k_p ∓ k*)/J with k* = g (m L/2 + m_p L) and
+/// J = J_h + m L²/3 + m_p L² (the bending lowers ω² by (k_p L/EI)-small
+/// amounts: 3.5e-4 at E × 100, 4e-6 at E × 1e4, as 1/E), and upright
+/// below k* the pose is unstable. A light
+/// column (ρ = 1, its mass 2e-5 of the tip's) clamped upright under a tip
+/// mass has the lateral stiffness P α / (tan αL − αL), α² = P/EI: stable
+/// below Euler's P_cr = π² EI/4L², not above. Level, the weight has no
+/// stiffness at the pose. The second differences carry ~1e-8.
+#[test]
+fn the_weight_stiffens_a_hanging_arm_softens_an_upright_one_and_buckles_a_column() {
+    const PENDULUM_TOL: f64 = 1e-5;
+    const COLUMN_TOL: f64 = 1e-4;
+    let omega2 = |a: Arm| {
+        let model = Model::new(a);
+        let basis = ModalBasis::solve(&model, 6).unwrap();
+        weight_stiffness(&model, &basis, G).unwrap()
+    };
+    let (len, j_hub, tip_mass) = (0.8, 0.01, 0.1);
+    let pendulum = |pose: f64, kp: f64| {
+        let mut a = arm(
+            vec![Link::uniform(len, 10, E * 1e4, RHO, D)],
+            Hub::Free { inertia_kg_m2: j_hub },
+            vec![],
+            tip_mass,
+            vec![Drive::Servo {
+                stiffness_nm_rad: kp,
+                damping_nms_rad: 0.0,
+            }],
+        );
+        a.pose_rad = vec![pose];
+        a
+    };
+    let m = pendulum(0.0, 1.0).links[0].mass_kg();
+    let k_star = G * (m * len / 2.0 + tip_mass * len);
+    let j = j_hub + m * len * len / 3.0 + tip_mass * len * len;
+    for (pose, sign) in [(PI / 2.0, -1.0), (-PI / 2.0, 1.0)] {
+        let kp = 2.0 * k_star;
+        let w = omega2(pendulum(pose, kp));
+        let exact = (kp + sign * k_star) / j;
+        assert!(
+            (w.with_weight / exact - 1.0).abs() < PENDULUM_TOL,
+            "pose {pose}: {} vs {exact}",
+            w.with_weight
+        );
+        assert!((w.without / (kp / j) - 1.0).abs() < PENDULUM_TOL, "{w:?}");
+    }
+    assert!(omega2(pendulum(PI / 2.0, 0.9 * k_star)).with_weight < 0.0);
+    let level = omega2(pendulum(0.0, 2.0 * k_star));
+    assert!(
+        (level.with_weight / level.without - 1.0).abs() < 1e-6,
+        "{level:?}"
+    );
+    let ei = E * PI * D.powi(4) / 64.0;
+    let p_cr = PI * PI * ei / (4.0 * len * len);
+    let column = |p: f64| {
+        let mut a = arm(
+            vec![Link::uniform(len, 20, E, 1.0, D)],
+            Hub::Clamped,
+            vec![],
+            p / G,
+            vec![],
+        );
+        a.pose_rad = vec![PI / 2.0];
+        omega2(a).with_weight
+    };
+    for share in [0.3, 0.8] {
+        let p = share * p_cr;
+        let alpha = (p / ei).sqrt();
+        let exact = p * alpha / ((alpha * len).tan() - alpha * len) / (p / G);
+        let found = column(p);
+        assert!(
+            (found / exact - 1.0).abs() < COLUMN_TOL,
+            "P = {share} P_cr: {found} vs {exact}"
+        );
+    }
+    assert!(column(0.95 * p_cr) > 0.0 && column(1.05 * p_cr) < 0.0);
 }
 
 /// At a pose the weight acts on the lateral direction by cos ψ: a
