@@ -1055,3 +1055,37 @@ fn a_sag_beyond_moderate_deflections_warns_in_both_models() {
         }
     }
 }
+
+/// A raised arm (4° short of upright) whose servo is weaker than its
+/// weight's moment has no stable equilibrium: `modes`, `static` and the
+/// linear `simulate` say so (they reported a stable mode and a sag), and
+/// the nonlinear model finds no equilibrium to start from (exit 1).
+#[test]
+fn an_arm_its_servo_cannot_hold_upright_is_named_unstable() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("upright.toml");
+    let text = "pose_rad = [1.5]\n[[links]]\nlength_m = 1.0\nelements = 8\n\
+                youngs_modulus_pa = 69e9\ndensity_kg_m3 = 2766.7\ndiameter_m = 0.02\n[hub]\n\
+                inertia_kg_m2 = 0.1\n[payload]\nmass_kg = 0.5\n[[drives]]\nkind = \"servo\"\n\
+                stiffness_nm_rad = 2.0\n[gravity]\nacceleration_m_s2 = 9.81\n[simulation]\nend_time_s = 0.05\n";
+    std::fs::write(&file, text).unwrap();
+    for command in ["modes", "static", "simulate"] {
+        let dir = tmp.path().join(command);
+        let out = run_in(&[command, file.to_str().unwrap()], &dir);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let warnings = summary(&dir)["warnings"].to_string();
+        assert!(
+            warnings.contains("under gravity the pose is no stable equilibrium"),
+            "{command}: {warnings}"
+        );
+    }
+    let nonlinear = tmp.path().join("nonlinear.toml");
+    std::fs::write(&nonlinear, format!("{text}model = \"nonlinear\"\n")).unwrap();
+    let out = run_in(&["simulate", nonlinear.to_str().unwrap()], &tmp.path().join("nl"));
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
