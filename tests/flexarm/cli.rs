@@ -540,18 +540,34 @@ fn simulate_runs_the_nonlinear_model_end_to_end() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let warnings = summary(&hard)["warnings"].to_string();
     assert!(warnings.contains("tip 1 deflects by 17"), "{warnings}");
-    // At Δt = 3e-3 s the same run's iterations diverge in the first step:
-    // exit 1, the time named, no results folder.
-    let text = std::fs::read_to_string(&violent)
-        .unwrap()
-        .replace("time_step_s = 1.0e-3", "time_step_s = 3.0e-3");
-    std::fs::write(&violent, text).unwrap();
-    let failed = tmp.path().join("failed");
-    let out = run_in(&["simulate", violent.to_str().unwrap()], &failed);
+    // At Δt = 3e-3 s the first step's iterations, from the step load's
+    // huge first acceleration, lost their way (exit 1); tried again from
+    // −q̈₀ the run completes, its final angles within 2 % of the Δt = 1e-3
+    // run's (which are 1.4 % and 1.7 % from Δt = 1e-4's).
+    let coarse = |dt: &str, name: &str| {
+        let text = std::fs::read_to_string(&violent)
+            .unwrap()
+            .replace("time_step_s = 1.0e-3", &format!("time_step_s = {dt}"));
+        let file = tmp.path().join(format!("{name}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let dir = tmp.path().join(name);
+        (run_in(&["simulate", file.to_str().unwrap()], &dir), dir)
+    };
+    let (out, dir) = coarse("3.0e-3", "coarse");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let fine = &summary(&hard)["response"]["final_theta_rad"];
+    let rough = &summary(&dir)["response"]["final_theta_rad"];
+    for k in 0..2 {
+        let (a, b) = (fine[k].as_f64().unwrap(), rough[k].as_f64().unwrap());
+        assert!((b / a - 1.0).abs() < 0.02, "θ{}: {b} vs {a}", k + 1);
+    }
+    // At Δt = 0.05 s (80 steps) they diverge: exit 1, the time named, no
+    // results folder.
+    let (out, failed) = coarse("5.0e-2", "failed");
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains("Newton iterations did not converge at t = 0.003 s"),
+        stderr.contains("Newton iterations did not converge at t = 0.2 s"),
         "{stderr}"
     );
     assert!(!failed.exists());

@@ -149,7 +149,7 @@ impl<'a> NewtonNewmark<'a> {
         }
         // q̈(0): the same iteration with q and q̇ held (the chord M_t).
         s.refactor(0.0, 0.0)?;
-        s.solve(0.0, &s.q.clone(), &s.v.clone(), 0.0, 0.0)?;
+        s.solve(0.0, &s.q.clone(), &s.v.clone(), 0.0, 0.0, s.a.clone())?;
         s.refactor(sim.newmark.gamma * s.dt, sim.newmark.beta * s.dt * s.dt)?;
         Ok(s)
     }
@@ -186,7 +186,21 @@ impl<'a> NewtonNewmark<'a> {
         if turned {
             self.refactor(g * dt, b * dt * dt)?;
         }
-        let used = self.solve(self.time_s(), &qp, &vp, b * dt * dt, g * dt)?;
+        let (t, c_q, c_v) = (self.time_s(), b * dt * dt, g * dt);
+        let used = match self.solve(t, &qp, &vp, c_q, c_v, self.a.clone()) {
+            Ok(used) => used,
+            // A step the iterations lose from the last acceleration: a stiff
+            // mode that a step load set ringing, whose predictor turns the
+            // frames far beyond where the mode moves. Tried once more from
+            // q̈ = −q̈_n, where such a mode's Newmark step lands
+            // (q ≈ q_n + Δt q̇_n), on the chord at the step's start.
+            Err(first @ (SimulationError::Newton { .. } | SimulationError::Diverged { .. })) => {
+                self.refactor(c_v, c_q)?;
+                let guess = self.a.iter().map(|x| -x).collect();
+                self.solve(t, &qp, &vp, c_q, c_v, guess).map_err(|_| first)?
+            }
+            Err(e) => return Err(e),
+        };
         if used > SLOW_ITERATIONS {
             self.refactor(g * dt, b * dt * dt)?;
         }
@@ -242,11 +256,12 @@ impl<'a> NewtonNewmark<'a> {
         vp: &[f64],
         c_q: f64,
         c_v: f64,
+        guess: Vec<f64>,
     ) -> Result<usize, SimulationError> {
         let model = self.motion.model;
         let n = qp.len();
         let forces = self.actuator_forces(t);
-        let mut a = self.a.clone();
+        let mut a = guess;
         let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
         let (mut correction, mut previous) = (f64::INFINITY, f64::INFINITY);
         let (mut smallest, mut refreshed, mut done) = (f64::INFINITY, false, 0);
@@ -295,8 +310,15 @@ impl<'a> NewtonNewmark<'a> {
             let relative = largest_delta / largest_a;
             correction = c * largest_delta;
             // An overflowing correction: the iteration diverged (the
-            // model's own numbers are finite, checked before the run).
-            if !correction.is_finite() {
+            // model's own numbers are finite, checked before the run). NaN
+            // is looked for in δ itself: the max norms above skip it, and
+            // read a correction of NaN as 0, which was accepted.
+            if !correction.is_finite() || delta.iter().any(|d| !d.is_finite()) {
+                let correction = if correction.is_finite() {
+                    f64::NAN
+                } else {
+                    correction
+                };
                 return Err(SimulationError::Newton {
                     time_s: t,
                     iterations: iteration,
