@@ -16,6 +16,7 @@
 use nalgebra::DMatrix;
 
 use super::modal::ModalBasis;
+use super::nonlinear::coordinate_scales;
 use crate::model::{Model, Motion, MotionState};
 
 /// Modes the Hessian is projected on: the softening of the lowest modes
@@ -51,12 +52,7 @@ pub fn weight_stiffness(model: &Model, basis: &ModalBasis, g_m_s2: f64) -> Optio
     };
     // Per mode, its column and the step that moves no coordinate by more
     // than STEP of its scale.
-    let mut scale = vec![1.0; n];
-    for (k, link) in model.arm.links.iter().enumerate() {
-        for e in 0..link.elements() {
-            scale[model.dofs.first_nodal[k] + 2 * e] = link.length_m;
-        }
-    }
+    let scale = coordinate_scales(model);
     let columns: Vec<(Vec<f64>, f64)> = (0..m)
         .map(|i| {
             let phi: Vec<f64> = basis.vectors.column(i).iter().copied().collect();

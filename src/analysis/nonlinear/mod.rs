@@ -111,12 +111,7 @@ impl<'a> NewtonNewmark<'a> {
     ) -> Result<Self, SimulationError> {
         let motion = Motion::new(model);
         let n = model.len();
-        let mut scale = vec![1.0; n];
-        for (k, link) in model.arm.links.iter().enumerate() {
-            for e in 0..link.elements() {
-                scale[model.dofs.first_nodal[k] + 2 * e] = link.length_m;
-            }
-        }
+        let scale = coordinate_scales(model);
         let wants_ff = (0..model.arm.links.len()).any(|k| loads.wants_feedforward(k));
         let mut s = Self {
             motion,
@@ -451,6 +446,18 @@ impl<'a> NewtonNewmark<'a> {
 }
 
 /// max_i |q_i| / scale_i.
+/// Each coordinate's scale: its link's length for a nodal deflection, 1
+/// for angles and slopes (rad).
+pub(crate) fn coordinate_scales(model: &Model) -> Vec<f64> {
+    let mut scale = vec![1.0; model.len()];
+    for (k, link) in model.arm.links.iter().enumerate() {
+        for e in 0..link.elements() {
+            scale[model.dofs.first_nodal[k] + 2 * e] = link.length_m;
+        }
+    }
+    scale
+}
+
 fn q_size(q: &[f64], scale: &[f64]) -> f64 {
     q.iter()
         .zip(scale)
