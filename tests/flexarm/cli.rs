@@ -1105,3 +1105,50 @@ fn an_arm_its_servo_cannot_hold_upright_is_named_unstable() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// The frequency the weight's stiffness gives (the warning's "to … Hz",
+/// Rayleigh–Ritz on the Hessian of the weight's potential) against an
+/// independent measure: the nonlinear model's small vibration (a 1e-3 N·m
+/// hub pulse) of a two-link arm held upright by its servos, 11.7 % below
+/// the linear model's f₁. Tip 1's dominant residual frequency over 19.8 s
+/// carries the Hann window's bias (~1e-4) and Newmark's period error
+/// ((ωΔt)²/12 = 1.3e-5); measured 2e-5 apart.
+#[test]
+fn the_weight_stiffness_frequency_is_the_nonlinear_models_small_vibration() {
+    const FREQUENCY_TOL: f64 = 5e-4;
+    let tmp = tempfile::tempdir().unwrap();
+    let link = |l: f64, d: f64| {
+        format!(
+            "[[links]]\nlength_m = {l}\nelements = 6\nyoungs_modulus_pa = 69e9\ndensity_kg_m3 = 2766.7\ndiameter_m = {d}\n"
+        )
+    };
+    let servo = |k: f64| format!("[[drives]]\nkind = \"servo\"\nstiffness_nm_rad = {k}\n");
+    let text = format!(
+        "pose_rad = [1.5707963267948966, 0.0]\n{}{}[hub]\ninertia_kg_m2 = 0.01\n[[joints]]\nmass_kg = 0.2\n\
+         [payload]\nmass_kg = 0.5\n{}{}[[torques]]\nprofile = \"sine\"\namplitude_nm = 0.001\nduration_s = 0.2\n\
+         [[torques]]\nprofile = \"none\"\n[gravity]\nacceleration_m_s2 = 9.81\n[simulation]\nmodel = \"nonlinear\"\n\
+         end_time_s = 20.0\ntime_step_s = 0.002\n",
+        link(0.6, 0.02),
+        link(0.5, 0.015),
+        servo(60.0),
+        servo(30.0)
+    );
+    let file = tmp.path().join("upright.toml");
+    std::fs::write(&file, text).unwrap();
+    let dir = tmp.path().join("out");
+    let out = run_in(&["simulate", file.to_str().unwrap()], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = summary(&dir);
+    let warnings = s["warnings"].to_string();
+    let estimate: f64 = warnings
+        .split("changes the fundamental frequency by -11.7 % (to ")
+        .nth(1)
+        .and_then(|w| w.split(" Hz").next())
+        .and_then(|w| w.parse().ok())
+        .unwrap_or_else(|| panic!("{warnings}"));
+    let measured = s["response"]["residual"][0]["dominant_hz"].as_f64().unwrap();
+    assert!(
+        (measured / estimate - 1.0).abs() < FREQUENCY_TOL,
+        "{measured} vs {estimate}"
+    );
+}
