@@ -118,7 +118,7 @@ pub(crate) fn run(
         if !nonlinear {
             a.summary.warnings.extend(linear_range_warnings(metrics, f1));
         }
-        let lengths: Vec<f64> = a.problem.arm.links.iter().map(|l| l.length_m).collect();
+        let lengths = a.problem.arm.lengths_m();
         a.summary
             .warnings
             .extend(deflection_warnings(&metrics.peak_tip_m, &lengths));

@@ -77,7 +77,7 @@ pub(crate) fn equilibrium(
     let yield_pa: Vec<Option<f64>> = a.problem.arm.links.iter().map(|l| l.yield_strength_pa).collect();
     let block = StaticSummary::new(&s, g, &yield_pa);
     a.summary.statics = Some(block.clone());
-    let lengths: Vec<f64> = a.problem.arm.links.iter().map(|l| l.length_m).collect();
+    let lengths = a.problem.arm.lengths_m();
     a.summary
         .warnings
         .extend(deflection_warnings(&s.tip_deflection_m, &lengths));

@@ -202,6 +202,11 @@ pub const PLAUSIBLE_MODULUS_PA: [f64; 2] = [1e5, 2e12];
 pub const PLAUSIBLE_DENSITY_KG_M3: [f64; 2] = [100.0, 25_000.0];
 
 impl Arm {
+    /// The links' lengths, base to tip (m).
+    pub fn lengths_m(&self) -> Vec<f64> {
+        self.links.iter().map(|l| l.length_m).collect()
+    }
+
     /// Legal inputs that are almost certainly mistakes (a unit slip, a
     /// link too thick for beam theory), one sentence each.
     pub fn implausible(&self) -> Vec<String> {

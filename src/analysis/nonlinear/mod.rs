@@ -304,15 +304,15 @@ impl<'a> NewtonNewmark<'a> {
             }
             let relative = largest_delta / largest_a;
             correction = c * largest_delta;
-            // An overflowing correction: the iteration diverged (the
-            // model's own numbers are finite, checked before the run). NaN
-            // is looked for in δ itself: the max norms above skip it, and
-            // read a correction of NaN as 0, which was accepted.
-            if !correction.is_finite() || delta.iter().any(|d| !d.is_finite()) {
-                let correction = if correction.is_finite() {
-                    f64::NAN
-                } else {
+            // A correction that overflows: the iteration diverged (the
+            // model's own numbers are finite, checked before the run). It is
+            // looked for in δ itself: the max norms above skip NaN, and read
+            // an all-NaN correction as 0, which was accepted.
+            if delta.iter().any(|d| !d.is_finite()) {
+                let correction = if correction.is_infinite() {
                     correction
+                } else {
+                    f64::NAN
                 };
                 return Err(SimulationError::Newton {
                     time_s: t,
@@ -445,7 +445,6 @@ impl<'a> NewtonNewmark<'a> {
     }
 }
 
-/// max_i |q_i| / scale_i.
 /// Each coordinate's scale: its link's length for a nodal deflection, 1
 /// for angles and slopes (rad).
 pub(crate) fn coordinate_scales(model: &Model) -> Vec<f64> {
@@ -458,6 +457,7 @@ pub(crate) fn coordinate_scales(model: &Model) -> Vec<f64> {
     scale
 }
 
+/// max_i |q_i| / scale_i.
 fn q_size(q: &[f64], scale: &[f64]) -> f64 {
     q.iter()
         .zip(scale)
