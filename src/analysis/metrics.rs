@@ -17,7 +17,8 @@ pub struct Residual {
     pub peak_m: Option<f64>,
     /// √(mean w_tip²), m.
     pub rms_m: Option<f64>,
-    /// Largest spectral peak, Hz (`null` when the signal is constant or too short).
+    /// Largest spectral peak, Hz (`null` when the signal is constant or
+    /// too short, or roundoff: see [`RESIDUAL_NOISE`]).
     pub dominant_hz: Option<f64>,
     /// Time after the end of the excitation at which |w| enters the
     /// settle band for the last time (0 if it never leaves it); `null`
@@ -26,10 +27,20 @@ pub struct Residual {
     pub settled: bool,
 }
 
+/// A residual vibration no larger than this fraction of the run's largest
+/// tip deflection is the integration's roundoff, not a motion: it has no
+/// dominant frequency. An arm held at its equilibrium under gravity leaves
+/// 1e-10 of its sag (the linear model, 4000 steps; the nonlinear one
+/// 1e-12), whose spectrum peaks anywhere up to the Nyquist frequency; a
+/// residual that input shaping or a tuned move leaves is 1e-5 of the peak
+/// or more.
+pub const RESIDUAL_NOISE: f64 = 1e-8;
+
 impl Residual {
     /// Metrics of samples `w` taken every `dt`; none of an empty window
-    /// (not settled: nothing was seen after the excitation).
-    pub fn of(w: &[f64], dt: f64) -> Self {
+    /// (not settled: nothing was seen after the excitation). A window
+    /// within ±`noise_m` has no dominant frequency.
+    pub fn of(w: &[f64], dt: f64, noise_m: f64) -> Self {
         if w.is_empty() {
             return Self {
                 peak_m: None,
@@ -44,7 +55,11 @@ impl Residual {
         Self {
             peak_m: Some(peak_m),
             rms_m: Some(rms_m),
-            dominant_hz: dominant_frequency_hz(w, dt),
+            dominant_hz: if peak_m > noise_m {
+                dominant_frequency_hz(w, dt)
+            } else {
+                None
+            },
             settling_time_s: Some(0.0),
             settled: true,
         }
@@ -284,6 +299,7 @@ impl MetricsRecorder {
     }
 
     pub fn finish(self) -> ResponseMetrics {
+        let noise_m = RESIDUAL_NOISE * self.peak_tip_m.iter().fold(0.0f64, |m, w| m.max(w.abs()));
         ResponseMetrics {
             final_theta_rad: self.final_theta_rad,
             peak_theta_rad: self.peak_theta_rad,
@@ -294,7 +310,7 @@ impl MetricsRecorder {
                 .iter()
                 .zip(&self.settling)
                 .map(|(w, st)| {
-                    let r = Residual::of(w, self.dt);
+                    let r = Residual::of(w, self.dt, noise_m);
                     if w.is_empty() {
                         return r;
                     }
@@ -342,7 +358,7 @@ mod tests {
     /// metric, and not settled (it reported a peak of 0 m, settled at once).
     #[test]
     fn an_empty_residual_window_has_no_metrics() {
-        let r = Residual::of(&[], 1e-3);
+        let r = Residual::of(&[], 1e-3, 0.0);
         assert_eq!(
             (r.peak_m, r.rms_m, r.dominant_hz, r.settling_time_s),
             (None, None, None, None)
@@ -359,7 +375,7 @@ mod tests {
     fn residual_of_a_synthetic_sine() {
         let (a, f, dt) = (3e-3, 5.0, 1e-4);
         let w: Vec<f64> = (0..20_000).map(|i| a * (TAU * f * i as f64 * dt).sin()).collect();
-        let r = Residual::of(&w, dt);
+        let r = Residual::of(&w, dt, 0.0);
         let (peak, rms) = (r.peak_m.unwrap(), r.rms_m.unwrap());
         assert!((peak - a).abs() < 1e-5 * a, "peak {peak}");
         assert!((rms - a / 2f64.sqrt()).abs() < 1e-9 * a, "rms {rms}");
@@ -368,6 +384,13 @@ mod tests {
             "f {:?}",
             r.dominant_hz
         );
+        // Within the noise floor the window has a peak and an RMS, no frequency.
+        let quiet = Residual::of(&w, dt, 1.0001 * a);
+        assert_eq!(
+            (quiet.peak_m, quiet.rms_m, quiet.dominant_hz),
+            (r.peak_m, r.rms_m, None)
+        );
+        assert_eq!(Residual::of(&w, dt, 0.999 * a).dominant_hz, r.dominant_hz);
     }
 }
 

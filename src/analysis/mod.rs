@@ -29,7 +29,8 @@ pub use damped::{
     damping_matrix, is_damped, proportional_eigenvalues, schur_eigenvalues, state_space_modes,
 };
 pub use metrics::{
-    DEFAULT_SETTLE_BAND_M, MetricsRecorder, Residual, ResponseMetrics, StressPeak, TrackingError,
+    DEFAULT_SETTLE_BAND_M, MetricsRecorder, RESIDUAL_NOISE, Residual, ResponseMetrics, StressPeak,
+    TrackingError,
 };
 pub use modal::{DENSE_MAX_DOFS, MAX_RESOLVED_ELEMENTS, MODAL_NEWMARK_MAX_DOFS, ModalBasis, ModalError};
 pub use moves::{MAX_ANGLE_RAD, Move, MoveShape};

@@ -120,9 +120,22 @@ fn hann(n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Frequency (Hz) of the largest spectral peak of `x` sampled every `dt`
-/// (mean removed). `None` for fewer than 8 samples, a constant signal, or
-/// a peak below one period per window (a trend, not an oscillation).
+/// A signal whose largest excursion from its final level over the second
+/// half of the window is below this fraction of its largest overall is a
+/// transient that has died out: its spectrum is taken without a window.
+/// A Hann window would weight it by its quiet middle and miss its
+/// frequency (a residual decaying at ζ = 0.37 peaked at 0.5 periods per
+/// window, a "trend"); with the whole decay in the window, the untapered
+/// transform has no leakage to taper away.
+const DECAYED: f64 = 0.01;
+
+/// Frequency (Hz) of the largest spectral peak of `x` sampled every `dt`.
+/// A persisting signal is Hann-windowed about its mean; one that has
+/// decayed ([`DECAYED`]) is taken whole about its final level (the mean of
+/// its last quarter), so that a free decay e^{−ζωt} sin(ω_d t) peaks at
+/// ω√(1 − 2ζ²), the peak of its Fourier transform. `None` for fewer than 8
+/// samples, a constant signal, or a peak below one period per window (a
+/// trend, not an oscillation).
 pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
     let n = x.len();
     if n < 8 {
@@ -130,14 +143,20 @@ pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
     }
     WORKSPACE.with(|w| {
         let w = &mut *w.borrow_mut();
-        let mean = x.iter().sum::<f64>() / n as f64;
-        if w.hann.len() != n {
-            w.hann = hann(n);
-        }
         let b = &mut w.buffers;
         b.windowed.clear();
-        b.windowed
-            .extend(x.iter().zip(&w.hann).map(|(v, h)| (v - mean) * h));
+        let level = x[3 * n / 4..].iter().sum::<f64>() / (n - 3 * n / 4) as f64;
+        let excursion = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max((v - level).abs()));
+        if excursion(&x[n / 2..]) < DECAYED * excursion(x) {
+            b.windowed.extend(x.iter().map(|v| v - level));
+        } else {
+            let mean = x.iter().sum::<f64>() / n as f64;
+            if w.hann.len() != n {
+                w.hann = hann(n);
+            }
+            b.windowed
+                .extend(x.iter().zip(&w.hann).map(|(v, h)| (v - mean) * h));
+        }
         if b.windowed.iter().all(|v| v.abs() < f64::MIN_POSITIVE) {
             return None;
         }
@@ -344,6 +363,27 @@ mod tests {
             .collect();
         let f = dominant_frequency_hz(&x, dt).unwrap();
         assert!((f - 7.3).abs() < 1e-4 * 7.3, "{f}");
+    }
+
+    /// A free decay that dies out in the window (ζ = 0.3, 5 Hz, 2.5 s:
+    /// 1e-5 of its peak is left in the second half), about an offset: the
+    /// peak of its Fourier transform, ω√(1 − 2ζ²), to the O((ωΔt)²)
+    /// error of the sampled sum, 1e-6 at ωΔt = 0.003 (measured 2e-7). The
+    /// Hann window put it 5 % high. A sine at the same ζ but 10× lighter
+    /// damping persists and keeps the window (the test above).
+    #[test]
+    fn a_free_decay_peaks_at_its_resonance() {
+        let (dt, f, zeta) = (1e-4, 5.0, 0.3);
+        let (sigma, omega_d) = (zeta * TAU * f, TAU * f * (1.0 - zeta * zeta).sqrt());
+        let x: Vec<f64> = (0..25_000)
+            .map(|i| {
+                let t = i as f64 * dt;
+                2e-3 + (-sigma * t).exp() * (omega_d * t).sin()
+            })
+            .collect();
+        let peak = f * (1.0 - 2.0 * zeta * zeta).sqrt();
+        let found = dominant_frequency_hz(&x, dt).unwrap();
+        assert!((found - peak).abs() < 1e-6 * peak, "{found} vs {peak}");
     }
 
     /// Brent's method finds the minimum of a smooth function to what

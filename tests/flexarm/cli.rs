@@ -1152,3 +1152,64 @@ fn the_weight_stiffness_frequency_is_the_nonlinear_models_small_vibration() {
         "{measured} vs {estimate}"
     );
 }
+
+/// The residual's dominant frequency on the shipped tube arms
+/// (docs/results.md). Held at its equilibrium under gravity,
+/// `tube_arm_vertical`'s residual is roundoff (1e-10 of its sag): no
+/// frequency, and no warning to reduce the step (it reported 494 Hz, near
+/// the Nyquist frequency, with that warning). `tube_arm`'s residual (servo
+/// hub, ζ₁ = 0.37) dies out in the window, and its frequency is its first
+/// damped mode's (it was null: the Hann window weighted the decay by its
+/// quiet middle): a decay A e^{−ζωt} cos(ω_d t + φ) peaks between
+/// ω√(1 − 2ζ²) (φ = π/2) and ω (the bound over every phase).
+#[test]
+fn a_residual_that_is_roundoff_has_no_frequency_and_a_free_decay_has_its_modes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("vertical");
+    let o = flexarm(&[
+        "simulate",
+        "problems/tube_arm_vertical.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("steps per period"));
+    let s = summary(&out);
+    let r = &s["response"];
+    let sag = r["peak_tip_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_f64().unwrap().abs())
+        .fold(0.0, f64::max);
+    for tip in r["residual"].as_array().unwrap() {
+        assert!(
+            tip["peak_m"].as_f64().unwrap() < flexarm::analysis::RESIDUAL_NOISE * sag,
+            "{tip}"
+        );
+        assert!(tip["dominant_hz"].is_null(), "{tip}");
+    }
+    assert!(s.get("warnings").is_none(), "{:?}", s["warnings"]);
+
+    let out = tmp.path().join("tube");
+    let o = flexarm(&[
+        "simulate",
+        "problems/tube_arm.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out);
+    let (f, zeta) = (
+        s["damped_natural_hz"][0].as_f64().unwrap(),
+        s["damping_ratios"][0].as_f64().unwrap(),
+    );
+    assert!(zeta > 0.3, "a heavily damped first mode: {zeta}");
+    for tip in s["response"]["residual"].as_array().unwrap() {
+        let dominant = tip["dominant_hz"].as_f64().unwrap_or_else(|| panic!("{tip}"));
+        assert!(
+            f * (1.0 - 2.0 * zeta * zeta).sqrt() <= dominant && dominant <= f,
+            "{dominant} Hz, mode 1 at {f} Hz"
+        );
+    }
+}
