@@ -30,10 +30,10 @@ pub struct Residual {
 /// A residual vibration no larger than this fraction of the run's largest
 /// tip deflection is the integration's roundoff, not a motion: it has no
 /// dominant frequency. An arm held at its equilibrium under gravity leaves
-/// 1e-10 of its sag (the linear model, 4000 steps; the nonlinear one
-/// 1e-12), whose spectrum peaks anywhere up to the Nyquist frequency; a
-/// residual that input shaping or a tuned move leaves is 1e-5 of the peak
-/// or more.
+/// 1e-10 of its sag (the linear model, a constant offset of its static
+/// solve from the integrator's equilibrium; the nonlinear one 3e-13), whose
+/// spectrum peaks anywhere up to the Nyquist frequency. The smallest
+/// residual vibration of the shipped problems is 3.5e-3 of its run's peak.
 pub const RESIDUAL_NOISE: f64 = 1e-8;
 
 impl Residual {
