@@ -10,6 +10,7 @@
 
 use std::f64::consts::TAU;
 
+use super::torque::JUMP_WIDTH;
 use crate::number::Num;
 
 /// Largest |angle| of a move, rad (docs/problem-file.md).
@@ -71,13 +72,13 @@ impl Move {
     pub fn at(&self, t: f64) -> (f64, f64, f64) {
         let (a, big_t) = (self.angle_rad, self.duration_s);
         let s = (t - self.start_s) / big_t;
-        if s <= 0.0 {
-            return (0.0, 0.0, 0.0);
-        }
-        if s >= 1.0 {
-            return (a, 0.0, 0.0);
-        }
         match self.shape {
+            MoveShape::Trapezoidal { ramp_fraction: r } => {
+                let (p, dp, ddp) = trapezoidal(s, r, self.start_s > 0.0);
+                (a * p, a * dp / big_t, a * ddp / (big_t * big_t))
+            }
+            _ if s <= 0.0 => (0.0, 0.0, 0.0),
+            _ if s >= 1.0 => (a, 0.0, 0.0),
             MoveShape::Cycloidal => (
                 a * (s - (TAU * s).sin() / TAU),
                 a / big_t * (1.0 - (TAU * s).cos()),
@@ -88,27 +89,95 @@ impl Move {
                 a / big_t * 30.0 * s * s * (1.0 - s) * (1.0 - s),
                 a / (big_t * big_t) * 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s),
             ),
-            MoveShape::Trapezoidal { ramp_fraction: r } => {
-                // In units of s: peak velocity 1/(1 − r), acceleration 1/(r(1 − r)).
-                let v = 1.0 / (1.0 - r);
-                let acc = v / r;
-                let (p, dp, ddp) = if s < r {
-                    (0.5 * acc * s * s, acc * s, acc)
-                } else if s <= 1.0 - r {
-                    (0.5 * v * r + v * (s - r), v, 0.0)
-                } else {
-                    let u = 1.0 - s;
-                    (1.0 - 0.5 * acc * u * u, acc * u, -acc)
-                };
-                (a * p, a * dp / big_t, a * ddp / (big_t * big_t))
-            }
         }
     }
+}
+
+/// A trapezoidal move in units of s ∈ [0, 1] (peak velocity 1/(1 − r),
+/// acceleration ±1/(r(1 − r)) on the ramps): position, velocity,
+/// acceleration. Where the acceleration jumps (s = 0, r, 1 − r, 1) it takes
+/// the mean of its one-sided limits, as the torque profiles' jumps do
+/// (docs/problem-file.md), so that the impulse of the rigid feed-forward
+/// that Newmark's rule applies is exact whichever side of the corner the
+/// roundoff of t = nΔt falls; at the run's start (a move from t = 0,
+/// `later` false) the limit from the right.
+fn trapezoidal(s: f64, r: f64, later: bool) -> (f64, f64, f64) {
+    let v = 1.0 / (1.0 - r);
+    let acc = v / r;
+    let side = |u: f64| {
+        if u <= 0.0 || u >= 1.0 {
+            0.0
+        } else if u < r {
+            acc
+        } else if u <= 1.0 - r {
+            0.0
+        } else {
+            -acc
+        }
+    };
+    let corners = [0.0, r, 1.0 - r, 1.0];
+    let ddp = match corners.iter().position(|c| (s - c).abs() <= JUMP_WIDTH) {
+        Some(0) if !later => acc,
+        Some(i) => 0.5 * (side(corners[i] - 2.0 * JUMP_WIDTH) + side(corners[i] + 2.0 * JUMP_WIDTH)),
+        None => side(s),
+    };
+    let s = s.clamp(0.0, 1.0);
+    let (p, dp) = if s < r {
+        (0.5 * acc * s * s, acc * s)
+    } else if s <= 1.0 - r {
+        (0.5 * v * r + v * (s - r), v)
+    } else {
+        let u = 1.0 - s;
+        (1.0 - 0.5 * acc * u * u, acc * u)
+    };
+    (p, dp, ddp)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A trapezoidal move's acceleration jumps by ±a at its four corners
+    /// (a = A / (T² r (1 − r))): there it is the mean of its sides, for a
+    /// time on the corner or a few ulps either side (so roundoff in n·Δt
+    /// cannot pick a side); a move from t = 0 starts with the full a. With
+    /// r = 0.5 the middle corners meet: +a to −a, mean 0.
+    #[test]
+    fn a_trapezoidal_moves_corners_take_the_mean_of_their_sides() {
+        for (r, start) in [(0.25, 0.2), (0.5, 0.2), (0.25, 0.0)] {
+            let m = Move {
+                angle_rad: 0.7,
+                duration_s: 1.3,
+                start_s: start,
+                shape: MoveShape::Trapezoidal { ramp_fraction: r },
+            };
+            let a = 0.7 / (1.3 * 1.3 * r * (1.0 - r));
+            let middle = if r < 0.5 { 0.5 * a } else { 0.0 };
+            let corners = [
+                (start, if start > 0.0 { 0.5 * a } else { a }),
+                (start + r * 1.3, middle),
+                (start + (1.0 - r) * 1.3, -middle),
+                (start + 1.3, -0.5 * a),
+            ];
+            for (t, expected) in corners {
+                let side = 1e-6;
+                let (left, right) = (m.at(t - side).2, m.at(t + side).2);
+                if t > 0.0 {
+                    assert!(
+                        (expected - 0.5 * (left + right)).abs() < 1e-12 * a,
+                        "r = {r}, t = {t}"
+                    );
+                }
+                for t in [t, t * (1.0 + 4.0 * f64::EPSILON), t * (1.0 - 4.0 * f64::EPSILON)] {
+                    assert!(
+                        (m.at(t).2 - expected).abs() < 1e-12 * a,
+                        "r = {r}, t = {t}: {:?}",
+                        m.at(t)
+                    );
+                }
+            }
+        }
+    }
 
     /// Each shape: θ(end) = A, zero velocity at both ends, and θ̇, θ̈ the
     /// derivatives of θ (central differences, truncation ~1e-10).

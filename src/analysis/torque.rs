@@ -230,7 +230,7 @@ fn halves(t: f64, duration_s: f64, amplitude_nm: f64, shape: impl Fn(f64) -> f64
 
 /// Times this close to a jump (relative to the window) count as at it:
 /// step times n·Δt carry roundoff of order 1e-16 · n.
-const JUMP_WIDTH: f64 = 1e-9;
+pub(super) const JUMP_WIDTH: f64 = 1e-9;
 
 fn table(times_s: &[f64], values_nm: &[f64], t: f64) -> f64 {
     let (Some(&first), Some(&last)) = (times_s.first(), times_s.last()) else {

@@ -16,6 +16,7 @@ mod pose;
 mod problem_files;
 mod scale;
 mod sections;
+mod similarity;
 mod statics;
 mod studies;
 mod sweeps;

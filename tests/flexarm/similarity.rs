@@ -1,0 +1,283 @@
+//! Dynamic similarity: an arm c times larger in every length, of the same
+//! materials, driven by torques c³ times larger over times c times longer
+//! under gravity 1/c as strong, moves exactly as the original does on a
+//! clock c times slower. Every quantity then scales by c to the power of
+//! its dimension in length and time: angles and stresses are the same,
+//! deflections c, frequencies 1/c, torques and servo gains (N·m/rad) c³,
+//! dampers c⁴, masses c³, inertias c⁵ (ρ c³ volumes, c² lever arms). A term
+//! of either model, or a threshold of a solver, metric or output, that is
+//! not dimensionally consistent breaks the scaling; roundoff and the
+//! solvers' relative tolerances do not (measured at c = 3: response
+//! histories within 4e-10 of their peaks in the linear model, 2e-12 in the
+//! nonlinear one, 1e-13 in the static deflections).
+//!
+//! c = 3 is not a power of two, so the scaled inputs carry roundoff: a
+//! trapezoidal move's acceleration corners then fell on the other side of
+//! a step time, and its rigid feed-forward moved a step (2.6e-3 in the
+//! linear model's peak stress) until corners took the mean of their sides.
+
+use std::path::Path;
+use std::process::Command;
+
+use serde_json::Value;
+
+/// The length scale.
+const C: f64 = 3.0;
+/// Largest difference accepted in a history, relative to the scaled peak
+/// of its column: 25× the worst measured, 4e-10 (the linear model's modal
+/// solve, converged to relative residuals of 1e-10 from start vectors
+/// that do not scale).
+const HISTORY_TOLERANCE: f64 = 1e-8;
+/// Largest difference accepted in a summary number, relative to its scaled
+/// value: some are small differences of large ones (the final tracking
+/// error is 3e-3 of its 0.8 rad move; measured 1.4e-8 relative).
+const SUMMARY_TOLERANCE: f64 = 1e-7;
+
+/// Two tube and solid tapered links at a bent pose, servo hub and joint
+/// each following a move (quintic with rigid feed-forward, trapezoidal),
+/// a tabulated joint torque, gravity, Rayleigh damping, stresses, all
+/// scaled by `c`.
+fn arm(c: f64, model: &str) -> String {
+    let l = |x: f64| x * c;
+    let t = |x: f64| x * c;
+    let mass = |x: f64| x * c.powi(3);
+    let inertia = |x: f64| x * c.powi(5);
+    let torque = |x: f64| x * c.powi(3);
+    format!(
+        r#"name = "similar"
+pose_rad = [0.4, -0.3]
+
+[[links]]
+length_m = {}
+elements = 8
+youngs_modulus_pa = 69.0e9
+density_kg_m3 = 2700.0
+taper = {{ root_m = {}, tip_m = {} }}
+section = {{ tube_wall_m = {} }}
+yield_strength_pa = 2.4e8
+
+[[links]]
+length_m = {}
+elements = 6
+youngs_modulus_pa = 69.0e9
+density_kg_m3 = 2700.0
+diameters_m = [{}]
+yield_strength_pa = 2.4e8
+
+[hub]
+mass_ratio = 3.0
+radius_m = {}
+
+[[joints]]
+mass_kg = {}
+inertia_kg_m2 = {}
+
+[payload]
+mass_kg = {}
+inertia_kg_m2 = {}
+
+[[drives]]
+kind = "servo"
+stiffness_nm_rad = {}
+damping_nms_rad = {}
+move = {{ angle_rad = 0.8, duration_s = {}, shape = "quintic", start_s = {} }}
+feedforward = "rigid"
+
+[[drives]]
+kind = "servo"
+stiffness_nm_rad = {}
+damping_nms_rad = {}
+move = {{ angle_rad = -0.5, duration_s = {}, shape = "trapezoidal", ramp_fraction = 0.3 }}
+
+[[torques]]
+profile = "none"
+
+[[torques]]
+profile = "table"
+times_s = [0.0, {}, {}]
+values_nm = [0.0, {}, 0.0]
+
+[gravity]
+acceleration_m_s2 = {}
+
+[simulation]
+model = "{model}"
+end_time_s = {}
+time_step_s = {}
+rayleigh = {{ alpha = {}, beta = {} }}
+
+[metrics]
+settle_band_m = {}
+"#,
+        l(0.8),
+        l(0.03),
+        l(0.02),
+        l(0.002),
+        l(0.6),
+        (0..7)
+            .map(|i| format!("{:?}", l(0.02 - 0.001 * i as f64)))
+            .collect::<Vec<_>>()
+            .join(", "),
+        l(0.05),
+        mass(0.3),
+        inertia(1e-4),
+        mass(0.2),
+        inertia(2e-4),
+        torque(800.0),
+        torque(10.0) * c,
+        t(0.4),
+        t(0.05),
+        torque(200.0),
+        torque(2.0) * c,
+        t(0.3),
+        t(0.1),
+        t(0.2),
+        torque(0.5),
+        9.81 / c,
+        t(1.5),
+        t(5e-4),
+        0.5 / c,
+        1e-5 * c,
+        l(1e-4),
+    )
+}
+
+/// The power of c in the unit a key ends with, or `None` for a count.
+fn dimension(key: &str) -> Option<i32> {
+    const UNITS: [(&str, i32); 10] = [
+        ("_kg_m2", 5),
+        ("_m_s2", -1),
+        ("_rad_s", -1),
+        ("_hz", -1),
+        ("_rad", 0),
+        ("_pa", 0),
+        ("_nm", 3),
+        ("_kg", 3),
+        ("_m", 1),
+        ("_s", 1),
+    ];
+    if matches!(key, "damping_ratios" | "safety_factor") {
+        return Some(0);
+    }
+    if matches!(key, "schema_version" | "dofs" | "elements" | "link") {
+        return None;
+    }
+    let unit = UNITS.iter().find(|(suffix, _)| key.ends_with(suffix));
+    Some(
+        unit.unwrap_or_else(|| panic!("{key}: no dimension known; add its unit"))
+            .1,
+    )
+}
+
+/// Every number of `a` (the original's summary) against `b`'s, scaled by
+/// the dimension of the key it is under.
+fn compare(a: &Value, b: &Value, key: &str, path: &str) {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            for (k, v) in x {
+                if k == "timings_s" || k == "inputs" {
+                    continue;
+                }
+                compare(v, &y[k], k, &format!("{path}/{k}"));
+            }
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{path}");
+            for (i, (u, v)) in x.iter().zip(y).enumerate() {
+                compare(u, v, key, &format!("{path}/{i}"));
+            }
+        }
+        (Value::Number(x), Value::Number(y)) => {
+            let Some(d) = dimension(key) else {
+                assert_eq!(x, y, "{path}");
+                return;
+            };
+            let expected = x.as_f64().unwrap() * C.powi(d);
+            let found = y.as_f64().unwrap();
+            assert!(
+                (found - expected).abs() <= SUMMARY_TOLERANCE * expected.abs(),
+                "{path}: {found} where the scaled original is {expected}"
+            );
+        }
+        // The same warnings, whatever numbers they quote.
+        (Value::String(x), Value::String(y)) if key == "warnings" => {
+            let words = |s: &str| s.replace(|c: char| c.is_ascii_digit() || c == '.', "");
+            assert_eq!(words(x), words(y), "{path}");
+        }
+        _ => assert_eq!(a, b, "{path}"),
+    }
+}
+
+/// Every column of a results table against the scaled original's, row by row.
+fn compare_table(a: &Path, b: &Path) {
+    let read = |p: &Path| {
+        let mut r = csv::Reader::from_path(p).unwrap();
+        let header: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
+        let rows: Vec<Vec<f64>> = r
+            .records()
+            .map(|row| row.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+            .collect();
+        (header, rows)
+    };
+    let ((header, x), (other, y)) = (read(a), read(b));
+    assert_eq!(header, other);
+    assert_eq!(x.len(), y.len(), "{}", a.display());
+    for (j, key) in header.iter().enumerate() {
+        let Some(d) = dimension(key) else { continue };
+        let scale = C.powi(d);
+        let peak = x.iter().fold(0.0f64, |m, row| m.max(row[j].abs())) * scale;
+        let worst = x
+            .iter()
+            .zip(&y)
+            .fold(0.0f64, |m, (u, v)| m.max((u[j] * scale - v[j]).abs()));
+        assert!(
+            worst <= HISTORY_TOLERANCE * peak,
+            "{}: {key} differs by {worst:e} from the scaled original (peak {peak:e})",
+            a.display()
+        );
+    }
+}
+
+/// Runs `command` on the arm at scale 1 and at scale C; compares the
+/// summaries and `table`.
+fn similar(command: &str, model: &str, table: &str) {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |c: f64, name: &str| {
+        let file = tmp.path().join(format!("{name}.toml"));
+        std::fs::write(&file, arm(c, model)).unwrap();
+        let out = tmp.path().join(name);
+        let o = Command::new(env!("CARGO_BIN_EXE_flexarm"))
+            .args([
+                command,
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let summary: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        (out, summary)
+    };
+    let (a, sa) = run(1.0, "original");
+    let (b, sb) = run(C, "scaled");
+    compare(&sa, &sb, "", "");
+    compare_table(&a.join(table), &b.join(table));
+}
+
+#[test]
+fn the_linear_model_is_dynamically_similar() {
+    similar("simulate", "linear", "response.csv");
+}
+
+#[test]
+fn the_nonlinear_model_is_dynamically_similar() {
+    similar("simulate", "nonlinear", "response.csv");
+}
+
+#[test]
+fn the_static_equilibrium_is_similar() {
+    similar("static", "linear", "deflection.csv");
+}
