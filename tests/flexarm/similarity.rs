@@ -29,15 +29,16 @@ const C: f64 = 3.0;
 /// that do not scale).
 const HISTORY_TOLERANCE: f64 = 1e-8;
 /// Largest difference accepted in a summary number, relative to its scaled
-/// value: some are small differences of large ones (the final tracking
-/// error is 3e-3 of its 0.8 rad move; measured 1.4e-8 relative).
+/// value: 18× the worst measured (5.6e-9, a residual peak of the
+/// optimized design's comparison run, a small part of its run's motion,
+/// whose histories agree to 4e-10 of their peaks).
 const SUMMARY_TOLERANCE: f64 = 1e-7;
 
 /// Two tube and solid tapered links at a bent pose, servo hub and joint
 /// each following a move (quintic with rigid feed-forward, trapezoidal),
 /// a tabulated joint torque, gravity, Rayleigh damping, stresses, all
 /// scaled by `c`.
-fn arm(c: f64, model: &str) -> String {
+fn arm(c: f64, model: &str, optimization: &str) -> String {
     let l = |x: f64| x * c;
     let t = |x: f64| x * c;
     let mass = |x: f64| x * c.powi(3);
@@ -108,6 +109,8 @@ rayleigh = {{ alpha = {}, beta = {} }}
 
 [metrics]
 settle_band_m = {}
+
+{optimization}
 "#,
         l(0.8),
         l(0.03),
@@ -156,10 +159,13 @@ fn dimension(key: &str) -> Option<i32> {
         ("_m", 1),
         ("_s", 1),
     ];
-    if matches!(key, "damping_ratios" | "safety_factor") {
+    if matches!(key, "damping_ratios" | "safety_factor" | "gain") {
         return Some(0);
     }
-    if matches!(key, "schema_version" | "dofs" | "elements" | "link") {
+    if matches!(
+        key,
+        "schema_version" | "dofs" | "elements" | "link" | "links" | "iterations"
+    ) {
         return None;
     }
     let unit = UNITS.iter().find(|(suffix, _)| key.ends_with(suffix));
@@ -194,13 +200,22 @@ fn compare(a: &Value, b: &Value, key: &str, path: &str) {
             };
             let expected = x.as_f64().unwrap() * C.powi(d);
             let found = y.as_f64().unwrap();
+            // A tracking error θ_ref − θ is a difference of angles of
+            // about a radian (the moves': 0.8 and −0.5 rad), and is
+            // compared at their scale.
+            let scale = if path.contains("tracking_error_rad") {
+                1.0
+            } else {
+                expected.abs()
+            };
             assert!(
-                (found - expected).abs() <= SUMMARY_TOLERANCE * expected.abs(),
+                (found - expected).abs() <= SUMMARY_TOLERANCE * scale,
                 "{path}: {found} where the scaled original is {expected}"
             );
         }
-        // The same warnings, whatever numbers they quote.
-        (Value::String(x), Value::String(y)) if key == "warnings" => {
+        // The same warnings and the same reason to stop, whatever numbers
+        // they quote.
+        (Value::String(x), Value::String(y)) if key == "warnings" || key == "termination" => {
             let words = |s: &str| s.replace(|c: char| c.is_ascii_digit() || c == '.', "");
             assert_eq!(words(x), words(y), "{path}");
         }
@@ -238,13 +253,14 @@ fn compare_table(a: &Path, b: &Path) {
     }
 }
 
-/// Runs `command` on the arm at scale 1 and at scale C; compares the
-/// summaries and `table`.
-fn similar(command: &str, model: &str, table: &str) {
+/// Runs `command` on the arm at scale 1 and at scale C (with the
+/// `[optimization]` section `optimization(c)`); compares the summaries and
+/// `table`.
+fn similar(command: &str, model: &str, table: &str, optimization: fn(f64) -> String) {
     let tmp = tempfile::tempdir().unwrap();
     let run = |c: f64, name: &str| {
         let file = tmp.path().join(format!("{name}.toml"));
-        std::fs::write(&file, arm(c, model)).unwrap();
+        std::fs::write(&file, arm(c, model, &optimization(c))).unwrap();
         let out = tmp.path().join(name);
         let o = Command::new(env!("CARGO_BIN_EXE_flexarm"))
             .args([
@@ -267,17 +283,52 @@ fn similar(command: &str, model: &str, table: &str) {
     compare_table(&a.join(table), &b.join(table));
 }
 
+fn none(_: f64) -> String {
+    String::new()
+}
+
 #[test]
 fn the_linear_model_is_dynamically_similar() {
-    similar("simulate", "linear", "response.csv");
+    similar("simulate", "linear", "response.csv", none);
 }
 
 #[test]
 fn the_nonlinear_model_is_dynamically_similar() {
-    similar("simulate", "nonlinear", "response.csv");
+    similar("simulate", "nonlinear", "response.csv", none);
 }
 
 #[test]
 fn the_static_equilibrium_is_similar() {
-    similar("static", "linear", "deflection.csv");
+    similar("static", "linear", "deflection.csv", none);
+}
+
+/// The optimizer works in relative steps on rows scaled to O(1), so the
+/// scaled design space (bounds c, masses c³, frequency targets 1/c) has the
+/// same iterations and the similar optimum (measured 3e-13 for min-mass,
+/// 1e-14 for max-fundamental on B-splines). A requirement it meets only
+/// after a long creep is another matter: `tube_arm_min_mass`'s static
+/// deflection limit, approached along the limit for 255 iterations at a
+/// stalled move limit, ends 5e-5 apart in mass at c = 2 (its roundoff
+/// changes the path), so it is not among these.
+#[test]
+fn optimized_designs_are_similar() {
+    similar("optimize", "linear", "profile.csv", |c| {
+        format!(
+            "[optimization]\nobjective = \"min-mass\"\nfundamental_min_hz = {:?}\nlinks = [1, 2]\n\
+             diameter_min_m = {:?}\ndiameter_max_m = {:?}\n",
+            3.5 / c,
+            0.008 * c,
+            0.04 * c
+        )
+    });
+    similar("optimize", "linear", "profile.csv", |c| {
+        format!(
+            "[optimization]\nlinks = [1, 2]\nparametrization = {{ bspline = 4 }}\n\
+             diameter_min_m = {:?}\ndiameter_max_m = {:?}\nmass_max_kg = [{:?}, {:?}]\n",
+            0.008 * c,
+            0.04 * c,
+            0.5 * c.powi(3),
+            0.3 * c.powi(3)
+        )
+    });
 }
