@@ -130,10 +130,11 @@ fn hann(n: usize) -> Vec<f64> {
 const DECAYED: f64 = 0.01;
 
 /// Frequency (Hz) of the largest spectral peak of `x` sampled every `dt`.
-/// A persisting signal is Hann-windowed about its mean; one that has
-/// decayed ([`DECAYED`]) is taken whole about its final level (the mean of
-/// its last quarter), so that a free decay e^{−ζωt} sin(ω_d t) peaks at
-/// ω√(1 − 2ζ²), the peak of its Fourier transform. `None` for fewer than 8
+/// A persisting signal is Hann-windowed about its mean; one that has died
+/// out (its excursion over the second half below 1 % of its largest) is
+/// taken whole about its final level (the mean of its last quarter), so
+/// that a free decay e^{−ζωt} sin(ω_d t) peaks at ω√(1 − 2ζ²), the peak
+/// of its Fourier transform. `None` for fewer than 8
 /// samples, a constant signal, or a peak below one period per window (a
 /// trend, not an oscillation).
 pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
