@@ -134,9 +134,9 @@ const DECAYED: f64 = 0.01;
 /// out (its excursion over the second half below 1 % of its largest) is
 /// taken whole about its final level (the mean of its last quarter), so
 /// that a free decay e^{−ζωt} sin(ω_d t) peaks at ω√(1 − 2ζ²), the peak
-/// of its Fourier transform. `None` for fewer than 8
-/// samples, a constant signal, or a peak below one period per window (a
-/// trend, not an oscillation).
+/// of its Fourier transform. `None` for fewer than 8 samples, a constant
+/// signal, or a peak below one period per window (a trend, not an
+/// oscillation).
 pub fn dominant_frequency_hz(x: &[f64], dt: f64) -> Option<f64> {
     let n = x.len();
     if n < 8 {

@@ -1165,16 +1165,19 @@ fn the_weight_stiffness_frequency_is_the_nonlinear_models_small_vibration() {
 #[test]
 fn a_residual_that_is_roundoff_has_no_frequency_and_a_free_decay_has_its_modes() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("vertical");
-    let o = flexarm(&[
-        "simulate",
-        "problems/tube_arm_vertical.toml",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(!String::from_utf8_lossy(&o.stderr).contains("steps per period"));
-    let s = summary(&out);
+    let simulate = |problem: &str| {
+        let out = tmp.path().join(problem);
+        let o = flexarm(&[
+            "simulate",
+            &format!("problems/{problem}.toml"),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (String::from_utf8_lossy(&o.stderr).into_owned(), summary(&out))
+    };
+    let (stderr, s) = simulate("tube_arm_vertical");
+    assert!(!stderr.contains("steps per period"), "{stderr}");
     let r = &s["response"];
     let sag = r["peak_tip_m"]
         .as_array()
@@ -1191,15 +1194,7 @@ fn a_residual_that_is_roundoff_has_no_frequency_and_a_free_decay_has_its_modes()
     }
     assert!(s.get("warnings").is_none(), "{:?}", s["warnings"]);
 
-    let out = tmp.path().join("tube");
-    let o = flexarm(&[
-        "simulate",
-        "problems/tube_arm.toml",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let s = summary(&out);
+    let (_, s) = simulate("tube_arm");
     let (f, zeta) = (
         s["damped_natural_hz"][0].as_f64().unwrap(),
         s["damping_ratios"][0].as_f64().unwrap(),
