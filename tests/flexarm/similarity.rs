@@ -11,6 +11,13 @@
 //! histories within 4e-10 of their peaks in the linear model, 2e-12 in the
 //! nonlinear one, 1e-13 in the static deflections).
 //!
+//! The mirror image of a run (the arm reflected about the vertical: hub
+//! angle π − θ₁, joint angles, torques and moves negated, gravity the same)
+//! is its reflection: the angles from the pose, deflections, torques and
+//! stresses change sign, nothing else does (measured: 2.4e-10 of the
+//! peaks in the linear model, 1e-11 in the nonlinear one, static exactly).
+//! Reflected about another axis, gravity would load the arm differently.
+//!
 //! c = 3 is not a power of two, so the scaled inputs carry roundoff: a
 //! trapezoidal move's acceleration corners then fell on the other side of
 //! a step time, and its rigid feed-forward moved a step (2.6e-3 in the
@@ -36,9 +43,12 @@ const SUMMARY_TOLERANCE: f64 = 1e-7;
 
 /// Two tube and solid tapered links at a bent pose, servo hub and joint
 /// each following a move (quintic with rigid feed-forward, trapezoidal),
-/// a tabulated joint torque, gravity, Rayleigh damping, stresses, all
-/// scaled by `c`.
-fn arm(c: f64, model: &str, optimization: &str) -> String {
+/// a tabulated joint torque, gravity, Rayleigh damping, stresses: the
+/// original's `twin`.
+fn arm(twin: Twin, model: &str, optimization: &str) -> String {
+    let Twin { c, mirrored } = twin;
+    let sign = if mirrored { -1.0 } else { 1.0 };
+    let hub = if mirrored { std::f64::consts::PI - 0.4 } else { 0.4 };
     let l = |x: f64| x * c;
     let t = |x: f64| x * c;
     let mass = |x: f64| x * c.powi(3);
@@ -46,7 +56,7 @@ fn arm(c: f64, model: &str, optimization: &str) -> String {
     let torque = |x: f64| x * c.powi(3);
     format!(
         r#"name = "similar"
-pose_rad = [0.4, -0.3]
+pose_rad = [{hub:?}, {:?}]
 
 [[links]]
 length_m = {}
@@ -81,14 +91,14 @@ inertia_kg_m2 = {}
 kind = "servo"
 stiffness_nm_rad = {}
 damping_nms_rad = {}
-move = {{ angle_rad = 0.8, duration_s = {}, shape = "quintic", start_s = {} }}
+move = {{ angle_rad = {:?}, duration_s = {}, shape = "quintic", start_s = {} }}
 feedforward = "rigid"
 
 [[drives]]
 kind = "servo"
 stiffness_nm_rad = {}
 damping_nms_rad = {}
-move = {{ angle_rad = -0.5, duration_s = {}, shape = "trapezoidal", ramp_fraction = 0.3 }}
+move = {{ angle_rad = {:?}, duration_s = {}, shape = "trapezoidal", ramp_fraction = 0.3 }}
 
 [[torques]]
 profile = "none"
@@ -112,6 +122,7 @@ settle_band_m = {}
 
 {optimization}
 "#,
+        -0.3 * sign,
         l(0.8),
         l(0.03),
         l(0.02),
@@ -128,14 +139,16 @@ settle_band_m = {}
         inertia(2e-4),
         torque(800.0),
         torque(10.0) * c,
+        0.8 * sign,
         t(0.4),
         t(0.05),
         torque(200.0),
         torque(2.0) * c,
+        -0.5 * sign,
         t(0.3),
         t(0.1),
         t(0.2),
-        torque(0.5),
+        torque(0.5) * sign,
         9.81 / c,
         t(1.5),
         t(5e-4),
@@ -175,30 +188,74 @@ fn dimension(key: &str) -> Option<i32> {
     )
 }
 
-/// Every number of `a` (the original's summary) against `b`'s, scaled by
-/// the dimension of the key it is under.
-fn compare(a: &Value, b: &Value, key: &str, path: &str) {
+/// A run's transformed copy: lengths scaled by `c`, and reflected.
+#[derive(Debug, Clone, Copy)]
+struct Twin {
+    c: f64,
+    mirrored: bool,
+}
+
+const ORIGINAL: Twin = Twin {
+    c: 1.0,
+    mirrored: false,
+};
+
+/// What the original's value under `key` becomes in `twin`: c to the
+/// power of its dimension, negated for a signed angle, deflection, torque
+/// or stress of a mirrored run; `None` for a count.
+fn factor(twin: Twin, key: &str) -> Option<f64> {
+    // Columns name their link or actuator: theta2_rad is a theta_rad.
+    let kind: String = key.chars().filter(|c| !c.is_ascii_digit()).collect();
+    let signed = [
+        "final_theta_rad",
+        "peak_theta_rad",
+        "peak_rate_rad_s",
+        "peak_tip_m",
+        "tip_deflection_m",
+        "theta_rad",
+        "theta_ref_rad",
+        "final_rad",
+        "max_rad",
+        "slope_rad",
+        "stress_pa",
+        "moment_nm",
+        "tau_nm",
+        "tip_m",
+        "w_m",
+        "x_tip_m",
+    ];
+    let sign = if twin.mirrored && signed.contains(&kind.as_str()) {
+        -1.0
+    } else {
+        1.0
+    };
+    dimension(key).map(|d| sign * twin.c.powi(d))
+}
+
+/// Every number of `a` (the original's summary) against `b`'s, its
+/// `twin`'s, transformed by [`factor`] of the key it is under.
+fn compare(twin: Twin, a: &Value, b: &Value, key: &str, path: &str) {
     match (a, b) {
         (Value::Object(x), Value::Object(y)) => {
             for (k, v) in x {
                 if k == "timings_s" || k == "inputs" {
                     continue;
                 }
-                compare(v, &y[k], k, &format!("{path}/{k}"));
+                compare(twin, v, &y[k], k, &format!("{path}/{k}"));
             }
         }
         (Value::Array(x), Value::Array(y)) => {
             assert_eq!(x.len(), y.len(), "{path}");
             for (i, (u, v)) in x.iter().zip(y).enumerate() {
-                compare(u, v, key, &format!("{path}/{i}"));
+                compare(twin, u, v, key, &format!("{path}/{i}"));
             }
         }
         (Value::Number(x), Value::Number(y)) => {
-            let Some(d) = dimension(key) else {
+            let Some(f) = factor(twin, key) else {
                 assert_eq!(x, y, "{path}");
                 return;
             };
-            let expected = x.as_f64().unwrap() * C.powi(d);
+            let expected = x.as_f64().unwrap() * f;
             let found = y.as_f64().unwrap();
             // A tracking error θ_ref − θ is a difference of angles of
             // about a radian (the moves': 0.8 and −0.5 rad), and is
@@ -210,21 +267,21 @@ fn compare(a: &Value, b: &Value, key: &str, path: &str) {
             };
             assert!(
                 (found - expected).abs() <= SUMMARY_TOLERANCE * scale,
-                "{path}: {found} where the scaled original is {expected}"
+                "{path}: {found} where the original transformed is {expected}"
             );
         }
         // The same warnings and the same reason to stop, whatever numbers
         // they quote.
         (Value::String(x), Value::String(y)) if key == "warnings" || key == "termination" => {
-            let words = |s: &str| s.replace(|c: char| c.is_ascii_digit() || c == '.', "");
+            let words = |s: &str| s.replace(|c: char| c.is_ascii_digit() || c == '.' || c == '-', "");
             assert_eq!(words(x), words(y), "{path}");
         }
         _ => assert_eq!(a, b, "{path}"),
     }
 }
 
-/// Every column of a results table against the scaled original's, row by row.
-fn compare_table(a: &Path, b: &Path) {
+/// Every column of a results table against its `twin`'s, row by row.
+fn compare_table(twin: Twin, a: &Path, b: &Path) {
     let read = |p: &Path| {
         let mut r = csv::Reader::from_path(p).unwrap();
         let header: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
@@ -238,29 +295,27 @@ fn compare_table(a: &Path, b: &Path) {
     assert_eq!(header, other);
     assert_eq!(x.len(), y.len(), "{}", a.display());
     for (j, key) in header.iter().enumerate() {
-        let Some(d) = dimension(key) else { continue };
-        let scale = C.powi(d);
-        let peak = x.iter().fold(0.0f64, |m, row| m.max(row[j].abs())) * scale;
+        let Some(scale) = factor(twin, key) else { continue };
+        let peak = x.iter().fold(0.0f64, |m, row| m.max(row[j].abs())) * scale.abs();
         let worst = x
             .iter()
             .zip(&y)
             .fold(0.0f64, |m, (u, v)| m.max((u[j] * scale - v[j]).abs()));
         assert!(
             worst <= HISTORY_TOLERANCE * peak,
-            "{}: {key} differs by {worst:e} from the scaled original (peak {peak:e})",
+            "{}: {key} differs by {worst:e} from the original's {twin:?} (peak {peak:e})",
             a.display()
         );
     }
 }
 
-/// Runs `command` on the arm at scale 1 and at scale C (with the
-/// `[optimization]` section `optimization(c)`); compares the summaries and
-/// `table`.
-fn similar(command: &str, model: &str, table: &str, optimization: fn(f64) -> String) {
+/// Runs `command` on the arm and on its `twin` (with the `[optimization]`
+/// section `optimization(c)`); compares the summaries and `table`.
+fn similar(twin: Twin, command: &str, model: &str, table: &str, optimization: fn(f64) -> String) {
     let tmp = tempfile::tempdir().unwrap();
-    let run = |c: f64, name: &str| {
+    let run = |twin: Twin, name: &str| {
         let file = tmp.path().join(format!("{name}.toml"));
-        std::fs::write(&file, arm(c, model, &optimization(c))).unwrap();
+        std::fs::write(&file, arm(twin, model, &optimization(twin.c))).unwrap();
         let out = tmp.path().join(name);
         let o = Command::new(env!("CARGO_BIN_EXE_flexarm"))
             .args([
@@ -277,11 +332,20 @@ fn similar(command: &str, model: &str, table: &str, optimization: fn(f64) -> Str
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         (out, summary)
     };
-    let (a, sa) = run(1.0, "original");
-    let (b, sb) = run(C, "scaled");
-    compare(&sa, &sb, "", "");
-    compare_table(&a.join(table), &b.join(table));
+    let (a, sa) = run(ORIGINAL, "original");
+    let (b, sb) = run(twin, "twin");
+    compare(twin, &sa, &sb, "", "");
+    compare_table(twin, &a.join(table), &b.join(table));
 }
+
+const SCALED: Twin = Twin {
+    c: C,
+    mirrored: false,
+};
+const MIRRORED: Twin = Twin {
+    c: 1.0,
+    mirrored: true,
+};
 
 fn none(_: f64) -> String {
     String::new()
@@ -289,17 +353,17 @@ fn none(_: f64) -> String {
 
 #[test]
 fn the_linear_model_is_dynamically_similar() {
-    similar("simulate", "linear", "response.csv", none);
+    similar(SCALED, "simulate", "linear", "response.csv", none);
 }
 
 #[test]
 fn the_nonlinear_model_is_dynamically_similar() {
-    similar("simulate", "nonlinear", "response.csv", none);
+    similar(SCALED, "simulate", "nonlinear", "response.csv", none);
 }
 
 #[test]
 fn the_static_equilibrium_is_similar() {
-    similar("static", "linear", "deflection.csv", none);
+    similar(SCALED, "static", "linear", "deflection.csv", none);
 }
 
 /// The optimizer works in relative steps on rows scaled to O(1), so the
@@ -312,7 +376,7 @@ fn the_static_equilibrium_is_similar() {
 /// changes the path), so it is not among these.
 #[test]
 fn optimized_designs_are_similar() {
-    similar("optimize", "linear", "profile.csv", |c| {
+    similar(SCALED, "optimize", "linear", "profile.csv", |c| {
         format!(
             "[optimization]\nobjective = \"min-mass\"\nfundamental_min_hz = {:?}\nlinks = [1, 2]\n\
              diameter_min_m = {:?}\ndiameter_max_m = {:?}\n",
@@ -321,7 +385,7 @@ fn optimized_designs_are_similar() {
             0.04 * c
         )
     });
-    similar("optimize", "linear", "profile.csv", |c| {
+    similar(SCALED, "optimize", "linear", "profile.csv", |c| {
         format!(
             "[optimization]\nlinks = [1, 2]\nparametrization = {{ bspline = 4 }}\n\
              diameter_min_m = {:?}\ndiameter_max_m = {:?}\nmass_max_kg = [{:?}, {:?}]\n",
@@ -331,4 +395,11 @@ fn optimized_designs_are_similar() {
             0.3 * c.powi(3)
         )
     });
+}
+
+#[test]
+fn a_mirrored_arm_moves_as_the_mirror_image() {
+    similar(MIRRORED, "simulate", "linear", "response.csv", none);
+    similar(MIRRORED, "simulate", "nonlinear", "response.csv", none);
+    similar(MIRRORED, "static", "linear", "deflection.csv", none);
 }
