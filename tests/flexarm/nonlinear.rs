@@ -2,7 +2,8 @@
 //! independent oracles: the linear model in the small-motion limit, the
 //! closed-form rigid chain, conservation of energy and angular momentum,
 //! the rotating-beam eigenvalues of a Ritz solution, the classic spin-up,
-//! and the integrator's order.
+//! a link split by a locked joint (third order in the deflection), and the
+//! integrator's order.
 
 use std::path::Path;
 
@@ -797,4 +798,101 @@ fn a_soft_servo_starts_with_its_link_hanging_in_equilibrium() {
     let servo = -kp * theta;
     let weight = moment * theta.cos();
     assert!((servo - weight).abs() < 1e-5 * weight, "{servo} vs {weight} N·m");
+}
+
+/// A locked joint splits a link without changing it. A 1 m link of ten
+/// elements on a servo hub (a cycloidal move under gravity, payload), and
+/// the same beam as links of 0.6 and 0.4 m (six and four elements, the
+/// same nodes) with the joint between them locked: the same Hermite space.
+/// The linear model's runs are then the same to roundoff. The nonlinear
+/// model turns link 2's frame by the exact angle of link 1's tip slope
+/// where the single link keeps it as a slope with second-order
+/// foreshortening, so the two agree to third order in the deflection:
+/// links 4× and 16× stiffer shrink the gaps in θ₁ and in the tip's
+/// height by 60–67× and 3800–4400× (4³ = 64, 16³ = 4096; second order
+/// would give 16 and 256). The linear gaps measured 1.8e-12 rad, 9e-13 m.
+#[test]
+fn a_locked_joint_splits_a_link_to_third_order_in_the_deflection() {
+    let link = |length: f64, elements: usize, e: f64| {
+        format!(
+            "[[links]]\nlength_m = {length:?}\nelements = {elements}\nyoungs_modulus_pa = {e:?}\n\
+             density_kg_m3 = 2700.0\ndiameter_m = 0.02\n"
+        )
+    };
+    let servo = "[[drives]]\nkind = \"servo\"\nstiffness_nm_rad = 300.0\ndamping_nms_rad = 1.0\n\
+                 move = { angle_rad = 0.5, duration_s = 0.3, shape = \"cycloidal\" }\n";
+    let common =
+        "[hub]\ninertia_kg_m2 = 0.01\n[payload]\nmass_kg = 0.3\n[gravity]\nacceleration_m_s2 = 9.81\n";
+    let tmp = tempfile::tempdir().unwrap();
+    // The largest gaps in θ1 (rad) and in the tip's Y (m) between the two
+    // descriptions, and the tip's largest deflection.
+    let gaps = |model: &str, e: f64| {
+        let sim = format!("[simulation]\nmodel = \"{model}\"\nend_time_s = 0.6\ntime_step_s = 5e-4\n");
+        let one = format!("{}{common}{servo}{sim}", link(1.0, 10, e));
+        let two = format!(
+            "{}{}{common}[[joints]]\nmass_kg = 0.0\n{servo}[[drives]]\nkind = \"locked\"\n{sim}",
+            link(0.6, 6, e),
+            link(0.4, 4, e)
+        );
+        let rows = |name: &str, text: &str| {
+            let file = tmp.path().join(format!("{name}.toml"));
+            std::fs::write(&file, text).unwrap();
+            let out = tmp.path().join(name);
+            let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexarm"))
+                .args([
+                    "simulate",
+                    file.to_str().unwrap(),
+                    "--out",
+                    out.to_str().unwrap(),
+                    "--quiet",
+                ])
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let mut r = csv::Reader::from_path(out.join("response.csv")).unwrap();
+            let header = r.headers().unwrap().clone();
+            let column = |key: &str| header.iter().position(|h| h == key).unwrap();
+            let (theta, y, tip) = (column("theta1_rad"), column("y_tip_m"), column("tip1_m"));
+            r.records()
+                .map(|row| {
+                    let row = row.unwrap();
+                    let v = |j: usize| row[j].parse::<f64>().unwrap();
+                    [v(theta), v(y), v(tip)]
+                })
+                .collect::<Vec<_>>()
+        };
+        let (a, b) = (rows("one", &one), rows("two", &two));
+        assert_eq!(a.len(), b.len());
+        let gap = |j: usize| {
+            a.iter()
+                .zip(&b)
+                .fold(0.0f64, |m, (u, v)| m.max((u[j] - v[j]).abs()))
+        };
+        (gap(0), gap(1), a.iter().fold(0.0f64, |m, u| m.max(u[2].abs())))
+    };
+    let e = 69.0e9;
+    let (theta, y, tip) = gaps("linear", e);
+    assert!(
+        theta < 1e-10 && y < 1e-10 * tip.max(1.0),
+        "linear: {theta:e} rad, {y:e} m"
+    );
+    let (theta1, y1, tip1) = gaps("nonlinear", e);
+    assert!(tip1 > 0.03, "a deflection the third order shows in: {tip1} m");
+    for (stiffer, (theta, y, tip)) in [
+        (4.0, gaps("nonlinear", 4.0 * e)),
+        (16.0, gaps("nonlinear", 16.0 * e)),
+    ] {
+        assert!(
+            (tip * stiffer / tip1 - 1.0).abs() < 0.05,
+            "deflection ∝ 1/E: {tip} m"
+        );
+        let cubed = stiffer * stiffer * stiffer;
+        for (gap, base) in [(theta, theta1), (y, y1)] {
+            let ratio = base / gap;
+            assert!(
+                ratio > 0.75 * cubed && ratio < 1.25 * cubed,
+                "E × {stiffer}: gap {base:e} → {gap:e} ({ratio:.1}×)"
+            );
+        }
+    }
 }
