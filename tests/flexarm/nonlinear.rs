@@ -835,20 +835,7 @@ fn a_locked_joint_splits_a_link_to_third_order_in_the_deflection() {
             link(0.4, 4, e)
         );
         let rows = |name: &str, text: &str| {
-            let file = tmp.path().join(format!("{name}.toml"));
-            std::fs::write(&file, text).unwrap();
-            let out = tmp.path().join(name);
-            let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexarm"))
-                .args([
-                    "simulate",
-                    file.to_str().unwrap(),
-                    "--out",
-                    out.to_str().unwrap(),
-                    "--quiet",
-                ])
-                .output()
-                .unwrap();
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let out = crate::run_problem("simulate", tmp.path(), name, text);
             let mut r = csv::Reader::from_path(out.join("response.csv")).unwrap();
             let header = r.headers().unwrap().clone();
             let column = |key: &str| header.iter().position(|h| h == key).unwrap();

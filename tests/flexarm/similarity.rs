@@ -24,7 +24,6 @@
 //! linear model's peak stress) until corners took the mean of their sides.
 
 use std::path::Path;
-use std::process::Command;
 
 use serde_json::Value;
 
@@ -314,20 +313,12 @@ fn compare_table(twin: Twin, a: &Path, b: &Path) {
 fn similar(twin: Twin, command: &str, model: &str, table: &str, optimization: fn(f64) -> String) {
     let tmp = tempfile::tempdir().unwrap();
     let run = |twin: Twin, name: &str| {
-        let file = tmp.path().join(format!("{name}.toml"));
-        std::fs::write(&file, arm(twin, model, &optimization(twin.c))).unwrap();
-        let out = tmp.path().join(name);
-        let o = Command::new(env!("CARGO_BIN_EXE_flexarm"))
-            .args([
-                command,
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--quiet",
-            ])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = crate::run_problem(
+            command,
+            tmp.path(),
+            name,
+            &arm(twin, model, &optimization(twin.c)),
+        );
         let summary: Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         (out, summary)
