@@ -164,6 +164,10 @@ pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, Com
         ));
     }
     summary.warnings.extend(out.start_note.clone());
+    summary.warnings.extend(comparison_warnings(
+        &initial.analyzed.summary.warnings,
+        &final_.analyzed.summary.warnings,
+    ));
     summary.optimization = Some(OptimizationSummary::new(&out, &settings, comparison));
     if let Some(levels) = &problem.pareto {
         // One optimization per mass level, each from its neighbour's optimum.
@@ -183,6 +187,24 @@ pub(crate) fn compute(problem: &Problem, verbose: bool) -> Result<Optimized, Com
         initial,
         final_,
     })
+}
+
+/// The warnings of the two comparison runs (`simulate`'s, for the initial
+/// and the optimized design), each saying which design it is about; one
+/// both runs gave once.
+fn comparison_warnings(initial: &[String], optimized: &[String]) -> Vec<String> {
+    let initial_only = initial.iter().map(|w| {
+        if optimized.contains(w) {
+            format!("both designs: {w}")
+        } else {
+            format!("initial design: {w}")
+        }
+    });
+    let optimized_only = optimized
+        .iter()
+        .filter(|w| !initial.contains(w))
+        .map(|w| format!("optimized design: {w}"));
+    initial_only.chain(optimized_only).collect()
 }
 
 /// Writes an optimization's files; returns its summary's JSON.

@@ -1208,3 +1208,73 @@ fn a_residual_that_is_roundoff_has_no_frequency_and_a_free_decay_has_its_modes()
         );
     }
 }
+
+/// `optimize` reports the warnings of its comparison runs, each naming
+/// its design: exactly what `simulate` gives for the problem file (the
+/// initial design) and for the `optimized.toml` it writes. The seed's
+/// sine torques swing θ₂ outside the linear model's range in both (they
+/// were dropped: `simulate` warned, `optimize` on the same file did not).
+#[test]
+fn optimize_reports_the_comparison_runs_warnings_as_simulate_gives_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = |name: &str| tmp.path().join(name);
+    let run = |args: &[&str]| {
+        let o = flexarm(args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&[
+        "optimize",
+        "problems/paper_optimize.toml",
+        "--out",
+        dir("opt").to_str().unwrap(),
+        "--quiet",
+    ]);
+    let optimized = dir("opt").join("optimized.toml");
+    run(&[
+        "simulate",
+        "problems/paper_optimize.toml",
+        "--out",
+        dir("initial").to_str().unwrap(),
+        "--quiet",
+    ]);
+    run(&[
+        "simulate",
+        optimized.to_str().unwrap(),
+        "--out",
+        dir("final").to_str().unwrap(),
+        "--quiet",
+    ]);
+    let warnings = |name: &str| -> Vec<String> {
+        summary(&dir(name))["warnings"]
+            .as_array()
+            .map_or(Vec::new(), |w| {
+                w.iter().map(|v| v.as_str().unwrap().to_string()).collect()
+            })
+    };
+    let (initial, fin) = (warnings("initial"), warnings("final"));
+    assert!(
+        !initial.is_empty() && !fin.is_empty(),
+        "the seed's sine run leaves the linear range"
+    );
+    let expected: Vec<String> = initial
+        .iter()
+        .map(|w| {
+            let design = if fin.contains(w) {
+                "both designs"
+            } else {
+                "initial design"
+            };
+            format!("{design}: {w}")
+        })
+        .chain(
+            fin.iter()
+                .filter(|w| !initial.contains(w))
+                .map(|w| format!("optimized design: {w}")),
+        )
+        .collect();
+    let reported = warnings("opt");
+    assert!(
+        reported.ends_with(&expected),
+        "optimize: {reported:#?}\nsimulate: {expected:#?}"
+    );
+}
