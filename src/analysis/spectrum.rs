@@ -370,8 +370,8 @@ mod tests {
     /// 1e-5 of its peak is left in the second half), about an offset: the
     /// peak of its Fourier transform, ω√(1 − 2ζ²), to the O((ωΔt)²)
     /// error of the sampled sum, 1e-6 at ωΔt = 0.003 (measured 2e-7). The
-    /// Hann window put it 5 % high. A sine at the same ζ but 10× lighter
-    /// damping persists and keeps the window (the test above).
+    /// Hann window put it 5 % high. A persisting sine keeps the window
+    /// (the test above).
     #[test]
     fn a_free_decay_peaks_at_its_resonance() {
         let (dt, f, zeta) = (1e-4, 5.0, 0.3);
