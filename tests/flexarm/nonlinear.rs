@@ -579,6 +579,137 @@ fn a_free_link_falls_as_a_pendulum_and_keeps_its_energy() {
     assert_second_order("pendulum energy", drift(1e-3), drift(5e-4), 1e-6);
 }
 
+/// The nonlinear model's rigid feed-forward is the closed-form inverse
+/// dynamics of the rigid two-link arm. With absolute angles a = ψ₁ + r₁,
+/// b = ψ₁ + ψ₂ + r₁ + r₂ along the references r_k (w ≡ 0) and gravity g
+/// along −Y, Lagrange's equations of
+///
+///     T = ½ A ȧ² + ½ B ḃ² + C ȧ ḃ cos(b − a),
+///     V = g (G_a sin a + G_b sin b),
+///     A = J_h + ∫₁ m x² + (m_j + m₂ + m_p) L₁²,  B = ∫₂ m x² + m_p L₂² + J_j + J_p,
+///     C = (∫₂ m x + m_p L₂) L₁,  G_a = ∫₁ m x + (m_j + m₂ + m_p) L₁,  G_b = C / L₁,
+///
+/// give Q_a = A ä + C cos(b − a) b̈ − C sin(b − a) ḃ² + g G_a cos a and
+/// Q_b = B b̈ + C cos(b − a) ä + C sin(b − a) ȧ² + g G_b cos b; the hub
+/// works on a and the joint on b − a, so τ₁ = Q_a + Q_b and τ₂ = Q_b.
+/// Link 1 a tube, link 2 a solid rod, a bent pose, joint mass and rotor
+/// (turning with link 2's base), payload mass and rotary inertia, a
+/// quintic hub move and a later cycloidal joint move, the references
+/// written out here. Every step's feed-forward matches to 1e-12 of its
+/// peak, 26 N·m (measured 2e-15: roundoff); the centripetal terms alone
+/// reach a tenth of it, gravity most of it.
+#[test]
+fn rigid_feedforward_is_the_closed_form_inverse_dynamics_of_the_rigid_arm() {
+    let text = r#"
+        name = "ff"
+        pose_rad = [0.4, -0.9]
+        [[links]]
+        length_m = 0.8
+        elements = 6
+        youngs_modulus_pa = 69.0e9
+        density_kg_m3 = 2700.0
+        diameter_m = 0.03
+        section = { tube_wall_m = 0.002 }
+        [[links]]
+        length_m = 0.6
+        elements = 5
+        youngs_modulus_pa = 200.0e9
+        density_kg_m3 = 7800.0
+        diameter_m = 0.012
+        [hub]
+        inertia_kg_m2 = 0.02
+        [[joints]]
+        mass_kg = 0.15
+        inertia_kg_m2 = 0.003
+        [payload]
+        mass_kg = 0.2
+        inertia_kg_m2 = 0.001
+        [[drives]]
+        kind = "servo"
+        stiffness_nm_rad = 300.0
+        damping_nms_rad = 10.0
+        move = { angle_rad = 1.3, duration_s = 0.7, start_s = 0.05, shape = "quintic" }
+        feedforward = "rigid"
+        [[drives]]
+        kind = "servo"
+        stiffness_nm_rad = 40.0
+        damping_nms_rad = 2.0
+        move = { angle_rad = -1.6, duration_s = 0.5, start_s = 0.2, shape = "cycloidal" }
+        feedforward = "rigid"
+        [gravity]
+        acceleration_m_s2 = 9.81
+    "#;
+    let p = Problem::parse_str(text).unwrap();
+    let g = p.gravity_m_s2;
+    let model = Model::new(p.arm.clone());
+    let loads = Loads::new(&model, &p.torques, &p.actuation).with_gravity(&model, g);
+    let sim = nonlinear(Simulation::default(), 1e-3, 0.9);
+    let mut s = NewtonNewmark::new(&model, &loads, &sim, g).unwrap();
+
+    let (l1, l2) = (0.8, 0.6);
+    let m1 = 2700.0 * std::f64::consts::PI * 0.002 * (0.03 - 0.002) * l1;
+    let m2 = 7800.0 * std::f64::consts::PI * 0.012f64.powi(2) / 4.0 * l2;
+    let (mj, jj, mp, jp, jh) = (0.15, 0.003, 0.2, 0.001, 0.02);
+    let beyond = mj + m2 + mp;
+    let a_ = jh + m1 * l1 * l1 / 3.0 + beyond * l1 * l1;
+    let b_ = m2 * l2 * l2 / 3.0 + mp * l2 * l2 + jj + jp;
+    let c_ = (m2 * l2 / 2.0 + mp * l2) * l1;
+    let (ga, gb) = (m1 * l1 / 2.0 + beyond * l1, c_ / l1);
+    // (r, ṙ, r̈) of a rest-to-rest move of `angle` over [start, start + duration].
+    let quintic = |s: f64| {
+        (
+            10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
+            30.0 * s * s - 60.0 * s.powi(3) + 30.0 * s.powi(4),
+            60.0 * s - 180.0 * s * s + 120.0 * s.powi(3),
+        )
+    };
+    let cycloidal = |s: f64| {
+        let w = std::f64::consts::TAU;
+        (s - (w * s).sin() / w, 1.0 - (w * s).cos(), w * (w * s).sin())
+    };
+    let reference =
+        |shape: &dyn Fn(f64) -> (f64, f64, f64), angle: f64, start: f64, duration: f64, t: f64| {
+            let s = ((t - start) / duration).clamp(0.0, 1.0);
+            let (x, v, a) = shape(s);
+            let moving = if (0.0..1.0).contains(&s) && t > start {
+                1.0
+            } else {
+                0.0
+            };
+            (
+                angle * x,
+                moving * angle * v / duration,
+                moving * angle * a / duration.powi(2),
+            )
+        };
+    let (mut worst, mut peak, mut coriolis) = (0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..sim.steps() {
+        s.advance().unwrap();
+        let t = s.time_s();
+        let (r1, v1, a1) = reference(&quintic, 1.3, 0.05, 0.7, t);
+        let (r2, v2, a2) = reference(&cycloidal, -1.6, 0.2, 0.5, t);
+        let (a, ad, add) = (0.4 + r1, v1, a1);
+        let (b, bd, bdd) = (0.4 - 0.9 + r1 + r2, v1 + v2, a1 + a2);
+        let (cos, sin) = ((b - a).cos(), (b - a).sin());
+        let qa = a_ * add + c_ * cos * bdd - c_ * sin * bd * bd + g * ga * a.cos();
+        let qb = b_ * bdd + c_ * cos * add + c_ * sin * ad * ad + g * gb * b.cos();
+        let exact = [qa + qb, qb];
+        for (k, &e) in exact.iter().enumerate() {
+            worst = worst.max((s.feedforward_nm()[k] - e).abs());
+            peak = peak.max(e.abs());
+        }
+        coriolis = coriolis.max((c_ * sin * bd * bd).abs().max((c_ * sin * ad * ad).abs()));
+    }
+    assert!(
+        coriolis > 0.05 * peak,
+        "the velocity terms reach only {coriolis:e} of {peak:e} N·m"
+    );
+    assert!(
+        worst < 1e-12 * peak,
+        "feed-forward off by {worst:e} of {peak:e} N·m"
+    );
+}
+
 /// A brake is the limit of a stiff servo: the three-link arm with its
 /// elbow locked, moved by the hub and shoulder servos (a pose bent at
 /// both joints), against the same arm with the elbow held by a servo of
