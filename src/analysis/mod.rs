@@ -38,7 +38,7 @@ pub use newmark::ModalNewmark;
 pub use newmark_direct::DirectNewmark;
 pub use nonlinear::{
     NEWTON_FLOOR, NEWTON_MAX_ITERATIONS, NEWTON_TOLERANCE, NewtonNewmark, TANGENT_REFRESH_RAD,
-    integrate_nonlinear,
+    integrate_nonlinear, settled_tips_m,
 };
 pub use range::{
     DEFLECTION_RANGE, JOINT_RANGE_RAD, WEIGHT_RANGE, deflection_warnings, linear_range_warnings,

@@ -7,7 +7,7 @@ use super::progress::bar;
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
 use crate::analysis::{
     Equations, Loads, MetricsRecorder, PreparedSpectrum, SimulationError, deflection_warnings, integrate,
-    linear_range_warnings, resolution_warnings,
+    linear_range_warnings, resolution_warnings, settled_tips_m,
 };
 use crate::model::stress_rows;
 use crate::number::Num;
@@ -47,12 +47,27 @@ pub(crate) fn run(
     let yield_pa = a.problem.arm.links.iter().map(|l| l.yield_strength_pa).collect();
     let mut metrics = MetricsRecorder::new(links, end_s, sim.time_step_s, a.problem.settle_band_m, &tracked)
         .with_stress(stress_rows(&a.model).0, yield_pa);
-    // Under gravity the run starts in the static equilibrium (the
-    // linear model's, or the nonlinear one's at t = 0); vibration is about it.
+    // Under gravity the run starts in the static equilibrium, and the
+    // residual vibration is about the one it settles to: the linear
+    // model's, whose weight is the same at every angle; the nonlinear
+    // model's at the inputs after the excitation (a move changes how the
+    // weight bends the links), or, with a free actuator, its start.
     let nonlinear = sim.model == Equations::Nonlinear;
-    let about_start = nonlinear && a.problem.gravity_m_s2 > 0.0;
+    let mut about_start = nonlinear && a.problem.gravity_m_s2 > 0.0;
     if let (false, Some(q0)) = (nonlinear, loads.equilibrium()) {
         metrics = metrics.about((0..links).map(|k| q0[a.model.dofs.tip_deflection(k)]).collect());
+    } else if about_start && end_s < sim.end_time_s {
+        match settled_tips_m(&a.model, &loads, &sim, end_s) {
+            Ok(Some(tips)) => {
+                metrics = metrics.about(tips);
+                about_start = false;
+            }
+            Ok(None) => {}
+            Err(_) => a.summary.warnings.push(format!(
+                "no static equilibrium under gravity was found at the inputs after t = {} s (the moves' final angles, the torques ended): the residual vibration and settling are measured about the start's",
+                Num(end_s)
+            )),
+        }
     }
     let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s, &tracked);
     let csv_path = dir.map(|d| d.shown("response.csv"));

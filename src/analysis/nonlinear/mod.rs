@@ -23,6 +23,8 @@
 
 mod settle;
 
+pub use settle::settled_tips_m;
+
 use super::actuation::Loads;
 use super::anderson::Anderson;
 use super::response::{Sample, SimulationError, brake_rows};
@@ -140,7 +142,7 @@ impl<'a> NewtonNewmark<'a> {
             factorizations: 0,
         };
         if g_m_s2 > 0.0 {
-            s.settle()?;
+            s.settle_at(0.0)?;
         }
         // q̈(0): the same iteration with q and q̇ held (the chord M_t).
         s.refactor(0.0, 0.0)?;

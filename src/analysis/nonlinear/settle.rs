@@ -1,9 +1,13 @@
-//! The nonlinear model's start under gravity: the static equilibrium
-//! K q + Q_g(q) = F(0) − τ(0) that a run leaves from (docs/model.md, "The
-//! nonlinear model"), by relaxed fixed-point iterations on K.
+//! The nonlinear model's static equilibria under gravity, by relaxed
+//! fixed-point iterations on K (docs/model.md, "The nonlinear model"):
+//! K q + Q_g(q) = F(0) − τ(0), where a run starts, and the one at the
+//! inputs of a later time, where it settles once they stay constant.
 
 use super::{NEWTON_FLOOR, NewtonNewmark, q_size};
+use crate::analysis::Loads;
 use crate::analysis::response::SimulationError;
+use crate::analysis::settings::Simulation;
+use crate::model::Model;
 
 /// Iterations allowed to the start's static equilibrium under gravity. At
 /// ω = 1 they take a few; each halving of ω adds about 1/ω more for the
@@ -23,8 +27,29 @@ struct SettleStep {
     to: Vec<f64>,
 }
 
+/// Each tip's deflection w_k(L_k) in the static equilibrium under gravity
+/// at the actuators' inputs of time `at_s` (the references there, held;
+/// the applied torques left out): where the arm comes to rest once its
+/// moves and torques have ended, found from the start's equilibrium.
+/// `None` without gravity or with a free actuator (no equilibrium).
+pub fn settled_tips_m(
+    model: &Model,
+    loads: &Loads<'_>,
+    sim: &Simulation,
+    at_s: f64,
+) -> Result<Option<Vec<f64>>, SimulationError> {
+    let g_m_s2 = loads.gravity().map_or(0.0, |(g, _)| g);
+    if g_m_s2 <= 0.0 || model.stiffness.cholesky().is_none() {
+        return Ok(None);
+    }
+    let mut s = NewtonNewmark::new(model, loads, sim, g_m_s2)?;
+    s.settle_at(at_s)?;
+    let tips = (0..model.arm.links.len()).map(|k| s.q[model.dofs.tip_deflection(k)]);
+    Ok(Some(tips.collect()))
+}
+
 impl NewtonNewmark<'_> {
-    /// Moves q to the static equilibrium K q + Q_g(q) = F(0) − τ(0) (the
+    /// Moves q to the static equilibrium K q + Q_g(q) = F(t) − τ(t) (the
     /// applied torques left out, as in the linear model) when every
     /// actuator holds (K regular): relaxed fixed-point iterations
     /// q ← q + ω (K⁻¹ (F − Q_g(q)) − q). Near an equilibrium the plain step
@@ -35,17 +60,17 @@ impl NewtonNewmark<'_> {
     /// starts at 1 (drives far stiffer than the weight's moments change with
     /// the angles: μ ≈ 0) and is halved, back at the best iterate, whenever
     /// the step's energy grows (soft drives whose arm hangs: μ > 1).
-    pub(super) fn settle(&mut self) -> Result<(), SimulationError> {
+    pub(super) fn settle_at(&mut self, t: f64) -> Result<(), SimulationError> {
         let model = self.motion.model;
         let Some(k) = model.stiffness.cholesky() else {
             return Ok(());
         };
         let n = model.len();
         let zero = vec![0.0; n];
-        let mut f = self.actuator_forces(0.0);
+        let mut f = self.actuator_forces(t);
         for (k, theta) in model.dofs.theta.iter().enumerate() {
             if let Some(i) = theta {
-                f[*i] -= self.loads.applied_nm(k, 0.0);
+                f[*i] -= self.loads.applied_nm(k, t);
             }
         }
         let tolerance = |q: &[f64], scale: &[f64]| NEWTON_FLOOR.max(1e-12 * q_size(q, scale));
