@@ -21,11 +21,12 @@ final values of both:
     cargo build --release
     python3 benches/exudyn_servo_reference.py [elements_per_link]
 
-Measured (20 elements per link, 2 s): θ₁ and θ₂ within 1.2e-7 of their
-peaks; the tip deflections within 4e-4, Exudyn's discretization error
-(its linear beam elements converge at second order: at 40 elements a
-quarter, and the Richardson extrapolation of 20 and 40 is flexarm's tip 1
-to 5e-6).
+Measured (2 s; 11 s at 20 elements per link, 3 min at 40): θ₁ and θ₂
+within 5e-8 and 1.2e-7 of their peaks at 20 elements, 4e-8 and 1.2e-7 at
+40; the tip deflections within 3.4e-4 and 6.3e-5 at 20, 9.5e-5 and 1.4e-5
+at 40: Exudyn's discretization error, falling at its linear elements'
+second order. Extrapolated from 20 and 40 (Richardson), its final tips
+are flexarm's to 2.8e-7 and 3.9e-6.
 """
 
 import csv
