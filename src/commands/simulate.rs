@@ -50,14 +50,16 @@ pub(crate) fn run(
     // Under gravity the run starts in the static equilibrium, and the
     // residual vibration is about the one it settles to: the linear
     // model's, whose weight is the same at every angle; the nonlinear
-    // model's at the inputs after the excitation (a move changes how the
-    // weight bends the links), or, with a free actuator, its start.
+    // model's at the inputs after the excitation, those of the run's end (a
+    // move changes how the weight bends the links; at the excitation's end
+    // a trapezoidal move's θ̈_ref is still the mean of its corner's sides),
+    // or, with a free actuator, its start.
     let nonlinear = sim.model == Equations::Nonlinear;
     let mut about_start = nonlinear && a.problem.gravity_m_s2 > 0.0;
     if let (false, Some(q0)) = (nonlinear, loads.equilibrium()) {
         metrics = metrics.about((0..links).map(|k| q0[a.model.dofs.tip_deflection(k)]).collect());
     } else if about_start && end_s < sim.end_time_s {
-        match settled_tips_m(&a.model, &loads, &sim, end_s) {
+        match settled_tips_m(&a.model, &loads, &sim, sim.end_time_s) {
             Ok(Some(tips)) => {
                 metrics = metrics.about(tips);
                 about_start = false;

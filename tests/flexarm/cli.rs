@@ -1215,17 +1215,21 @@ fn a_residual_that_is_roundoff_has_no_frequency_and_a_free_decay_has_its_modes()
 /// `tube_arm_vertical_move` with stiffness-proportional damping
 /// (β_R = 0.01 s) run to 4 s ends at rest where the same arm, posed at the
 /// moves' final angles, starts (its static equilibrium): to 1e-9 of the
-/// sag (measured 3e-13). Both tips then settle into a 10 µm band, and the
+/// sag (measured 3e-13). Both tips then settle into a 1 µm band, and the
 /// residual's rms is below a fifth of the change of sag (measured 0.007
 /// and 0.05). About the start (as before), tip 1 kept the 1.15 mm change
-/// of its sag as a "residual" and neither tip settled.
+/// of its sag as a "residual" and neither tip settled. The same with
+/// trapezoidal moves, whose θ̈_ref at their last corner is the mean of its
+/// sides: the equilibrium is taken at the inputs of the run's end (taken
+/// at the excitation's end, that θ̈_ref's feed-forward moved it by 15 µm,
+/// and tip 1 did not settle).
 #[test]
 fn after_a_large_move_under_gravity_the_residual_is_about_the_equilibrium_it_settles_to() {
     let tmp = tempfile::tempdir().unwrap();
-    let moving = crate::problem_text("tube_arm_vertical_move.toml")
+    let damped = crate::problem_text("tube_arm_vertical_move.toml")
         .replace("end_time_s = 2.0", "end_time_s = 4.0\nrayleigh = { beta = 0.01 }")
-        .replace("[gravity]", "[metrics]\nsettle_band_m = 1.0e-5\n\n[gravity]");
-    let posed = moving
+        .replace("[gravity]", "[metrics]\nsettle_band_m = 1.0e-6\n\n[gravity]");
+    let posed = damped
         .replace(
             "name = \"tube-arm-vertical-move\"",
             "name = \"posed\"\npose_rad = [1.2, -1.5]",
@@ -1247,32 +1251,35 @@ fn after_a_large_move_under_gravity_the_residual_is_about_the_equilibrium_it_set
             .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
             .collect()
     };
-    let moved = crate::run_problem("simulate", tmp.path(), "moving", &moving);
     let held = crate::run_problem("simulate", tmp.path(), "posed", &posed);
-    let (start, end) = (&rows(&moved)[0], rows(&moved).last().unwrap().clone());
     let equilibrium = &rows(&held)[0];
-    let s = summary(&moved);
-    for k in 0..2 {
-        // Columns: t, θ₁, θ₂, tip 1, tip 2.
-        let (w0, w, eq) = (start[3 + k], end[3 + k], equilibrium[3 + k]);
-        assert!(
-            (w - eq).abs() < 1e-9 * eq.abs(),
-            "tip {}: ends at {w} m, posed equilibrium {eq} m",
-            k + 1
-        );
-        let residual = &s["response"]["residual"][k];
-        assert!(
-            residual["settled"].as_bool().unwrap(),
-            "tip {}: {residual}",
-            k + 1
-        );
-        let rms = residual["rms_m"].as_f64().unwrap();
-        assert!(
-            rms < 0.2 * (w - w0).abs(),
-            "tip {}: rms {rms} m, sag change {} m",
-            k + 1,
-            w - w0
-        );
+    for shape in ["cycloidal", "trapezoidal"] {
+        let moving = damped.replace("\"cycloidal\"", &format!("\"{shape}\""));
+        let moved = crate::run_problem("simulate", tmp.path(), shape, &moving);
+        let (start, end) = (&rows(&moved)[0], rows(&moved).last().unwrap().clone());
+        let s = summary(&moved);
+        for k in 0..2 {
+            // Columns: t, θ₁, θ₂, tip 1, tip 2.
+            let (w0, w, eq) = (start[3 + k], end[3 + k], equilibrium[3 + k]);
+            assert!(
+                (w - eq).abs() < 1e-9 * eq.abs(),
+                "{shape}, tip {}: ends at {w} m, posed equilibrium {eq} m",
+                k + 1
+            );
+            let residual = &s["response"]["residual"][k];
+            assert!(
+                residual["settled"].as_bool().unwrap(),
+                "{shape}, tip {}: {residual}",
+                k + 1
+            );
+            let rms = residual["rms_m"].as_f64().unwrap();
+            assert!(
+                rms < 0.2 * (w - w0).abs(),
+                "{shape}, tip {}: rms {rms} m, sag change {} m",
+                k + 1,
+                w - w0
+            );
+        }
     }
 }
 
