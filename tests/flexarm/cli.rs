@@ -1221,8 +1221,8 @@ fn a_residual_that_is_roundoff_has_no_frequency_and_a_free_decay_has_its_modes()
 /// of its sag as a "residual" and neither tip settled. The same with
 /// trapezoidal moves, whose θ̈_ref at their last corner is the mean of its
 /// sides: the equilibrium is taken at the inputs of the run's end (taken
-/// at the excitation's end, that θ̈_ref's feed-forward moved it out of the band,
-/// and tip 1 did not settle).
+/// at the excitation's end, that θ̈_ref's feed-forward moved it out of the
+/// band, and tip 1 did not settle).
 #[test]
 fn after_a_large_move_under_gravity_the_residual_is_about_the_equilibrium_it_settles_to() {
     let tmp = tempfile::tempdir().unwrap();
