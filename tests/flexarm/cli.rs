@@ -1283,6 +1283,48 @@ fn after_a_large_move_under_gravity_the_residual_is_about_the_equilibrium_it_set
     }
 }
 
+/// A servo far too soft to hold its link upright (0.01 N·m/rad against a
+/// weight moment of 1.2 N·m) raises it there with feed-forward: the
+/// start, horizontal, is an equilibrium (the weight's moment does not
+/// change with the angle there), the upright end is none that the relaxed
+/// iterations find. The run goes on, and a warning says its residual is
+/// measured about the start.
+#[test]
+fn a_move_to_a_pose_the_servo_cannot_hold_warns_where_its_residual_is_measured() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = r#"name = "upright"
+[[links]]
+length_m = 1.0
+elements = 6
+youngs_modulus_pa = 69.0e9
+density_kg_m3 = 2700.0
+diameter_m = 0.03
+section = { tube_wall_m = 0.001 }
+[hub]
+inertia_kg_m2 = 0.01
+[[drives]]
+kind = "servo"
+stiffness_nm_rad = 0.01
+damping_nms_rad = 0.5
+move = { angle_rad = 1.5707963267948966, duration_s = 1.0, shape = "cycloidal" }
+feedforward = "rigid"
+[gravity]
+acceleration_m_s2 = 9.81
+[simulation]
+model = "nonlinear"
+end_time_s = 1.5
+time_step_s = 1.0e-3
+"#;
+    let out = crate::run_problem("simulate", tmp.path(), "upright", text);
+    let warnings = summary(&out)["warnings"].to_string();
+    assert!(
+        warnings.contains(
+            "no static equilibrium under gravity was found at the inputs after t = 1 s (the moves' final angles, the torques ended): the residual vibration and settling are measured about the start's"
+        ),
+        "{warnings}"
+    );
+}
+
 /// `optimize` reports the warnings of its comparison runs, each naming
 /// its design: exactly what `simulate` gives for the problem file (the
 /// initial design) and for the `optimized.toml` it writes. The seed's
