@@ -656,22 +656,22 @@ fn rigid_feedforward_is_the_closed_form_inverse_dynamics_of_the_rigid_arm() {
     let c_ = (m2 * l2 / 2.0 + mp * l2) * l1;
     let (ga, gb) = (m1 * l1 / 2.0 + beyond * l1, c_ / l1);
     // (r, ṙ, r̈) of a rest-to-rest move of `angle` over [start, start + duration].
-    let quintic = |s: f64| {
+    let quintic = |u: f64| {
         (
-            10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
-            30.0 * s * s - 60.0 * s.powi(3) + 30.0 * s.powi(4),
-            60.0 * s - 180.0 * s * s + 120.0 * s.powi(3),
+            10.0 * u.powi(3) - 15.0 * u.powi(4) + 6.0 * u.powi(5),
+            30.0 * u * u - 60.0 * u.powi(3) + 30.0 * u.powi(4),
+            60.0 * u - 180.0 * u * u + 120.0 * u.powi(3),
         )
     };
-    let cycloidal = |s: f64| {
+    let cycloidal = |u: f64| {
         let w = std::f64::consts::TAU;
-        (s - (w * s).sin() / w, 1.0 - (w * s).cos(), w * (w * s).sin())
+        (u - (w * u).sin() / w, 1.0 - (w * u).cos(), w * (w * u).sin())
     };
     let reference =
         |shape: &dyn Fn(f64) -> (f64, f64, f64), angle: f64, start: f64, duration: f64, t: f64| {
-            let s = ((t - start) / duration).clamp(0.0, 1.0);
-            let (x, v, a) = shape(s);
-            let moving = if (0.0..1.0).contains(&s) && t > start {
+            let u = ((t - start) / duration).clamp(0.0, 1.0);
+            let (x, v, a) = shape(u);
+            let moving = if (0.0..1.0).contains(&u) && t > start {
                 1.0
             } else {
                 0.0
@@ -682,7 +682,7 @@ fn rigid_feedforward_is_the_closed_form_inverse_dynamics_of_the_rigid_arm() {
                 moving * angle * a / duration.powi(2),
             )
         };
-    let (mut worst, mut peak, mut coriolis) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut worst, mut peak, mut centripetal) = (0.0f64, 0.0f64, 0.0f64);
     for _ in 0..sim.steps() {
         s.advance().unwrap();
         let t = s.time_s();
@@ -698,11 +698,11 @@ fn rigid_feedforward_is_the_closed_form_inverse_dynamics_of_the_rigid_arm() {
             worst = worst.max((s.feedforward_nm()[k] - e).abs());
             peak = peak.max(e.abs());
         }
-        coriolis = coriolis.max((c_ * sin * bd * bd).abs().max((c_ * sin * ad * ad).abs()));
+        centripetal = centripetal.max((c_ * sin * bd * bd).abs().max((c_ * sin * ad * ad).abs()));
     }
     assert!(
-        coriolis > 0.05 * peak,
-        "the velocity terms reach only {coriolis:e} of {peak:e} N·m"
+        centripetal > 0.05 * peak,
+        "the velocity terms reach only {centripetal:e} of {peak:e} N·m"
     );
     assert!(
         worst < 1e-12 * peak,
