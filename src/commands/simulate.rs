@@ -6,10 +6,10 @@ use std::time::Instant;
 use super::progress::bar;
 use super::{Analyzed, CommandError, Options, analyze, commit, frequency_table, prepare, stdout, write};
 use crate::analysis::{
-    Equations, Loads, MetricsRecorder, PreparedSpectrum, SimulationError, deflection_warnings, integrate,
-    linear_range_warnings, resolution_warnings, settled_tips_m,
+    Equations, Loads, MetricsRecorder, PreparedSpectrum, Simulation, SimulationError, deflection_warnings,
+    integrate, linear_range_warnings, resolution_warnings, settled_tips_m,
 };
-use crate::model::stress_rows;
+use crate::model::{Model, stress_rows};
 use crate::number::Num;
 use crate::problem::Problem;
 use crate::report::{BackgroundCsv, OutputDir, ResponseCsv, ResponseTraces, modes_table, response_figure};
@@ -50,26 +50,19 @@ pub(crate) fn run(
     // Under gravity the run starts in the static equilibrium, and the
     // residual vibration is about the one it settles to: the linear
     // model's, whose weight is the same at every angle; the nonlinear
-    // model's at the inputs after the excitation, those of the run's end (a
-    // move changes how the weight bends the links; at the excitation's end
-    // a trapezoidal move's θ̈_ref is still the mean of its corner's sides),
-    // or, with a free actuator, its start.
+    // model's after the excitation ([`nonlinear_settled_tips`]), or, when
+    // there is none, its start (the first sample's tips).
     let nonlinear = sim.model == Equations::Nonlinear;
-    let mut about_start = nonlinear && a.problem.gravity_m_s2 > 0.0;
-    if let (false, Some(q0)) = (nonlinear, loads.equilibrium()) {
-        metrics = metrics.about((0..links).map(|k| q0[a.model.dofs.tip_deflection(k)]).collect());
-    } else if about_start && end_s < sim.end_time_s {
-        match settled_tips_m(&a.model, &loads, &sim, sim.end_time_s) {
-            Ok(Some(tips)) => {
-                metrics = metrics.about(tips);
-                about_start = false;
-            }
-            Ok(None) => {}
-            Err(_) => a.summary.warnings.push(format!(
-                "no static equilibrium under gravity was found at the inputs after t = {} s (the moves' final angles, the torques ended): the residual vibration and settling are measured about the start's",
-                Num(end_s)
-            )),
-        }
+    let settled = if nonlinear {
+        nonlinear_settled_tips(&a.model, &loads, &sim, end_s, &mut a.summary.warnings)
+    } else {
+        loads
+            .equilibrium()
+            .map(|q0| (0..links).map(|k| q0[a.model.dofs.tip_deflection(k)]).collect())
+    };
+    let about_start = nonlinear && a.problem.gravity_m_s2 > 0.0 && settled.is_none();
+    if let Some(tips) = settled {
+        metrics = metrics.about(tips);
     }
     let mut traces = ResponseTraces::new(links, sim.end_time_s, end_s, &tracked);
     let csv_path = dir.map(|d| d.shown("response.csv"));
@@ -148,6 +141,31 @@ pub(crate) fn run(
         analyzed: a,
         traces,
         figure,
+    })
+}
+
+/// The nonlinear model's tips under gravity at rest after the excitation:
+/// the static equilibrium at the inputs of the run's end (a move changes
+/// how the weight bends the links; at the excitation's end a trapezoidal
+/// move's θ̈_ref is still the mean of its last corner's sides). `None`
+/// without gravity, with a free actuator, for a run that ends within its
+/// excitation, or when none is found (with a warning).
+fn nonlinear_settled_tips(
+    model: &Model,
+    loads: &Loads<'_>,
+    sim: &Simulation,
+    end_s: f64,
+    warnings: &mut Vec<String>,
+) -> Option<Vec<f64>> {
+    if end_s >= sim.end_time_s {
+        return None;
+    }
+    settled_tips_m(model, loads, sim, sim.end_time_s).unwrap_or_else(|_| {
+        warnings.push(format!(
+            "no static equilibrium under gravity was found at the inputs after t = {} s (the moves' final angles, the torques ended): the residual vibration and settling are measured about the start's",
+            Num(end_s)
+        ));
+        None
     })
 }
 

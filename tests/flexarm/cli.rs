@@ -1256,7 +1256,8 @@ fn after_a_large_move_under_gravity_the_residual_is_about_the_equilibrium_it_set
     for shape in ["cycloidal", "trapezoidal"] {
         let moving = damped.replace("\"cycloidal\"", &format!("\"{shape}\""));
         let moved = crate::run_problem("simulate", tmp.path(), shape, &moving);
-        let (start, end) = (&rows(&moved)[0], rows(&moved).last().unwrap().clone());
+        let history = rows(&moved);
+        let (start, end) = (&history[0], history.last().unwrap());
         let s = summary(&moved);
         for k in 0..2 {
             // Columns: t, θ₁, θ₂, tip 1, tip 2.

@@ -39,7 +39,7 @@ pub fn settled_tips_m(
     at_s: f64,
 ) -> Result<Option<Vec<f64>>, SimulationError> {
     let g_m_s2 = loads.gravity().map_or(0.0, |(g, _)| g);
-    if g_m_s2 <= 0.0 || model.stiffness.cholesky().is_none() {
+    if g_m_s2 <= 0.0 || !model.rigid_coordinates().is_empty() {
         return Ok(None);
     }
     let mut s = NewtonNewmark::new(model, loads, sim, g_m_s2)?;
