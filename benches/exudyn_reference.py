@@ -19,6 +19,7 @@ import sys
 import time
 
 import exudyn as exu
+import exudyn_common
 from exudyn.itemInterface import (
     LoadTorqueVector,
     MarkerNodeCoordinate,
@@ -101,44 +102,13 @@ def build(elements):
 def run(elements):
     start = time.perf_counter()
     sc, mbs, sensors, _, _ = build(elements)
-    s = exu.SimulationSettings()
-    s.timeIntegration.numberOfSteps = 40000
-    s.timeIntegration.endTime = 4.0
-    s.timeIntegration.generalizedAlpha.useNewmark = True
-    s.timeIntegration.generalizedAlpha.newmarkBeta = 0.25
-    s.timeIntegration.generalizedAlpha.newmarkGamma = 0.5
-    s.timeIntegration.generalizedAlpha.spectralRadius = 1.0
-    s.timeIntegration.verboseMode = 0
     # Exudyn's default Newton tolerances (1e-8 relative to each step's
     # initial residual) fail near roundoff here and cut the step a
     # thousandfold; these keep 1 to 2 iterations a step and change θ(t)
     # by ~1e-6 relative.
-    s.timeIntegration.newton.useModifiedNewton = False
-    s.timeIntegration.newton.absoluteTolerance = 1e-6
-    s.timeIntegration.newton.relativeTolerance = 1e-4
-    s.solution.file.write = False
-    s.solution.sensors.writePeriod = 1e-4
-    s.show.computationTime = False
-    exu.SolveDynamic(mbs, s)
+    exu.SolveDynamic(mbs, exudyn_common.newmark(4.0, 1e-4, absolute=1e-6, relative=1e-4))
     seconds = time.perf_counter() - start
-    data = {k: mbs.GetSensorStoredData(v) for k, v in sensors.items()}
-    # columns: t, dx, dy, dθ (displacements from the straight reference)
-    ref = {"root": (0.0, 0.0), "joint_a": (1.0, 0.0), "joint_b": (1.0, 0.0), "tip": (2.0, 0.0)}
-    out = {"t": [], "theta1": [], "theta2": [], "tip1": [], "tip2": [], "x_tip": [], "y_tip": []}
-    for i in range(len(data["root"])):
-        p = {k: (ref[k][0] + data[k][i][1], ref[k][1] + data[k][i][2], data[k][i][3]) for k in data}
-        th1 = p["root"][2]
-        th2 = p["joint_b"][2] - p["joint_a"][2]
-        def lateral(a, b, angle):
-            return (p[b][0] - p[a][0]) * -math.sin(angle) + (p[b][1] - p[a][1]) * math.cos(angle)
-        out["t"].append(data["root"][i][0])
-        out["theta1"].append(th1)
-        out["theta2"].append(th2)
-        out["tip1"].append(lateral("root", "joint_a", th1))
-        out["tip2"].append(lateral("joint_b", "tip", p["joint_b"][2]))
-        out["x_tip"].append(p["tip"][0])
-        out["y_tip"].append(p["tip"][1])
-    return out, seconds
+    return exudyn_common.outputs(mbs, sensors, 1.0, 1.0), seconds
 
 
 if __name__ == "__main__":
@@ -150,12 +120,12 @@ if __name__ == "__main__":
             {
                 "elements_per_link": elements,
                 "seconds": seconds,
-                "final_theta1_rad": out["theta1"][-1],
-                "final_theta2_rad": out["theta2"][-1],
-                "residual_peak_tip1_m": max(abs(out["tip1"][i]) for i in residual),
-                "residual_peak_tip2_m": max(abs(out["tip2"][i]) for i in residual),
-                "final_x_tip_m": out["x_tip"][-1],
-                "final_y_tip_m": out["y_tip"][-1],
+                "final_theta1_rad": out["theta1_rad"][-1],
+                "final_theta2_rad": out["theta2_rad"][-1],
+                "residual_peak_tip1_m": max(abs(out["tip1_m"][i]) for i in residual),
+                "residual_peak_tip2_m": max(abs(out["tip2_m"][i]) for i in residual),
+                "final_x_tip_m": out["x_tip_m"][-1],
+                "final_y_tip_m": out["y_tip_m"][-1],
             },
             indent=1,
         )

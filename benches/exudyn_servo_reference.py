@@ -39,6 +39,7 @@ import tempfile
 import tomllib
 
 import exudyn as exu
+import exudyn_common
 from exudyn.itemInterface import (
     LoadMassProportional,
     MarkerBodyMass,
@@ -203,39 +204,9 @@ def exudyn_run(p, elements):
     running[0] = True
 
     sim = p["simulation"]
-    end, dt = sim["end_time_s"], sim["time_step_s"]
-    s = exu.SimulationSettings()
-    s.solution.file.write = False
-    s.solution.sensors.writePeriod = dt
-    s.timeIntegration.numberOfSteps = round(end / dt)
-    s.timeIntegration.endTime = end
-    s.timeIntegration.verboseMode = 0
-    s.timeIntegration.generalizedAlpha.useNewmark = True
-    s.timeIntegration.generalizedAlpha.newmarkBeta = 0.25
-    s.timeIntegration.generalizedAlpha.newmarkGamma = 0.5
-    s.timeIntegration.generalizedAlpha.spectralRadius = 1.0
-    s.timeIntegration.newton.useModifiedNewton = False
-    s.timeIntegration.newton.absoluteTolerance = NEWTON_ABSOLUTE_AT_20 * (elements / 20) ** 2
-    s.timeIntegration.newton.relativeTolerance = 1e-12
-    exu.SolveDynamic(mbs, s)
-
-    data = {k: mbs.GetSensorStoredData(v) for k, v in sensors.items()}
-    l1 = links[0][0]
-    ref = {"root": (0.0, 0.0), "joint_a": (l1, 0.0), "joint_b": (l1, 0.0), "tip": (x0, 0.0)}
-    out = {k: [] for k in ["theta1_rad", "theta2_rad", "tip1_m", "tip2_m", "x_tip_m", "y_tip_m"]}
-    for i in range(len(data["root"])):
-        q = {k: (ref[k][0] + data[k][i][1], ref[k][1] + data[k][i][2], data[k][i][3]) for k in data}
-
-        def lateral(a, b, angle):
-            return (q[b][0] - q[a][0]) * -math.sin(angle) + (q[b][1] - q[a][1]) * math.cos(angle)
-
-        out["theta1_rad"].append(q["root"][2])
-        out["theta2_rad"].append(q["joint_b"][2] - q["joint_a"][2])
-        out["tip1_m"].append(lateral("root", "joint_a", q["root"][2]))
-        out["tip2_m"].append(lateral("joint_b", "tip", q["joint_b"][2]))
-        out["x_tip_m"].append(q["tip"][0])
-        out["y_tip_m"].append(q["tip"][1])
-    return out
+    absolute = NEWTON_ABSOLUTE_AT_20 * (elements / 20) ** 2
+    exu.SolveDynamic(mbs, exudyn_common.newmark(sim["end_time_s"], sim["time_step_s"], absolute, relative=1e-12))
+    return exudyn_common.outputs(mbs, sensors, links[0][0], links[1][0])
 
 
 def flexarm_run(problem):
@@ -253,6 +224,8 @@ if __name__ == "__main__":
     ours, theirs = flexarm_run(PROBLEM), exudyn_run(p, elements)
     report = {"elements_per_link": elements}
     for key, series in theirs.items():
+        if key == "t":
+            continue
         n = min(len(series), len(ours[key]))
         peak = max(abs(x) for x in ours[key])
         gap = max(abs(series[i] - ours[key][i]) for i in range(n))
