@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use super::journal::{RECORD, TABLE, atomic_write, claim_folder, clear_folder, part_file};
 use super::shard::Shard;
-use super::study::{StudySummary, columns, totals};
+use super::study::{StudySummary, columns, totals, warn_variants};
 use super::{CommandError, Options, stdout};
 use crate::problem::Problem;
 use crate::report::{read_record, row_variant};
@@ -139,6 +139,7 @@ pub fn merge(dirs: &[PathBuf], opts: &Options) -> Result<String, CommandError> {
         .insert("merge".into(), t0.elapsed().as_secs_f64());
     let json = crate::report::to_json(&summary);
     atomic_write(&out, "summary.json", json.as_bytes())?;
+    warn_variants(opts, &summary);
     if failed > 0 {
         return Err(CommandError::Variants(format!(
             "{failed} of {rows} variants failed (the `error` column of {})",

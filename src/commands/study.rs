@@ -55,6 +55,9 @@ pub(crate) struct StudySummary<'a> {
     /// Variants this process ran (validated, then run or failed).
     pub ran: usize,
     pub failures: Vec<Failure>,
+    /// Variants that ran with warnings, and the warnings by kind.
+    pub warned: usize,
+    pub warnings: Vec<crate::report::WarningKind>,
     pub metrics: std::collections::BTreeMap<String, crate::report::MetricStatistics>,
     pub timings_s: std::collections::BTreeMap<String, f64>,
 }
@@ -117,10 +120,43 @@ impl<'a> StudySummary<'a> {
                 .into_iter()
                 .map(|(variant, error)| Failure { variant, error })
                 .collect(),
+            warned: totals.warned,
+            warnings: totals.warnings,
             metrics: totals.metrics,
             timings_s: Default::default(),
         }
     }
+}
+
+/// Kinds of warning printed after a study (`summary.json` lists up to
+/// [`crate::report::WARNING_KINDS_LISTED`]).
+const WARNING_KINDS_PRINTED: usize = 5;
+
+/// Prints how many variants ran with warnings, and the first kinds.
+pub(crate) fn warn_variants(opts: &Options, summary: &StudySummary<'_>) {
+    if summary.warned == 0 {
+        return;
+    }
+    let mut lines = vec![format!(
+        "{} of {} variants ran with warnings (each row's are in the `warnings` column of study.csv, by kind in summary.json):",
+        summary.warned, summary.rows
+    )];
+    lines.extend(summary.warnings.iter().take(WARNING_KINDS_PRINTED).map(|k| {
+        format!(
+            "{} variant{} (the first, variant {}): {}",
+            k.variants,
+            if k.variants == 1 { "" } else { "s" },
+            k.first_variant,
+            k.warning
+        )
+    }));
+    if summary.warnings.len() > WARNING_KINDS_PRINTED {
+        lines.push(format!(
+            "and {} more kinds in summary.json",
+            summary.warnings.len() - WARNING_KINDS_PRINTED
+        ));
+    }
+    warn(opts, "study: ", &lines);
 }
 
 /// The columns of `problem`'s study: header line and metrics.
@@ -265,6 +301,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
         .insert("total".into(), t0.elapsed().as_secs_f64());
     let json = crate::report::to_json(&summary);
     atomic_write(&dir, "summary.json", json.as_bytes()).map_err(stopped)?;
+    warn_variants(opts, &summary);
     if failed > 0 {
         return Err(CommandError::Variants(format!(
             "{failed} of {} variants failed (the `error` column of {}){}",

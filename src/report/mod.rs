@@ -30,4 +30,4 @@ pub use study::{Metric, MetricSet, csv_line, study_header, study_metrics, study_
 pub use summary::{Inputs, LinkSummary, SCHEMA_VERSION, Summary, to_json};
 pub use sweep::{SweepRow, SweptOptimization, metrics_figure, sweep_table, unit_of};
 pub use table::{CsvStream, Table};
-pub use totals::{MetricStatistics, StudyTotals, study_totals};
+pub use totals::{MetricStatistics, StudyTotals, WARNING_KINDS_LISTED, WarningKind, study_totals};

@@ -125,13 +125,41 @@ pub fn study_metrics(set: MetricSet, links: usize, tracked: &[usize], designed: 
     m
 }
 
-/// `variant`, the parameters by their dotted paths, the metrics, `error`.
+/// `variant`, the parameters by their dotted paths, the metrics,
+/// `warnings`, `error`.
 pub fn study_header(parameters: &[String], metrics: &[Metric]) -> Vec<String> {
     let mut h = vec!["variant".to_string()];
     h.extend(parameters.iter().cloned());
     h.extend(metrics.iter().map(|m| m.name.clone()));
+    h.push(WARNINGS_COLUMN.into());
     h.push("error".into());
     h
+}
+
+/// The column of a variant's warnings, between the metrics and `error`.
+pub const WARNINGS_COLUMN: &str = "warnings";
+
+/// Between two warnings in a `warnings` cell (no warning holds it).
+pub const WARNING_SEPARATOR: &str = " | ";
+
+/// The `warnings` cell of a summary: its warnings, each on one line,
+/// joined by [`WARNING_SEPARATOR`]; empty when it has none.
+fn warnings_cell(summary: &Value) -> String {
+    let Some(Value::Array(warnings)) = summary.get("warnings") else {
+        return String::new();
+    };
+    let one_line = |w: &Value| {
+        let text = w.as_str().unwrap_or_default();
+        text.split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ")
+            .replace('|', "/")
+    };
+    warnings
+        .iter()
+        .map(one_line)
+        .collect::<Vec<_>>()
+        .join(WARNING_SEPARATOR)
 }
 
 /// One CSV record (ending in `\n`) from its cells.
@@ -144,8 +172,9 @@ pub fn csv_line<S: AsRef<str>>(cells: &[S]) -> Vec<u8> {
     w.into_inner().unwrap_or_default()
 }
 
-/// The row of `variant`: its parameter values, then the metrics of its
-/// summary, or empty metrics and the error (on one line).
+/// The row of `variant`: its parameter values, then the metrics and
+/// warnings of its summary, or empty metrics and warnings and the error
+/// (on one line).
 pub fn study_row(
     variant: u64,
     values: &[String],
@@ -158,10 +187,12 @@ pub fn study_row(
     match outcome {
         Ok(summary) => {
             cells.extend(metrics.iter().map(|m| m.cell(summary, &mut number)));
+            cells.push(warnings_cell(summary));
             cells.push(String::new());
         }
         Err(e) => {
             cells.extend(metrics.iter().map(|_| String::new()));
+            cells.push(String::new());
             cells.push(e.split_whitespace().collect::<Vec<_>>().join(" "));
         }
     }
@@ -173,15 +204,20 @@ mod tests {
     use super::*;
 
     /// A metric is the summary's number bit for bit; a missing one is
-    /// empty; an error row has empty metrics and a one-line error.
+    /// empty; the warnings are one cell, each on one line; an error row has
+    /// empty metrics and warnings and a one-line error.
     #[test]
     fn rows_read_the_summary() {
         let metrics = study_metrics(MetricSet::Modes, 2, &[], &[]);
         let x: f64 = 0.1 + 0.2;
-        let summary = serde_json::json!({"frequencies_hz": [x], "total_link_mass_kg": 1.5e-300});
+        let summary = serde_json::json!({
+            "frequencies_hz": [x],
+            "total_link_mass_kg": 1.5e-300,
+            "warnings": ["first\n  one", "a | b"],
+        });
         let line = study_row(7, &["a,b".into()], Ok(&summary), &metrics);
         let text = String::from_utf8(line).unwrap();
-        let rec: Vec<String> = csv::Reader::from_reader(format!("h1,h2,h3,h4,h5,h6\n{text}").as_bytes())
+        let rec: Vec<String> = csv::Reader::from_reader(format!("h1,h2,h3,h4,h5,h6,h7\n{text}").as_bytes())
             .records()
             .next()
             .unwrap()
@@ -194,9 +230,13 @@ mod tests {
         assert_eq!(rec[2].parse::<f64>().unwrap().to_bits(), x.to_bits());
         assert_eq!(rec[3], "");
         assert_eq!(rec[4].parse::<f64>().unwrap().to_bits(), 1.5e-300f64.to_bits());
-        assert_eq!(rec[5], "");
+        assert_eq!(rec[5], "first one | a / b");
+        assert_eq!(rec[6], "");
+        let quiet = serde_json::json!({"frequencies_hz": [x]});
+        let line = study_row(9, &["1".into()], Ok(&quiet), &metrics);
+        assert!(String::from_utf8(line).unwrap().ends_with(",,\n"));
         let line = study_row(8, &["1".into()], Err("bad\nthing  here"), &metrics);
-        assert_eq!(String::from_utf8(line).unwrap(), "8,1,,,,bad thing here\n");
+        assert_eq!(String::from_utf8(line).unwrap(), "8,1,,,,,bad thing here\n");
     }
 
     /// A study leaves the resolved inputs out of each variant's summary:

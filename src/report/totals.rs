@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::order;
-use super::study::Metric;
+use super::study::{Metric, WARNING_SEPARATOR, WARNINGS_COLUMN};
 
 /// Statistics of one metric over the variants that ran.
 #[derive(Debug, Clone, Serialize)]
@@ -34,11 +34,96 @@ pub struct StudyTotals {
     pub failed: usize,
     /// The first failures (variant and error), at most `FAILURES_LISTED` (20).
     pub failures: Vec<(u64, String)>,
+    /// Variants that ran with at least one warning.
+    pub warned: usize,
+    /// The warnings by kind, in the order of their first variant.
+    pub warnings: Vec<WarningKind>,
     pub metrics: BTreeMap<String, MetricStatistics>,
 }
 
 /// Failures listed in the summary; `study.csv` has them all.
 pub const FAILURES_LISTED: usize = 20;
+
+/// Kinds of warning listed in the summary (the first met); `study.csv`
+/// has every variant's.
+pub const WARNING_KINDS_LISTED: usize = 20;
+
+/// One kind of warning over a study: the warnings that read the same but
+/// for their numbers ("θ2 moves -0.858 rad …" and "θ2 moves -0.861 rad …").
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WarningKind {
+    /// The first variant's warning of this kind, as it reads.
+    pub warning: String,
+    /// Its variant.
+    pub first_variant: u64,
+    /// Variants with a warning of this kind.
+    pub variants: usize,
+}
+
+/// The warnings of a table, by kind, in bounded memory.
+#[derive(Default)]
+struct WarningTally {
+    warned: usize,
+    /// Each kind's text with its numbers blanked, and the kind.
+    kinds: Vec<(String, WarningKind)>,
+}
+
+impl WarningTally {
+    /// Tallies the `warnings` cell of `variant`.
+    fn add(&mut self, variant: u64, cell: &str) {
+        if cell.is_empty() {
+            return;
+        }
+        self.warned += 1;
+        let mut seen: Vec<String> = Vec::new();
+        for warning in cell.split(WARNING_SEPARATOR) {
+            let key = without_numbers(warning);
+            if seen.contains(&key) {
+                continue;
+            }
+            if let Some((_, kind)) = self.kinds.iter_mut().find(|(k, _)| *k == key) {
+                kind.variants += 1;
+            } else if self.kinds.len() < WARNING_KINDS_LISTED {
+                let kind = WarningKind {
+                    warning: warning.to_string(),
+                    first_variant: variant,
+                    variants: 1,
+                };
+                self.kinds.push((key.clone(), kind));
+            }
+            seen.push(key);
+        }
+    }
+}
+
+/// `text` with every number that stands alone ("-0.858", "35", "1e-4";
+/// not the digit of a name like "θ2" or "f1") replaced by `#`.
+fn without_numbers(text: &str) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < chars.len() {
+        let after_name = i > 0 && (chars[i - 1].is_alphanumeric() || chars[i - 1] == '_');
+        let signed = matches!(chars[i], '-' | '+') && chars.get(i + 1).is_some_and(char::is_ascii_digit);
+        if !after_name && (chars[i].is_ascii_digit() || signed) {
+            i += 1;
+            while i < chars.len() {
+                let c = chars[i];
+                let exponent_sign = matches!(c, '-' | '+') && matches!(chars[i - 1], 'e' | 'E');
+                if c.is_ascii_digit() || c == '.' || matches!(c, 'e' | 'E') || exponent_sign {
+                    i += 1;
+                } else {
+                    break;
+                }
+            }
+            out.push('#');
+        } else {
+            out.push(chars[i]);
+            i += 1;
+        }
+    }
+    out
+}
 
 /// The quantiles reported, by name.
 const QUANTILES: [(&str, f64); 5] = [
@@ -63,10 +148,11 @@ pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Res
         .map(String::from)
         .collect();
     let error_col = header.len() - 1;
-    // The row count and the failures beside one metric per thread, each
-    // pass holding its own column.
+    let warnings_col = header.iter().position(|h| h == WARNINGS_COLUMN);
+    // The row count, the failures and the warnings beside one metric per
+    // thread, each pass holding its own column.
     let (totals, stats) = rayon::join(
-        || reader().and_then(|table| row_counts(table, error_col)),
+        || reader().and_then(|table| row_counts(table, error_col, warnings_col)),
         || {
             metrics
                 .par_iter()
@@ -85,13 +171,23 @@ pub fn study_totals(path: &Path, metrics: &[Metric], quantiles: bool) -> io::Res
 }
 
 /// The rows of `table`, the failed ones (an error in column `error_col`)
-/// and the first [`FAILURES_LISTED`] failures; no metrics.
-fn row_counts(mut table: csv::Reader<std::fs::File>, error_col: usize) -> io::Result<StudyTotals> {
+/// and the first [`FAILURES_LISTED`] failures, and the warnings (column
+/// `warnings_col`) by kind; no metrics.
+fn row_counts(
+    mut table: csv::Reader<std::fs::File>,
+    error_col: usize,
+    warnings_col: Option<usize>,
+) -> io::Result<StudyTotals> {
     // One record reused for every row (no allocation per row).
     let mut rec = csv::ByteRecord::new();
     let (mut rows, mut failed, mut failures) = (0, 0, Vec::new());
+    let mut warnings = WarningTally::default();
     while table.read_byte_record(&mut rec).map_err(io::Error::other)? {
         rows += 1;
+        if let Some(col) = warnings_col {
+            let variant = std::str::from_utf8(&rec[0]).ok().and_then(|v| v.parse().ok());
+            warnings.add(variant.unwrap_or(0), &String::from_utf8_lossy(&rec[col]));
+        }
         if !rec[error_col].is_empty() {
             failed += 1;
             if failures.len() < FAILURES_LISTED {
@@ -106,6 +202,8 @@ fn row_counts(mut table: csv::Reader<std::fs::File>, error_col: usize) -> io::Re
         completed: rows - failed,
         failed,
         failures,
+        warned: warnings.warned,
+        warnings: warnings.kinds.into_iter().map(|(_, kind)| kind).collect(),
         metrics: BTreeMap::new(),
     })
 }
@@ -248,6 +346,51 @@ fn finite_cells(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Numbers that stand alone are blanked, the digits of names are not.
+    #[test]
+    fn a_warnings_kind_is_its_text_without_numbers() {
+        assert_eq!(
+            without_numbers("θ2 moves -0.858 rad (±0.25 rad): off by 35 % at 1e-4 s, f1 +2.5E+3"),
+            "θ2 moves # rad (±# rad): off by # % at # s, f1 #"
+        );
+        assert_eq!(without_numbers("link_3 of links.2"), "link_3 of links.#");
+    }
+
+    /// Warnings tally per kind in the order first met, each once per
+    /// variant; a row with none is not counted; kinds past
+    /// [`WARNING_KINDS_LISTED`] are counted as warned but not listed.
+    #[test]
+    fn warnings_tally_by_kind() {
+        let mut t = WarningTally::default();
+        t.add(0, "");
+        t.add(1, "θ2 moves -0.858 rad | hub turns at 3 rad/s");
+        t.add(2, "θ2 moves -0.861 rad | θ2 moves -0.9 rad");
+        t.add(3, "θ3 moves 1 rad");
+        let kinds: Vec<_> = t.kinds.iter().map(|(_, k)| k.clone()).collect();
+        let kind = |warning: &str, first_variant, variants| WarningKind {
+            warning: warning.into(),
+            first_variant,
+            variants,
+        };
+        assert_eq!(t.warned, 3);
+        assert_eq!(
+            kinds,
+            [
+                kind("θ2 moves -0.858 rad", 1, 2),
+                kind("hub turns at 3 rad/s", 1, 1),
+                kind("θ3 moves 1 rad", 3, 1)
+            ]
+        );
+        let mut many = WarningTally::default();
+        for i in 0..WARNING_KINDS_LISTED + 5 {
+            many.add(i as u64, &format!("kind {}", "x".repeat(i)));
+        }
+        assert_eq!(
+            (many.warned, many.kinds.len()),
+            (WARNING_KINDS_LISTED + 5, WARNING_KINDS_LISTED)
+        );
+    }
 
     /// The statistics of a small table by hand: counts and failures, a
     /// metric's min / mean / max and interpolated quantiles over its finite

@@ -920,3 +920,74 @@ fn bad_studies_are_refused_before_any_run() {
         assert!(!dir.exists());
     }
 }
+
+/// A variant's warnings are its row's `warnings` cell, exactly the single
+/// command's (the summary of its kept run), and the summary tallies them
+/// by kind, the same after shards are merged. The seed arm's sine torques
+/// scaled down keep θ₂ inside the linear model's range; at full size it
+/// leaves it (θ₂ ≈ −0.86 rad), so two variants warn alike, with different
+/// numbers.
+#[test]
+fn variants_warnings_are_in_their_rows_and_tallied_by_kind() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(
+        tmp.path(),
+        "w.toml",
+        &seed_arm(
+            "[study]\nrun = \"simulate\"\n[[study.parameters]]\npath = \"torques.*.amplitude_nm\"\nvalues = [0.001, 0.2, 0.25]\n",
+        ),
+    );
+    let out = tmp.path().join("w");
+    let run = flexarm(&["study", s(&file), "--out", s(&out)]);
+    ok(&run);
+    let (header, rows) = table(&out);
+    let col = column(&header, "warnings");
+    assert_eq!(col, header.len() - 2, "warnings come just before error");
+    let kept = tmp.path().join("kept");
+    ok(&flexarm(&[
+        "study",
+        s(&file),
+        "--out",
+        s(&kept),
+        "--quiet",
+        "--keep",
+        "runs",
+    ]));
+    for (i, row) in rows.iter().enumerate() {
+        let single = summary(&kept.join(format!("runs/{i}")));
+        let expected: Vec<&str> = single["warnings"]
+            .as_array()
+            .map_or(vec![], |w| w.iter().map(|w| w.as_str().unwrap()).collect());
+        assert_eq!(row[col], expected.join(" | "), "variant {i}");
+    }
+    assert_eq!(rows[0][col], "", "small torques keep θ₂ in range");
+    for row in &rows[1..] {
+        assert!(row[col].contains("θ2 moves"), "{}", row[col]);
+    }
+    assert_ne!(rows[1][col], rows[2][col], "the same kind, other numbers");
+    let sum = summary(&out);
+    assert_eq!(sum["warned"], 2);
+    let kinds = sum["warnings"].as_array().unwrap();
+    let theta = kinds
+        .iter()
+        .find(|k| k["warning"].as_str().unwrap().starts_with("θ2 moves"))
+        .expect("the joint-range kind");
+    assert_eq!(theta["variants"], 2);
+    assert_eq!(theta["first_variant"], 1);
+    assert!(rows[1][col].split(" | ").any(|w| w == theta["warning"]));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("2 of 3 variants ran with warnings")
+            && stderr.contains("2 variants (the first, variant 1): θ2 moves"),
+        "{stderr}"
+    );
+    // Merged shards: the same table, so the same tally.
+    let shards = run_shards(&file, tmp.path(), 2);
+    let merged = tmp.path().join("merged");
+    let mut args = vec!["merge"];
+    args.extend(shards.iter().map(|p| s(p)));
+    args.extend(["--out", s(&merged), "--quiet"]);
+    ok(&flexarm(&args));
+    let m = summary(&merged);
+    assert_eq!((&m["warned"], &m["warnings"]), (&sum["warned"], &sum["warnings"]));
+}
