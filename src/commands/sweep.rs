@@ -60,6 +60,9 @@ struct RunSummary<'a> {
     response: &'a ResponseMetrics,
     #[serde(skip_serializing_if = "Option::is_none")]
     optimization: Option<SweptOptimization>,
+    /// The run's warnings (its own `summary.json`'s), when it has any.
+    #[serde(skip_serializing_if = "<[String]>::is_empty")]
+    warnings: &'a [String],
 }
 
 /// One finished run of a sweep.
@@ -171,6 +174,7 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
             second_hz: s.frequencies_hz.get(1).copied(),
             metrics: metrics.clone(),
             optimization: o.optimization(),
+            warnings: s.warnings.clone(),
         });
         summaries.push(RunSummary {
             value,
@@ -178,6 +182,7 @@ pub fn sweep(path: &Path, opts: &Options) -> Result<String, CommandError> {
             frequencies_hz: &s.frequencies_hz,
             response: metrics,
             optimization: o.optimization(),
+            warnings: &s.warnings,
         });
     }
     let table = sweep_table(&rows);

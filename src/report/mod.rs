@@ -26,7 +26,7 @@ pub use plot::{Axis, CHAR_W_11PX, Curve, Figure, Guide, Panel, Series};
 pub use records::{RowSpan, complete_rows, read_record, row_variant};
 pub use response::{BackgroundCsv, ResponseCsv, ResponseTraces, Trace, response_figure, response_table};
 pub use statics::{PeakStress, StaticSummary, deflection_table, statics_figure};
-pub use study::{Metric, MetricSet, csv_line, study_header, study_metrics, study_row};
+pub use study::{Metric, MetricSet, csv_line, study_header, study_metrics, study_row, warnings_cell};
 pub use summary::{Inputs, LinkSummary, SCHEMA_VERSION, Summary, to_json};
 pub use sweep::{SweepRow, SweptOptimization, metrics_figure, sweep_table, unit_of};
 pub use table::{CsvStream, Table};

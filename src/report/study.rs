@@ -142,21 +142,16 @@ pub const WARNINGS_COLUMN: &str = "warnings";
 /// Between two warnings in a `warnings` cell (no warning holds it).
 pub const WARNING_SEPARATOR: &str = " | ";
 
-/// The `warnings` cell of a summary: its warnings, each on one line,
-/// joined by [`WARNING_SEPARATOR`]; empty when it has none.
-fn warnings_cell(summary: &Value) -> String {
-    let Some(Value::Array(warnings)) = summary.get("warnings") else {
-        return String::new();
-    };
-    let one_line = |w: &Value| {
-        let text = w.as_str().unwrap_or_default();
-        text.split_whitespace()
-            .collect::<Vec<_>>()
-            .join(" ")
-            .replace('|', "/")
+/// The `warnings` cell of a run (in `study.csv` and `sweep.csv`): its
+/// warnings, each on one line, joined by [`WARNING_SEPARATOR`]; empty when
+/// it has none.
+pub fn warnings_cell<S: AsRef<str>>(warnings: impl IntoIterator<Item = S>) -> String {
+    let one_line = |w: S| {
+        let text = w.as_ref().split_whitespace().collect::<Vec<_>>().join(" ");
+        text.replace('|', "/")
     };
     warnings
-        .iter()
+        .into_iter()
         .map(one_line)
         .collect::<Vec<_>>()
         .join(WARNING_SEPARATOR)
@@ -187,7 +182,10 @@ pub fn study_row(
     match outcome {
         Ok(summary) => {
             cells.extend(metrics.iter().map(|m| m.cell(summary, &mut number)));
-            cells.push(warnings_cell(summary));
+            let warnings = summary.get("warnings").and_then(Value::as_array);
+            cells.push(warnings_cell(
+                warnings.into_iter().flatten().filter_map(Value::as_str),
+            ));
             cells.push(String::new());
         }
         Err(e) => {

@@ -21,6 +21,8 @@ pub struct SweepRow {
     /// before and after, and their ratio (the metrics are the optimized
     /// design's response).
     pub optimization: Option<SweptOptimization>,
+    /// The run's warnings.
+    pub warnings: Vec<String>,
 }
 
 /// One optimization of a sweep.
@@ -35,7 +37,8 @@ pub struct SweptOptimization {
 /// residual_peak_tip1_m, …, residual_rms_tip1_m, …, settling_time_tip1_s,
 /// …`, then `tracking_error_maxK_rad` of each actuator with a move; a
 /// sweep of optimizations has `initial_fundamental_hz,
-/// optimized_fundamental_hz, gain` after `value`.
+/// optimized_fundamental_hz, gain` after `value`; last the run's
+/// `warnings` ([`super::warnings_cell`]).
 pub fn sweep_table(rows: &[SweepRow]) -> String {
     let n = rows.first().map_or(0, |r| r.metrics.final_theta_rad.len());
     let optimized = rows.first().is_some_and(|r| r.optimization.is_some());
@@ -58,6 +61,7 @@ pub fn sweep_table(rows: &[SweepRow]) -> String {
         })
         .unwrap_or_default();
     header.extend(tracked.iter().map(|k| format!("tracking_error_max{}_rad", k + 1)));
+    header.push("warnings".into());
     let mut t = Table::new(&header);
     for r in rows {
         let m = &r.metrics;
@@ -88,6 +92,7 @@ pub fn sweep_table(rows: &[SweepRow]) -> String {
                 .flatten()
                 .map_or(String::new(), |e| e.max_rad.to_string())
         }));
+        row.push(super::warnings_cell(&r.warnings));
         t.row(&row);
     }
     t.into_string()

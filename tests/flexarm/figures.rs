@@ -103,6 +103,7 @@ fn every_figure_kind_is_well_formed_and_its_text_fits() {
             second_hz: Some(60.0 + i as f64),
             metrics: metrics.clone(),
             optimization: None,
+            warnings: vec![],
         })
         .collect();
     assert_figure(

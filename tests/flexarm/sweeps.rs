@@ -17,17 +17,19 @@ fn sweep_csv(file: &str) -> (Vec<String>, HashMap<String, Vec<f64>>) {
     for f in ["sweep.csv", "sweep.svg", "summary.json"] {
         assert!(tmp.path().join(f).is_file(), "{f}");
     }
-    let text = std::fs::read_to_string(tmp.path().join("sweep.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut table = csv::Reader::from_path(tmp.path().join("sweep.csv")).unwrap();
+    let header: Vec<String> = table.headers().unwrap().iter().map(String::from).collect();
     let mut values = Vec::new();
     let mut cols: HashMap<String, Vec<f64>> = HashMap::new();
-    for line in lines {
-        let cells: Vec<&str> = line.split(',').collect();
+    for record in table.records() {
+        let cells = record.unwrap();
         values.push(cells[0].to_string());
-        // Empty cells (a tip that never settles) are left out.
-        for (h, c) in header.iter().zip(&cells).skip(1).filter(|(_, c)| !c.is_empty()) {
-            cols.entry(h.clone()).or_default().push(c.parse().unwrap());
+        // Empty cells (a tip that never settles) are left out, and the
+        // warnings are text.
+        for (h, c) in header.iter().zip(&cells).skip(1) {
+            if !c.is_empty() && h != "warnings" {
+                cols.entry(h.clone()).or_default().push(c.parse().unwrap());
+            }
         }
     }
     let runs = std::fs::read_dir(tmp.path())
@@ -151,6 +153,22 @@ fn one_value_sweep_equals_simulate() {
     let ra = std::fs::read(tmp.path().join("sweep/01-0.02/response.csv")).unwrap();
     let rb = std::fs::read(tmp.path().join("simulate/response.csv")).unwrap();
     assert!(ra == rb, "identical response.csv");
+    // Its warnings (θ₂ turns 0.86 rad, out of the linear model's range)
+    // are the run's in the sweep's summary and its row of sweep.csv.
+    let warnings: Vec<&str> = b["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert!(warnings.iter().any(|w| w.starts_with("θ2 moves")), "{warnings:?}");
+    let sweep = read(&tmp.path().join("sweep/summary.json"));
+    assert_eq!(sweep["runs"][0]["warnings"], b["warnings"]);
+    let mut table = csv::Reader::from_path(tmp.path().join("sweep/sweep.csv")).unwrap();
+    let last = table.headers().unwrap().len() - 1;
+    assert_eq!(&table.headers().unwrap()[last], "warnings");
+    let row = table.records().next().unwrap().unwrap();
+    assert_eq!(&row[last], warnings.join(" | "));
 }
 
 /// `problems/pose_sweep.toml`: f₁ and f₂ against the joint angle θ₂ of the
