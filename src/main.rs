@@ -52,7 +52,7 @@ enum Command {
     /// one problem, each run as modes, simulate, static or optimize, in
     /// parallel; shardable across a cluster.
     #[command(
-        after_help = "Examples:\n  flexarm study problems/study_monte_carlo.toml\n  flexarm study problems/study_monte_carlo.toml --shard 2/8 --resume\n  sbatch examples/slurm/study.sbatch (a Slurm job array, then a merge)"
+        after_help = "Examples:\n  flexarm study problems/study_monte_carlo.toml\n  flexarm study problems/study_monte_carlo.toml --shard 2/8 --resume\n  flexarm study problems/study_monte_carlo.toml --variant 7 > v.toml\n  sbatch examples/slurm/study.sbatch (a Slurm job array, then a merge)"
     )]
     Study {
         #[command(flatten)]
@@ -70,6 +70,11 @@ enum Command {
         /// runs/<variant>.toml and runs/<variant>/.
         #[arg(long, value_name = "WHAT", value_parser = ["runs"])]
         keep: Option<String>,
+        /// Print variant N (a row's `variant`) as a problem file and run
+        /// nothing: `flexarm study F --variant 7 > v.toml` reruns it with any
+        /// command and its full results.
+        #[arg(long, value_name = "N", conflicts_with_all = ["shard", "resume", "keep", "out", "json"])]
+        variant: Option<u64>,
     },
     /// Join the results folders of a study's shards into one, as the
     /// unsharded run writes it.
@@ -155,9 +160,15 @@ fn main() -> ExitCode {
         }
         Command::Study {
             common,
+            variant: Some(n),
+            ..
+        } => commands::study_variant(&common.file, *n),
+        Command::Study {
+            common,
             shard,
             resume,
             keep,
+            variant: None,
         } => {
             let flags = commands::StudyFlags {
                 shard: shard.clone(),

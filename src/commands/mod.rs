@@ -25,7 +25,7 @@ pub use optimize::optimize;
 pub use shard::Shard;
 pub use simulate::{Run, simulate};
 pub use statics::statics;
-pub use study::{StudyFlags, study};
+pub use study::{StudyFlags, study, study_variant};
 pub use sweep::{run_variants, sweep};
 
 use crate::number::Num;

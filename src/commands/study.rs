@@ -328,6 +328,36 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
     }))
 }
 
+/// `flexarm study FILE --variant N`: variant `n` of the study in `path` as
+/// a problem file (its `[study]` left out), as `--keep runs` writes it but
+/// named `<name>-variant-<n>`, so that its results do not replace the
+/// study's in `results/<name>/`; exit 2 when there is no such variant or
+/// it is not a valid problem.
+pub fn study_variant(path: &Path, n: u64) -> Result<String, CommandError> {
+    let problem = Problem::load(path)?;
+    let Some(study) = problem.study.as_ref() else {
+        return Err(CommandError::Usage(format!(
+            "{}: has no [study] section to take a variant of",
+            path.display()
+        )));
+    };
+    if n >= study.variants() {
+        return Err(CommandError::Usage(format!(
+            "{}: --variant must be in 0..={}, got {n}",
+            path.display(),
+            study.variants() - 1
+        )));
+    }
+    let invalid = |e: String| CommandError::Usage(format!("{}: variant {n}: {e}", path.display()));
+    valid_variant(study, n).map_err(invalid)?;
+    let text = study
+        .variant_text(n, Some(&format!("{}-variant-{n}", problem.name)))
+        .map_err(invalid)?;
+    // The file as printed loads (its new name within the limits too).
+    Problem::parse_str(&text).map_err(|e| invalid(format!("{}: {}", e.key, e.message)))?;
+    Ok(text)
+}
+
 /// Invalid variants: how many, and the first (by index) with its error.
 pub(crate) type Invalid = (u64, Option<(u64, String)>);
 
@@ -378,7 +408,7 @@ fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, Stri
         let Some(dir) = keep else {
             return compute(study.run, problem, study.file());
         };
-        let text = study.variant_text(i).map_err(CommandError::Usage)?;
+        let text = study.variant_text(i, None).map_err(CommandError::Usage)?;
         let file = dir.with_extension("toml");
         std::fs::write(&file, text).map_err(|source| CommandError::Output {
             path: file.clone(),

@@ -162,11 +162,17 @@ impl Study {
         }
     }
 
-    /// The TOML text of variant `i` (runnable as a problem file of its own).
-    pub fn variant_text(&self, i: u64) -> Result<String, String> {
+    /// The TOML text of variant `i` (runnable as a problem file of its own),
+    /// renamed to `name` if given.
+    pub fn variant_text(&self, i: u64, name: Option<&str>) -> Result<String, String> {
         let values = self.values(i);
         let paths = self.paths();
-        self.document.variant_text(&self.assignments(&paths, &values))
+        let mut assignments = self.assignments(&paths, &values);
+        let renamed = name.map(|n| Value::String(n.to_string()));
+        if let Some(n) = &renamed {
+            assignments.push((&["name"], n));
+        }
+        self.document.variant_text(&assignments)
     }
 
     /// Variant `i` validated, or why it is not a valid problem (one line:
@@ -535,7 +541,7 @@ values = ["sine", "bang-bang"]
         assert_eq!(study.variants(), 64);
         let (mut valid, mut invalid) = (0, 0);
         for i in 0..study.variants() {
-            let own = study.variant_text(i).unwrap();
+            let own = study.variant_text(i, None).unwrap();
             let expected = Problem::parse(study.file(), &own);
             match (study.variant(i), expected) {
                 (Ok(a), Ok(b)) => {
@@ -578,7 +584,7 @@ values = ["sine", "bang-bang"]
     fn a_wrongly_typed_value_names_its_key() {
         let text = "[[links]]\nlength_m = 1.0\nelements = 10\nyoungs_modulus_pa = 69.0e9\ndensity_kg_m3 = 2766.7\ndiameter_m = 0.01\n[study]\nrun = \"modes\"\n[[study.parameters]]\npath = \"links.1.elements\"\nvalues = [\"ten\"]\n";
         let study = Problem::parse_str(text).unwrap().study.unwrap();
-        let own = Problem::parse(study.file(), &study.variant_text(0).unwrap()).unwrap_err();
+        let own = Problem::parse(study.file(), &study.variant_text(0, None).unwrap()).unwrap_err();
         assert_eq!(own.key, "links[1].elements");
         let e = study.variant(0).unwrap_err();
         assert!(e.ends_with(&format!("{}: {}", own.key, own.message)), "{e}");

@@ -991,3 +991,60 @@ fn variants_warnings_are_in_their_rows_and_tallied_by_kind() {
     let m = summary(&merged);
     assert_eq!((&m["warned"], &m["warnings"]), (&sum["warned"], &sum["warnings"]));
 }
+
+/// `--variant N` prints a row's variant as a problem file that reruns it:
+/// `flexarm modes` on it gives the row's frequencies bit for bit, under a
+/// name of its own (its results do not replace the study's). No such
+/// variant, an invalid one, or a flag of a study run is exit 2, and
+/// nothing is written.
+#[test]
+fn a_variant_prints_as_a_problem_file_that_reruns_its_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "mc.toml", &monte_carlo(6, 3));
+    let out = tmp.path().join("mc");
+    ok(&flexarm(&["study", s(&file), "--out", s(&out), "--quiet"]));
+    let (header, rows) = table(&out);
+    let printed = flexarm(&["study", s(&file), "--variant", "4"]);
+    ok(&printed);
+    let text = String::from_utf8(printed.stdout).unwrap();
+    assert!(
+        text.contains("name = \"s-variant-4\"") && !text.contains("[study]"),
+        "{text}"
+    );
+    let v = write(tmp.path(), "v4.toml", &text);
+    let single = flexarm(&["modes", s(&v), "--json", "--out", s(&tmp.path().join("v4"))]);
+    ok(&single);
+    let json: serde_json::Value = serde_json::from_slice(&single.stdout).unwrap();
+    for (name, i) in [("fundamental_hz", 0), ("second_hz", 1)] {
+        assert_eq!(
+            rows[4][column(&header, name)].parse::<f64>().unwrap().to_bits(),
+            json["frequencies_hz"][i].as_f64().unwrap().to_bits(),
+            "{name}"
+        );
+    }
+    let refused = |args: &[&str], message: &str| {
+        let o = flexarm(args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(message), "{args:?}: {stderr}");
+        assert!(o.stdout.is_empty(), "{args:?}");
+    };
+    refused(
+        &["study", s(&file), "--variant", "6"],
+        "--variant must be in 0..=5, got 6",
+    );
+    refused(
+        &["study", s(&file), "--variant", "1", "--shard", "1/2"],
+        "cannot be used with",
+    );
+    let bad = write(
+        tmp.path(),
+        "bad.toml",
+        &seed_arm("[study]\n[[study.parameters]]\npath = \"links.1.length_m\"\nvalues = [1.0, -1.0]\n"),
+    );
+    refused(
+        &["study", s(&bad), "--variant", "1"],
+        "variant 1: links.1.length_m = -1 gives an invalid problem: links[1].length_m: must be > 0, got -1",
+    );
+    assert!(!Path::new(env!("CARGO_MANIFEST_DIR")).join("results/s").exists());
+}
