@@ -272,7 +272,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
             .try_for_each(|i| {
                 let values: Vec<String> = study.values(i).iter().map(display).collect();
                 let keep = flags.keep_runs.then(|| runs_dir.join(format!("{i:0width$}")));
-                let outcome = run_variant(&study, i, keep.as_deref());
+                let outcome = run_variant(&study, &problem.name, i, keep.as_deref());
                 journal.append(&study_row(
                     i,
                     &values,
@@ -329,10 +329,9 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
 }
 
 /// `flexarm study FILE --variant N`: variant `n` of the study in `path` as
-/// a problem file (its `[study]` left out), as `--keep runs` writes it but
-/// named `<name>-variant-<n>`, so that its results do not replace the
-/// study's in `results/<name>/`; exit 2 when there is no such variant or
-/// it is not a valid problem.
+/// a problem file (its `[study]` left out, named [`variant_name`]), as
+/// `--keep runs` writes it; exit 2 when there is no such variant or it is
+/// not a valid problem.
 pub fn study_variant(path: &Path, n: u64) -> Result<String, CommandError> {
     let problem = Problem::load(path)?;
     let Some(study) = problem.study.as_ref() else {
@@ -351,11 +350,18 @@ pub fn study_variant(path: &Path, n: u64) -> Result<String, CommandError> {
     let invalid = |e: String| CommandError::Usage(format!("{}: variant {n}: {e}", path.display()));
     valid_variant(study, n).map_err(invalid)?;
     let text = study
-        .variant_text(n, Some(&format!("{}-variant-{n}", problem.name)))
+        .variant_text(n, Some(&variant_name(&problem.name, n)))
         .map_err(invalid)?;
     // The file as printed loads (its new name within the limits too).
     Problem::parse_str(&text).map_err(|e| invalid(format!("{}: {}", e.key, e.message)))?;
     Ok(text)
+}
+
+/// The name of variant `i` of the study `name` as a problem file of its
+/// own: not the study's, so that its results do not replace the study's
+/// in `results/<name>/`.
+fn variant_name(name: &str, i: u64) -> String {
+    format!("{name}-variant-{i}")
 }
 
 /// Invalid variants: how many, and the first (by index) with its error.
@@ -398,9 +404,10 @@ fn tally(a: Invalid, b: Invalid) -> Invalid {
 
 /// Runs variant `i` and returns its summary as JSON, or its error on one
 /// line (the same as validation's for an invalid variant). With `keep`,
-/// a valid variant's problem file and its full results go to `keep.toml`
-/// and `keep/`, exactly as the single command writes them.
-fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, String> {
+/// a valid variant's problem file (named [`variant_name`] of the study's
+/// `name`) and its full results go to `keep.toml` and `keep/`, exactly as
+/// the single command writes them.
+fn run_variant(study: &Study, name: &str, i: u64, keep: Option<&Path>) -> Result<Value, String> {
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         // Validated first either way, so an invalid variant's error is
         // validation's and it leaves no files.
@@ -408,7 +415,9 @@ fn run_variant(study: &Study, i: u64, keep: Option<&Path>) -> Result<Value, Stri
         let Some(dir) = keep else {
             return compute(study.run, problem, study.file());
         };
-        let text = study.variant_text(i, None).map_err(CommandError::Usage)?;
+        let text = study
+            .variant_text(i, Some(&variant_name(name, i)))
+            .map_err(CommandError::Usage)?;
         let file = dir.with_extension("toml");
         std::fs::write(&file, text).map_err(|source| CommandError::Output {
             path: file.clone(),

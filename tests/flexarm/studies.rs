@@ -992,9 +992,10 @@ fn variants_warnings_are_in_their_rows_and_tallied_by_kind() {
     assert_eq!((&m["warned"], &m["warnings"]), (&sum["warned"], &sum["warnings"]));
 }
 
-/// `--variant N` prints a row's variant as a problem file that reruns it:
-/// `flexarm modes` on it gives the row's frequencies bit for bit, under a
-/// name of its own (its results do not replace the study's). No such
+/// `--variant N` prints a row's variant as a problem file that reruns it,
+/// the one `--keep runs` keeps: `flexarm modes` on it gives the row's
+/// frequencies bit for bit, under a name of its own (its results do not
+/// replace the study's). No such
 /// variant, an invalid one, or a flag of a study run is exit 2, and
 /// nothing is written.
 #[test]
@@ -1011,6 +1012,18 @@ fn a_variant_prints_as_a_problem_file_that_reruns_its_row() {
         text.contains("name = \"s-variant-4\"") && !text.contains("[study]"),
         "{text}"
     );
+    // The same file `--keep runs` keeps.
+    let kept = tmp.path().join("kept");
+    ok(&flexarm(&[
+        "study",
+        s(&file),
+        "--out",
+        s(&kept),
+        "--quiet",
+        "--keep",
+        "runs",
+    ]));
+    assert_eq!(std::fs::read_to_string(kept.join("runs/4.toml")).unwrap(), text);
     let v = write(tmp.path(), "v4.toml", &text);
     let single = flexarm(&["modes", s(&v), "--json", "--out", s(&tmp.path().join("v4"))]);
     ok(&single);
