@@ -3,7 +3,7 @@ whole `flexarm simulate problems/paper_sine.toml` process against
 `numpy_reference.py` on the same exported model, interleaved so both see
 the same machine load; medians of 25 flexarm and 5 NumPy runs.
 
-    pip install -r benches/requirements.txt   # the NumPy and SciPy measured in the README
+    pip install -r benches/requirements.txt   # the NumPy and SciPy measured in docs/performance.md
     cargo build --release
     cargo run --release --example export_model -- problems/paper_sine.toml > /tmp/model.json
     python3 benches/process_ratio.py /tmp/model.json

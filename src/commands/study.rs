@@ -329,7 +329,7 @@ pub fn study(path: &Path, opts: &Options, flags: &StudyFlags) -> Result<String, 
 }
 
 /// `flexarm study FILE --variant N`: variant `n` of the study in `path` as
-/// a problem file (its `[study]` left out, named [`variant_name`]), as
+/// a problem file (its `[study]` left out, named `<name>-variant-<n>`), as
 /// `--keep runs` writes it; exit 2 when there is no such variant or it is
 /// not a valid problem.
 pub fn study_variant(path: &Path, n: u64) -> Result<String, CommandError> {

@@ -143,7 +143,7 @@ pub const WARNINGS_COLUMN: &str = "warnings";
 pub const WARNING_SEPARATOR: &str = " | ";
 
 /// The `warnings` cell of a run (in `study.csv` and `sweep.csv`): its
-/// warnings, each on one line, joined by [`WARNING_SEPARATOR`]; empty when
+/// warnings, each on one line, joined by `" | "`; empty when
 /// it has none.
 pub fn warnings_cell<S: AsRef<str>>(warnings: impl IntoIterator<Item = S>) -> String {
     let one_line = |w: S| {
