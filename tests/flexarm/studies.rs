@@ -63,6 +63,19 @@ fn seed_arm(tail: &str) -> String {
     )
 }
 
+/// Runs the study `file` into `out` with `--keep runs`.
+fn run_kept(file: &Path, out: &Path) {
+    ok(&flexarm(&[
+        "study",
+        s(file),
+        "--out",
+        s(out),
+        "--quiet",
+        "--keep",
+        "runs",
+    ]));
+}
+
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
@@ -795,15 +808,7 @@ fn static_and_optimize_variants_match_the_single_commands() {
         ),
     );
     let out = tmp.path().join("st");
-    ok(&flexarm(&[
-        "study",
-        s(&file),
-        "--out",
-        s(&out),
-        "--quiet",
-        "--keep",
-        "runs",
-    ]));
+    run_kept(&file, &out);
     let (header, rows) = table(&out);
     let single = flexarm(&[
         "static",
@@ -944,15 +949,7 @@ fn variants_warnings_are_in_their_rows_and_tallied_by_kind() {
     let col = column(&header, "warnings");
     assert_eq!(col, header.len() - 2, "warnings come just before error");
     let kept = tmp.path().join("kept");
-    ok(&flexarm(&[
-        "study",
-        s(&file),
-        "--out",
-        s(&kept),
-        "--quiet",
-        "--keep",
-        "runs",
-    ]));
+    run_kept(&file, &kept);
     for (i, row) in rows.iter().enumerate() {
         let single = summary(&kept.join(format!("runs/{i}")));
         let expected: Vec<&str> = single["warnings"]
@@ -1014,15 +1011,7 @@ fn a_variant_prints_as_a_problem_file_that_reruns_its_row() {
     );
     // The same file `--keep runs` keeps.
     let kept = tmp.path().join("kept");
-    ok(&flexarm(&[
-        "study",
-        s(&file),
-        "--out",
-        s(&kept),
-        "--quiet",
-        "--keep",
-        "runs",
-    ]));
+    run_kept(&file, &kept);
     assert_eq!(std::fs::read_to_string(kept.join("runs/4.toml")).unwrap(), text);
     let v = write(tmp.path(), "v4.toml", &text);
     let single = flexarm(&["modes", s(&v), "--json", "--out", s(&tmp.path().join("v4"))]);
