@@ -182,18 +182,21 @@ fn row_counts(
     let mut rec = csv::ByteRecord::new();
     let (mut rows, mut failed, mut failures) = (0, 0, Vec::new());
     let mut warnings = WarningTally::default();
+    // The row's variant, read only for the rows that are listed.
+    let variant = |rec: &csv::ByteRecord| {
+        let number = std::str::from_utf8(&rec[0]).ok().and_then(|v| v.parse().ok());
+        number.unwrap_or(0)
+    };
     while table.read_byte_record(&mut rec).map_err(io::Error::other)? {
         rows += 1;
-        if let Some(col) = warnings_col {
-            let variant = std::str::from_utf8(&rec[0]).ok().and_then(|v| v.parse().ok());
-            warnings.add(variant.unwrap_or(0), &String::from_utf8_lossy(&rec[col]));
+        if let Some(col) = warnings_col.filter(|&c| !rec[c].is_empty()) {
+            warnings.add(variant(&rec), &String::from_utf8_lossy(&rec[col]));
         }
         if !rec[error_col].is_empty() {
             failed += 1;
             if failures.len() < FAILURES_LISTED {
-                let variant = std::str::from_utf8(&rec[0]).ok().and_then(|v| v.parse().ok());
                 let error = String::from_utf8_lossy(&rec[error_col]).into_owned();
-                failures.push((variant.unwrap_or(0), error));
+                failures.push((variant(&rec), error));
             }
         }
     }
