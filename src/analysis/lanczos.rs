@@ -186,49 +186,43 @@ struct Converged {
 /// T's wanted eigenpairs if the lowest `q` modes (largest θ) have
 /// converged, with the (q+1)-th to [`NEXT_TOLERANCE`] when T has one;
 /// otherwise the relative residual of the q-th, the last to converge,
-/// which is tested first.
+/// which is tested first (NaN if T's eigenvalues could not be found).
 fn converged(alpha: &[f64], beta: &[f64], b_last: f64, q: usize, exhausted: bool) -> Result<Converged, f64> {
     let m = alpha.len();
     let wanted = q.min(m);
     if wanted < q && !exhausted {
         return Err(f64::INFINITY);
     }
-    // (θ, s, relative residual) of T's k-th largest pair near θ₀.
-    let pair = |theta: f64, previous: &[Vec<f64>]| {
-        let s = tridiagonal::eigenvector(alpha, beta, theta, previous);
-        let theta = tridiagonal::rayleigh_quotient(alpha, beta, &s);
-        let relative = if theta > 0.0 {
-            (b_last * s[m - 1]).abs() / theta
+    let pairs = tridiagonal::eigenvalues_with_last_components(alpha, beta).ok_or(f64::NAN)?;
+    // The relative residual |β_m s_mi| / θ_i of T's i-th largest pair.
+    let relative = |i: usize| {
+        let (theta, last) = pairs[i];
+        if theta > 0.0 {
+            (b_last * last).abs() / theta
         } else {
             f64::INFINITY
-        };
-        (theta, s, relative)
+        }
     };
-    let last = tridiagonal::eigenvalues(alpha, beta, wanted - 1..wanted)[0];
-    let (_, _, relative) = pair(last, &[]);
-    if relative.is_nan() || relative > TOLERANCE {
-        return Err(relative);
+    for i in std::iter::once(wanted - 1).chain(0..wanted - 1) {
+        let r = relative(i);
+        if r.is_nan() || r > TOLERANCE {
+            return Err(r);
+        }
     }
-    let theta = tridiagonal::eigenvalues(alpha, beta, 0..(wanted + 1).min(m));
     let mut done = Converged {
         s: Vec::with_capacity(wanted),
         next: None,
     };
-    for &t in &theta[..wanted] {
-        let (_, s, relative) = pair(t, &done.s);
-        if relative.is_nan() || relative > TOLERANCE {
-            return Err(relative);
+    if let Some(&(theta, _)) = pairs.get(wanted).filter(|p| p.0 > 0.0) {
+        let r = relative(wanted);
+        if r.is_nan() || r > NEXT_TOLERANCE {
+            return Err(r);
         }
-        done.s.push(s);
+        done.next = Some(theta);
     }
-    if let Some(&t) = theta.get(wanted) {
-        let (t, _, relative) = pair(t, &done.s);
-        if t > 0.0 {
-            if relative.is_nan() || relative > NEXT_TOLERANCE {
-                return Err(relative);
-            }
-            done.next = Some(t);
-        }
+    for &(theta, _) in &pairs[..wanted] {
+        let s = tridiagonal::eigenvector(alpha, beta, theta, &done.s);
+        done.s.push(s);
     }
     Ok(done)
 }

@@ -1,105 +1,107 @@
-//! Selected eigenpairs of a symmetric tridiagonal matrix T (diagonal α,
-//! off-diagonal β): the k-th largest eigenvalue by bisection on Sturm
-//! counts, its eigenvector by inverse iteration (Wilkinson, *The Algebraic
-//! Eigenvalue Problem*, ch. 5; LAPACK's dstebz/dstein). Lanczos asks for a
-//! few extreme pairs of a T that grows by one row per step: O(m) per count
-//! and per solve, where a full eigendecomposition is O(m³) every step.
+//! Eigenpairs of a symmetric tridiagonal matrix T (diagonal α,
+//! off-diagonal β), as Lanczos wants them: every eigenvalue with the last
+//! component of its eigenvector (the residual estimates), by implicit QL
+//! with Wilkinson's shift accumulating that one row only (EISPACK's tql2;
+//! Wilkinson, *The Algebraic Eigenvalue Problem*, ch. 8), O(m²) per call;
+//! and the few wanted eigenvectors by inverse iteration (ch. 5; LAPACK's
+//! dstein), O(m) each.
 
 use crate::model::dot;
 
-/// Absolute accuracy of the bisection, relative to T's spectral radius.
-/// The caller polishes θ by a Rayleigh quotient of the inverse-iteration
-/// vector; the bisection only has to isolate θ from its neighbours (beam
-/// Ritz values lie ≥ 1e-6 of the radius apart at 2000 elements per link).
-const BISECTION_WIDTH: f64 = 1e-12;
-/// Sturm counts evaluated side by side: independent recurrences hide the
-/// latency of each one's divisions. With fewer eigenvalues than lanes,
-/// each one's bracket is cut at several points at once (multisection).
-const LANES: usize = 8;
+/// QL iterations allowed per eigenvalue; it converges in two or three
+/// (cubically), so this only stops a runaway.
+const QL_ITERATIONS: usize = 30;
 
-/// The eigenvalues of T with descending indices `ks` (0: the largest), by
-/// multisection on Gershgorin's bounds, [`LANES`] counts at a time.
-pub(super) fn eigenvalues(alpha: &[f64], beta: &[f64], ks: std::ops::Range<usize>) -> Vec<f64> {
+/// The eigenvalues θ of T, descending, each with the last component of
+/// its unit eigenvector (sign arbitrary), or None if QL did not converge.
+///
+/// A Lanczos T is graded, its entries falling down the diagonal as the
+/// Ritz values fall off; QL runs on T reversed, whose entries grow down the
+/// diagonal, the grading that keeps its small eigenvalues accurate. Each
+/// rotation updates the two entries it touches of the tracked row of the
+/// eigenvector matrix (the reversed T's first, T's last).
+pub(super) fn eigenvalues_with_last_components(alpha: &[f64], beta: &[f64]) -> Option<Vec<(f64, f64)>> {
     let m = alpha.len();
-    debug_assert!(ks.end <= m);
-    let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
-    for i in 0..m {
-        let r = if i > 0 { beta[i - 1].abs() } else { 0.0 } + if i + 1 < m { beta[i].abs() } else { 0.0 };
-        low = low.min(alpha[i] - r);
-        high = high.max(alpha[i] + r);
+    let mut d: Vec<f64> = alpha.iter().rev().copied().collect();
+    let mut e: Vec<f64> = beta[..m.saturating_sub(1)].iter().rev().copied().collect();
+    e.push(0.0);
+    let mut z = vec![0.0; m];
+    if let Some(first) = z.first_mut() {
+        *first = 1.0;
     }
-    let width = BISECTION_WIDTH * low.abs().max(high.abs());
-    let mut out = Vec::with_capacity(ks.len());
-    let mut chunk = ks.start;
-    while chunk < ks.end {
-        let c = (ks.end - chunk).min(LANES);
-        let points = LANES / c;
-        // Eigenvalue e is the smallest x with more than below[e] eigenvalues below it.
-        // (Lanes past the chunk's c are unused.)
-        let below: [usize; LANES] = std::array::from_fn(|e| (m - 1).saturating_sub(chunk + e));
-        let (mut lo, mut hi) = ([low; LANES], [high; LANES]);
-        while (0..c).any(|e| hi[e] - lo[e] > width) {
-            let mut x = [lo[0]; LANES];
-            for (l, x) in x.iter_mut().take(c * points).enumerate() {
-                let (e, j) = (l / points, l % points);
-                *x = lo[e] + (hi[e] - lo[e]) * (j + 1) as f64 / (points + 1) as f64;
+    for l in 0..m {
+        let mut iterations = 0;
+        loop {
+            // The first negligible off-diagonal entry at or below row l.
+            let mut last = l;
+            while last + 1 < m && e[last].abs() > f64::EPSILON * (d[last].abs() + d[last + 1].abs()) {
+                last += 1;
             }
-            let count = sturm_counts(alpha, beta, &x);
-            for e in 0..c {
-                for j in 0..points {
-                    let l = e * points + j;
-                    if count[l] > below[e] {
-                        hi[e] = hi[e].min(x[l]);
-                    } else {
-                        lo[e] = lo[e].max(x[l]);
-                    }
+            if last == l {
+                break;
+            }
+            iterations += 1;
+            if iterations > QL_ITERATIONS || !e[l].is_finite() {
+                return None;
+            }
+            let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+            let mut r = g.hypot(1.0);
+            g = d[last] - d[l] + e[l] / (g + r.copysign(g));
+            let (mut s, mut c, mut p) = (1.0, 1.0, 0.0);
+            let mut split = false;
+            for i in (l..last).rev() {
+                let (f, b) = (s * e[i], c * e[i]);
+                r = hypot(f, g);
+                e[i + 1] = r;
+                if r == 0.0 {
+                    // Underflow: T splits at i + 1.
+                    d[i + 1] -= p;
+                    e[last] = 0.0;
+                    split = true;
+                    break;
                 }
+                s = f / r;
+                c = g / r;
+                g = d[i + 1] - p;
+                r = (d[i] - g) * s + 2.0 * c * b;
+                p = s * r;
+                d[i + 1] = g + p;
+                g = c * r - b;
+                let zf = z[i + 1];
+                z[i + 1] = s * z[i] + c * zf;
+                z[i] = c * z[i] - s * zf;
+            }
+            if !split {
+                d[l] -= p;
+                e[l] = g;
+                e[last] = 0.0;
             }
         }
-        out.extend((0..c).map(|e| 0.5 * (lo[e] + hi[e])));
-        chunk += c;
     }
-    out
+    let mut pairs: Vec<(f64, f64)> = d.into_iter().zip(z).collect();
+    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    Some(pairs)
 }
 
-/// The number of eigenvalues of T below each x (the negative pivots of the
-/// LDLᵀ factorization of T − xI, by Sylvester's law of inertia). A zero
-/// pivot is replaced by a tiny negative one, which counts x itself as
-/// above an eigenvalue at x: the count is then that of x + 0.
-fn sturm_counts(alpha: &[f64], beta: &[f64], x: &[f64; LANES]) -> [usize; LANES] {
-    let tiny = f64::MIN_POSITIVE / f64::EPSILON;
-    let mut d = [1.0; LANES];
-    // Counted in floating point so that the lanes stay in vector registers.
-    let mut count = [0.0f64; LANES];
-    // β²_{i−1} of row i; row 0 has none.
-    let squares = std::iter::once(0.0).chain(beta.iter().map(|b| b * b));
-    for (&a, b2) in alpha.iter().zip(squares) {
-        for l in 0..LANES {
-            let v = (a - x[l]) - b2 / d[l];
-            d[l] = if v == 0.0 { -tiny } else { v };
-            count[l] += if d[l] < 0.0 { 1.0 } else { 0.0 };
-        }
+/// √(a² + b²) without the scaling of `f64::hypot` (a library call that
+/// cost more than the rest of QL's rotation, measured) where the squares
+/// can neither overflow nor underflow: Lanczos' T has entries in (0, 1].
+fn hypot(a: f64, b: f64) -> f64 {
+    const SAFE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
+    let big = a.abs().max(b.abs());
+    if SAFE.contains(&big) {
+        (a * a + b * b).sqrt()
+    } else {
+        a.hypot(b)
     }
-    count.map(|c| c as usize)
-}
-
-/// θ = sᵀ T s for a unit vector s: an eigenvalue to the square of s's error.
-pub(super) fn rayleigh_quotient(alpha: &[f64], beta: &[f64], s: &[f64]) -> f64 {
-    let diagonal: f64 = alpha.iter().zip(s).map(|(a, x)| a * x * x).sum();
-    let off: f64 = beta
-        .iter()
-        .zip(s.windows(2))
-        .map(|(b, w)| 2.0 * b * w[0] * w[1])
-        .sum();
-    diagonal + off
 }
 
 /// A unit eigenvector of T for its eigenvalue `theta`, orthogonal to the
 /// unit vectors `previous` (eigenvectors of other, possibly equal,
 /// eigenvalues): inverse iteration with a partially pivoted LU of T − θI,
-/// three solves from a fixed start (θ is within 1e-12 of the radius, so
-/// each solve shrinks the other directions by that over their gap; the
-/// third settles the vectors of a repeated eigenvalue).
+/// three solves from a fixed start (θ from QL is within a few eps of T's
+/// norm, so each solve shrinks the other directions by that over their
+/// gap; the third settles the vectors of a repeated eigenvalue).
 pub(super) fn eigenvector(alpha: &[f64], beta: &[f64], theta: f64, previous: &[Vec<f64>]) -> Vec<f64> {
     let m = alpha.len();
     let scale = alpha
@@ -235,12 +237,20 @@ mod tests {
         })
     }
 
-    /// Against nalgebra's full eigendecomposition: a random T, one that
-    /// splits (β = 0) into two copies of the same block (every eigenvalue
-    /// double), and one whose eigenvalues spread over 12 decades (the
-    /// shape of a Lanczos T of a beam).
-    #[test]
-    fn selected_pairs_match_the_full_decomposition() {
+    /// The number of eigenvalues of T below x: the negative pivots of the
+    /// LDLᵀ factorization of T − xI (Sylvester's law of inertia).
+    fn count_below(alpha: &[f64], beta: &[f64], x: f64) -> usize {
+        let mut d = 1.0;
+        let mut count = 0;
+        for (i, &a) in alpha.iter().enumerate() {
+            let b2 = if i > 0 { beta[i - 1] * beta[i - 1] } else { 0.0 };
+            d = (a - x) - b2 / d;
+            count += usize::from(d < 0.0);
+        }
+        count
+    }
+
+    fn random_tridiagonal() -> (Vec<f64>, Vec<f64>) {
         let mut state = 12345u64;
         let mut next = || {
             state = state
@@ -248,44 +258,85 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        let random: (Vec<f64>, Vec<f64>) = (
+        (
             (0..15).map(|_| next()).collect(),
             (0..14).map(|_| next()).collect(),
-        );
+        )
+    }
+
+    /// The shape of a Lanczos T of a beam: eigenvalues over 12 decades.
+    fn graded_tridiagonal() -> (Vec<f64>, Vec<f64>) {
+        (
+            (0..10).map(|i: i32| 10f64.powi(-i * 4 / 3)).collect(),
+            (0..9).map(|i: i32| 0.3 * 10f64.powi(-i * 4 / 3 - 1)).collect(),
+        )
+    }
+
+    /// Against nalgebra's full eigendecomposition: a random T, one that
+    /// splits (β = 0) into two copies of the same block (every eigenvalue
+    /// double), the graded one, and the smallest, 1 × 1. The last
+    /// components are compared as the sum of their squares over each set
+    /// of equal eigenvalues (the eigenvectors of a double one are any
+    /// orthonormal pair in its plane); the inverse-iteration vectors must
+    /// be eigenvectors, orthonormal, with those last components.
+    #[test]
+    fn pairs_match_the_full_decomposition() {
         let block = ([2.0, 1.0, 3.0], [0.5, 0.7]);
         let split = (
             [block.0, block.0].concat(),
             [block.1.as_slice(), &[0.0], block.1.as_slice()].concat(),
         );
-        let graded: (Vec<f64>, Vec<f64>) = (
-            (0..10).map(|i: i32| 10f64.powi(-i * 4 / 3)).collect(),
-            (0..9).map(|i: i32| 0.3 * 10f64.powi(-i * 4 / 3 - 1)).collect(),
-        );
-        for (alpha, beta) in [random, split, graded] {
+        for (alpha, beta) in [
+            random_tridiagonal(),
+            split,
+            graded_tridiagonal(),
+            (vec![0.25], vec![]),
+        ] {
+            let m = alpha.len();
             let t = dense(&alpha, &beta);
-            let mut reference: Vec<f64> = t.clone().symmetric_eigen().eigenvalues.iter().copied().collect();
-            reference.sort_by(|a, b| b.total_cmp(a));
-            let norm = reference[0].abs().max(reference.last().unwrap().abs());
+            let eig = t.clone().symmetric_eigen();
+            let mut order: Vec<usize> = (0..m).collect();
+            order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+            let norm = eig.eigenvalues.amax();
+            let pairs = eigenvalues_with_last_components(&alpha, &beta).expect("QL converges");
+            let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * norm;
             let mut found: Vec<Vec<f64>> = Vec::new();
-            let all = eigenvalues(&alpha, &beta, 0..alpha.len());
-            for (k, &expected) in reference.iter().enumerate() {
-                assert!((all[k] - expected).abs() <= BISECTION_WIDTH * norm, "{k} (lanes)");
-                let theta = eigenvalues(&alpha, &beta, k..k + 1)[0];
+            for (k, &(theta, last)) in pairs.iter().enumerate() {
+                let expected = eig.eigenvalues[order[k]];
+                // Both are backward stable: each within O(m eps ‖T‖).
                 assert!(
-                    (theta - expected).abs() <= BISECTION_WIDTH * norm,
+                    (theta - expected).abs() <= m as f64 * f64::EPSILON * norm,
                     "{k}: {theta} vs {expected}"
                 );
-                let v = eigenvector(&alpha, &beta, theta, &found);
-                let polished = rayleigh_quotient(&alpha, &beta, &v);
+                let squares = |of: &mut dyn Iterator<Item = (f64, f64)>| -> f64 {
+                    of.filter(|&(l, _)| same(l, theta)).map(|(_, z)| z * z).sum()
+                };
+                let ours = squares(&mut pairs.iter().copied());
+                let theirs = squares(&mut (0..m).map(|i| (eig.eigenvalues[i], eig.eigenvectors[(m - 1, i)])));
                 assert!(
-                    (polished - expected).abs() <= 8.0 * f64::EPSILON * norm,
-                    "{k}: {polished} vs {expected}"
+                    (ours - theirs).abs() < 1e-13,
+                    "{k}: last components² {ours} vs {theirs}"
                 );
+                let v = eigenvector(&alpha, &beta, theta, &found);
                 let tv = &t * nalgebra::DVector::from_column_slice(&v);
-                let residual = (0..v.len())
-                    .map(|i| (tv[i] - polished * v[i]).abs())
-                    .fold(0.0, f64::max);
+                let residual = (0..m).map(|i| (tv[i] - theta * v[i]).abs()).fold(0.0, f64::max);
                 assert!(residual <= 1e-14 * norm, "{k}: residual {residual:e}");
+                // A simple eigenvalue's vector is determined to its
+                // residual over the gap to the next (Davis–Kahan), QL's
+                // row to eps over the same gap.
+                let gap = pairs
+                    .iter()
+                    .map(|p| (p.0 - theta).abs())
+                    .filter(|&g| g > 1e-12 * norm)
+                    .fold(f64::INFINITY, f64::min);
+                if pairs.iter().filter(|p| same(p.0, theta)).count() == 1 {
+                    let bound = ((m as f64).sqrt() * residual + m as f64 * f64::EPSILON * norm) / gap;
+                    let (ours, theirs) = (last.abs(), v[m - 1].abs());
+                    assert!(
+                        (ours - theirs).abs() <= bound,
+                        "{k}: {ours} vs {theirs}, bound {bound:e}"
+                    );
+                }
                 for p in &found {
                     let c: f64 = p.iter().zip(&v).map(|(a, b)| a * b).sum();
                     assert!(c.abs() < 1e-12, "{k}: not orthogonal, {c:e}");
@@ -295,14 +346,22 @@ mod tests {
         }
     }
 
+    /// On the graded T each eigenvalue, down to 1e-12 of the largest, is
+    /// found to 1e-12 of itself (not only of T's norm): the Sturm counts
+    /// just below and just above it differ by exactly that eigenvalue.
     #[test]
-    fn counts_are_the_eigenvalues_below() {
-        let (alpha, beta) = ([4.0, -1.0, 2.0, 0.5], [1.0, 0.3, -2.0]);
-        let eig = dense(&alpha, &beta).symmetric_eigen().eigenvalues;
-        let x = [-10.0, -1.5, 0.0, 1.0, 2.5, 4.2, 10.0, 3.0];
-        let counts = sturm_counts(&alpha, &beta, &x);
-        for (x, count) in x.iter().zip(counts) {
-            assert_eq!(count, eig.iter().filter(|&&l| l < *x).count(), "x = {x}");
+    fn graded_eigenvalues_keep_their_relative_accuracy() {
+        let (alpha, beta) = graded_tridiagonal();
+        let m = alpha.len();
+        let pairs = eigenvalues_with_last_components(&alpha, &beta).expect("QL converges");
+        for (k, &(theta, _)) in pairs.iter().enumerate() {
+            let width = 1e-12 * theta;
+            assert_eq!(
+                count_below(&alpha, &beta, theta - width),
+                m - 1 - k,
+                "{k}: {theta:e}"
+            );
+            assert_eq!(count_below(&alpha, &beta, theta + width), m - k, "{k}: {theta:e}");
         }
     }
 }

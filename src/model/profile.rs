@@ -14,6 +14,7 @@
 use nalgebra::DMatrix;
 
 use super::dofs::SparseRow;
+use super::dot;
 
 /// A symmetric matrix: the lower triangle of each (permuted) row i from
 /// column `first[i]` to the diagonal.
@@ -26,7 +27,19 @@ pub struct ProfileMatrix {
     first: Vec<usize>,
     start: Vec<usize>,
     values: Vec<f64>,
+    /// Rows 0..band hold exactly min(r, [`BAND`]) entries left of the
+    /// diagonal (rows 0..BAND the ones they have): a link's rows, stored
+    /// first; the products and solves take rows BAND..band as equal chunks.
+    band: usize,
 }
+
+/// Entries left of the diagonal in a row inside a link: a Hermite node's
+/// w and w' couple to the previous node's, so 2 or 3 of them. Rows with
+/// fewer are padded with stored zeros to this many (no fill: the rows
+/// they reach share no column to their left), and the products and solves
+/// run over those rows as chunks of BAND + 1 entries, where looping over
+/// each row's slice would cost more than its three products.
+const BAND: usize = 3;
 
 impl ProfileMatrix {
     /// A zero matrix whose profile holds every pair of `groups` (each a set
@@ -46,6 +59,14 @@ impl ProfileMatrix {
                 first[p] = first[p].min(lo);
             }
         }
+        for (p, f) in first.iter_mut().enumerate() {
+            *f = (*f).min(p.saturating_sub(BAND));
+        }
+        let band = first
+            .iter()
+            .enumerate()
+            .position(|(p, &f)| f != p.saturating_sub(BAND))
+            .unwrap_or(n);
         let mut start = Vec::with_capacity(n + 1);
         let mut total = 0;
         for (p, &f) in first.iter().enumerate() {
@@ -59,6 +80,7 @@ impl ProfileMatrix {
             first,
             start,
             values: vec![0.0; total],
+            band,
         }
     }
 
@@ -179,16 +201,28 @@ impl ProfileMatrix {
         work.extend(self.index.iter().map(|&i| x[i]));
         work.resize(2 * n, 0.0);
         let (xp, yp) = work.split_at_mut(n);
-        for r in 0..n {
+        let chunks = BAND.min(self.band)..self.band;
+        for r in (0..chunks.start).chain(chunks.end..n) {
             let row = &self.values[self.start[r]..self.start[r + 1]];
             let f = self.first[r];
             let (diag, off) = row.split_last().expect("a row holds its diagonal");
-            let mut acc = diag * xp[r];
-            for (k, &a) in off.iter().enumerate() {
-                acc += a * xp[f + k];
-                yp[f + k] += a * xp[r];
+            // Row r's lower part times x, and by symmetry its column into y.
+            let xr = xp[r];
+            for (y, a) in yp[f..r].iter_mut().zip(off) {
+                *y += a * xr;
             }
-            yp[r] += acc;
+            yp[r] += diag * xr + dot(off, &xp[f..r]);
+        }
+        let rows = &self.values[self.start[chunks.start]..self.start[chunks.end]];
+        for (a, r) in rows.chunks_exact(BAND + 1).zip(chunks) {
+            let a: &[f64; BAND + 1] = a.try_into().expect("a chunk");
+            let x: &[f64; BAND + 1] = xp[r - BAND..=r].try_into().expect("a chunk");
+            let y: &mut [f64; BAND + 1] = (&mut yp[r - BAND..=r]).try_into().expect("a chunk");
+            let xr = x[BAND];
+            for k in 0..BAND {
+                y[k] += a[k] * xr;
+            }
+            y[BAND] += a[BAND] * xr + (a[0] * x[0] + a[1] * x[1] + a[2] * x[2]);
         }
         for (p, &i) in self.index.iter().enumerate() {
             y[i] = yp[p];
@@ -327,20 +361,47 @@ impl ProfileCholesky {
         work.clear();
         work.extend((0..n).map(|r| b[p.index[r]] * self.scale[r]));
         let x = work;
-        for r in 0..n {
-            let off = &p.values[p.start[r]..p.start[r + 1] - 1];
-            let f = p.first[r];
-            let s: f64 = off.iter().enumerate().map(|(k, a)| a * x[f + k]).sum();
-            x[r] = (x[r] - s) * self.inverse_diagonal[r];
-        }
-        for r in (0..n).rev() {
-            let off = &p.values[p.start[r]..p.start[r + 1] - 1];
-            let f = p.first[r];
-            x[r] *= self.inverse_diagonal[r];
-            let xr = x[r];
-            for (k, a) in off.iter().enumerate() {
-                x[f + k] -= a * xr;
+        // L y = b, then Lᵀ x = y, over rows ..BAND and band.. one by one
+        // and the chunked rows between.
+        let chunks = BAND.min(p.band)..p.band;
+        let row = |r: usize| &p.values[p.start[r]..p.start[r + 1] - 1];
+        let forward = |x: &mut [f64], r: usize| {
+            let (before, rest) = x.split_at_mut(r);
+            rest[0] = (rest[0] - dot(row(r), &before[p.first[r]..])) * self.inverse_diagonal[r];
+        };
+        let backward = |x: &mut [f64], r: usize| {
+            let (before, rest) = x.split_at_mut(r);
+            rest[0] *= self.inverse_diagonal[r];
+            let xr = rest[0];
+            for (xk, a) in before[p.first[r]..].iter_mut().zip(row(r)) {
+                *xk -= a * xr;
             }
+        };
+        let rows = &p.values[p.start[chunks.start]..p.start[chunks.end]];
+        let inverse = &self.inverse_diagonal[chunks.clone()];
+        for r in 0..chunks.start {
+            forward(x, r);
+        }
+        for ((a, d), r) in rows.chunks_exact(BAND + 1).zip(inverse).zip(chunks.clone()) {
+            let x: &mut [f64; BAND + 1] = (&mut x[r - BAND..=r]).try_into().expect("a chunk");
+            x[BAND] = (x[BAND] - (a[0] * x[0] + a[1] * x[1] + a[2] * x[2])) * d;
+        }
+        for r in chunks.end..n {
+            forward(x, r);
+        }
+        for r in (chunks.end..n).rev() {
+            backward(x, r);
+        }
+        for ((a, d), r) in rows.chunks_exact(BAND + 1).zip(inverse).zip(chunks.clone()).rev() {
+            let x: &mut [f64; BAND + 1] = (&mut x[r - BAND..=r]).try_into().expect("a chunk");
+            x[BAND] *= d;
+            let xr = x[BAND];
+            for k in 0..BAND {
+                x[k] -= a[k] * xr;
+            }
+        }
+        for r in (0..chunks.start).rev() {
+            backward(x, r);
         }
         for (r, &i) in p.index.iter().enumerate() {
             out[i] = x[r] * self.scale[r];
