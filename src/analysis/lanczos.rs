@@ -22,8 +22,10 @@
 //! Each step costs one profile solve, one profile product and the
 //! reorthogonalization, O(n · steps). Six modes of the seed arm take 17
 //! steps, and the whole solve about 60 µs with its verification, against
-//! 130 µs for the dense QR of the whole pencil; the eigenpairs of T take
-//! about 45 % of the iteration.
+//! 130 µs for the dense QR of the whole pencil. T's eigenpairs, found at
+//! each convergence test (steps 12, 13 and 17 for the seed arm), take
+//! about an eighth of a `modes` variant's time (sampled with perf): QL's
+//! rotations wait on each one's square root and divisions in turn.
 
 use nalgebra::{DMatrix, DMatrixView, DVector};
 

@@ -384,7 +384,9 @@ impl ProfileCholesky {
         }
         for ((a, d), r) in rows.chunks_exact(BAND + 1).zip(inverse).zip(chunks.clone()) {
             let x: &mut [f64; BAND + 1] = (&mut x[r - BAND..=r]).try_into().expect("a chunk");
-            x[BAND] = (x[BAND] - (a[0] * x[0] + a[1] * x[1] + a[2] * x[2])) * d;
+            // x[2], the row before's, is the last to be known: it enters last.
+            let known = x[BAND] - (a[0] * x[0] + a[1] * x[1]);
+            x[BAND] = (known - a[2] * x[2]) * d;
         }
         for r in chunks.end..n {
             forward(x, r);
