@@ -40,6 +40,8 @@ pub struct ProfileMatrix {
 /// run over those rows as chunks of BAND + 1 entries, where looping over
 /// each row's slice would cost more than its three products.
 const BAND: usize = 3;
+// The chunked rows' sums are written out term by term.
+const _: () = assert!(BAND == 3);
 
 impl ProfileMatrix {
     /// A zero matrix whose profile holds every pair of `groups` (each a set
