@@ -195,12 +195,12 @@ fn converged(alpha: &[f64], beta: &[f64], b_last: f64, q: usize, exhausted: bool
     if wanted < q && !exhausted {
         return Err(f64::INFINITY);
     }
-    let pairs = tridiagonal::eigenvalues_with_last_components(alpha, beta).ok_or(f64::NAN)?;
+    let pairs = tridiagonal::eigenpairs(alpha, beta).ok_or(f64::NAN)?;
     // The relative residual |β_m s_mi| / θ_i of T's i-th largest pair.
     let relative = |i: usize| {
-        let (theta, last) = pairs[i];
+        let theta = pairs.values[i];
         if theta > 0.0 {
-            (b_last * last).abs() / theta
+            (b_last * pairs.last(i)).abs() / theta
         } else {
             f64::INFINITY
         }
@@ -211,22 +211,18 @@ fn converged(alpha: &[f64], beta: &[f64], b_last: f64, q: usize, exhausted: bool
             return Err(r);
         }
     }
-    let mut done = Converged {
-        s: Vec::with_capacity(wanted),
-        next: None,
-    };
-    if let Some(&(theta, _)) = pairs.get(wanted).filter(|p| p.0 > 0.0) {
+    let mut next = None;
+    if let Some(&theta) = pairs.values.get(wanted).filter(|&&t| t > 0.0) {
         let r = relative(wanted);
         if r.is_nan() || r > NEXT_TOLERANCE {
             return Err(r);
         }
-        done.next = Some(theta);
+        next = Some(theta);
     }
-    for &(theta, _) in &pairs[..wanted] {
-        let s = tridiagonal::eigenvector(alpha, beta, theta, &done.s);
-        done.s.push(s);
-    }
-    Ok(done)
+    Ok(Converged {
+        s: (0..wanted).map(|i| pairs.vector(i).to_vec()).collect(),
+        next,
+    })
 }
 
 /// Ritz vectors Q s_i, and the next eigenvalue's estimate λ = s (1 − θ)/θ.

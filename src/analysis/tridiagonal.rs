@@ -1,33 +1,51 @@
-//! Eigenpairs of a symmetric tridiagonal matrix T (diagonal α,
-//! off-diagonal β), as Lanczos wants them: every eigenvalue with the last
-//! component of its eigenvector (the residual estimates), by implicit QL
-//! with Wilkinson's shift accumulating that one row only (EISPACK's tql2;
-//! Wilkinson, *The Algebraic Eigenvalue Problem*, ch. 8), O(m²) per call;
-//! and the few wanted eigenvectors by inverse iteration (ch. 5; LAPACK's
-//! dstein), O(m) each.
-
-use crate::model::dot;
+//! The eigenpairs of a symmetric tridiagonal matrix T (diagonal α,
+//! off-diagonal β), as Lanczos wants them: every eigenvalue with its unit
+//! eigenvector, by implicit QL with Wilkinson's shift (EISPACK's tql2;
+//! Wilkinson, *The Algebraic Eigenvalue Problem*, ch. 8).
 
 /// QL iterations allowed per eigenvalue; it converges in two or three
 /// (cubically), so this only stops a runaway.
 const QL_ITERATIONS: usize = 30;
 
-/// The eigenvalues θ of T, descending, each with the last component of
-/// its unit eigenvector (sign arbitrary), or None if QL did not converge.
+/// The eigenpairs of T.
+pub(super) struct Eigenpairs {
+    m: usize,
+    /// Eigenvalues, descending.
+    pub values: Vec<f64>,
+    /// Unit eigenvectors, column-major in the order of `values`.
+    vectors: Vec<f64>,
+}
+
+impl Eigenpairs {
+    /// The unit eigenvector of `values[i]` (sign arbitrary).
+    pub fn vector(&self, i: usize) -> &[f64] {
+        &self.vectors[i * self.m..(i + 1) * self.m]
+    }
+
+    /// The last component of `vector(i)`: the Lanczos residual is
+    /// |β_m| times it.
+    pub fn last(&self, i: usize) -> f64 {
+        self.vector(i)[self.m - 1]
+    }
+}
+
+/// The eigenpairs of T, or None if QL did not converge.
 ///
 /// A Lanczos T is graded, its entries falling down the diagonal as the
 /// Ritz values fall off; QL runs on T reversed, whose entries grow down the
-/// diagonal, the grading that keeps its small eigenvalues accurate. Each
-/// rotation updates the two entries it touches of the tracked row of the
-/// eigenvector matrix (the reversed T's first, T's last).
-pub(super) fn eigenvalues_with_last_components(alpha: &[f64], beta: &[f64]) -> Option<Vec<(f64, f64)>> {
+/// diagonal, the grading that keeps its small eigenvalues accurate. The
+/// rotations wait in turn on a square root and two divisions; applying
+/// each to the eigenvector matrix (2m products) is independent of the next
+/// rotation, so it runs in that wait.
+pub(super) fn eigenpairs(alpha: &[f64], beta: &[f64]) -> Option<Eigenpairs> {
     let m = alpha.len();
     let mut d: Vec<f64> = alpha.iter().rev().copied().collect();
     let mut e: Vec<f64> = beta[..m.saturating_sub(1)].iter().rev().copied().collect();
     e.push(0.0);
-    let mut z = vec![0.0; m];
-    if let Some(first) = z.first_mut() {
-        *first = 1.0;
+    // Z = I, column-major; Z ← Z G for each rotation G of columns i, i + 1.
+    let mut z = vec![0.0; m * m];
+    for i in 0..m {
+        z[i * m + i] = 1.0;
     }
     for l in 0..m {
         let mut iterations = 0;
@@ -67,9 +85,12 @@ pub(super) fn eigenvalues_with_last_components(alpha: &[f64], beta: &[f64]) -> O
                 p = s * r;
                 d[i + 1] = g + p;
                 g = c * r - b;
-                let zf = z[i + 1];
-                z[i + 1] = s * z[i] + c * zf;
-                z[i] = c * z[i] - s * zf;
+                let (zi, zn) = z[i * m..(i + 2) * m].split_at_mut(m);
+                for (a, b) in zi.iter_mut().zip(zn) {
+                    let f = *b;
+                    *b = s * *a + c * f;
+                    *a = c * *a - s * f;
+                }
             }
             if !split {
                 d[l] -= p;
@@ -78,9 +99,18 @@ pub(super) fn eigenvalues_with_last_components(alpha: &[f64], beta: &[f64]) -> O
             }
         }
     }
-    let mut pairs: Vec<(f64, f64)> = d.into_iter().zip(z).collect();
-    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
-    Some(pairs)
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| d[b].total_cmp(&d[a]));
+    // Back to T's order: the reversed T's row k is T's row m − 1 − k.
+    let vectors = order
+        .iter()
+        .flat_map(|&j| z[j * m..(j + 1) * m].iter().rev().copied())
+        .collect();
+    Some(Eigenpairs {
+        m,
+        values: order.iter().map(|&j| d[j]).collect(),
+        vectors,
+    })
 }
 
 /// √(a² + b²) without the scaling of `f64::hypot` (a library call that
@@ -93,128 +123,6 @@ fn hypot(a: f64, b: f64) -> f64 {
         (a * a + b * b).sqrt()
     } else {
         a.hypot(b)
-    }
-}
-
-/// A unit eigenvector of T for its eigenvalue `theta`, orthogonal to the
-/// unit vectors `previous` (eigenvectors of other, possibly equal,
-/// eigenvalues): inverse iteration with a partially pivoted LU of T − θI,
-/// three solves from a fixed start (θ from QL is within a few eps of T's
-/// norm, so each solve shrinks the other directions by that over their
-/// gap; the third settles the vectors of a repeated eigenvalue).
-pub(super) fn eigenvector(alpha: &[f64], beta: &[f64], theta: f64, previous: &[Vec<f64>]) -> Vec<f64> {
-    let m = alpha.len();
-    let scale = alpha
-        .iter()
-        .chain(beta.iter())
-        .fold(0.0f64, |s, v| s.max(v.abs()))
-        .max(f64::MIN_POSITIVE);
-    // A pivot of exactly zero is perturbed by eps·‖T‖: the solve then
-    // returns the (huge) multiple of the eigenvector that inverse
-    // iteration wants.
-    let floor = f64::EPSILON * scale;
-    let lu = TridiagonalLu::new(alpha, beta, theta, floor);
-    let mut x: Vec<f64> = (0..m).map(|i| 1.0 + ((i * 7 + 3) % 11) as f64 / 11.0).collect();
-    for _ in 0..3 {
-        orthonormalize(&mut x, previous);
-        lu.solve(&mut x);
-    }
-    orthonormalize(&mut x, previous);
-    x
-}
-
-/// x ← x without its components along the unit vectors `previous` (one
-/// Gram–Schmidt pass, in order), scaled to unit length.
-fn orthonormalize(x: &mut [f64], previous: &[Vec<f64>]) {
-    for p in previous {
-        let c = dot(p, x);
-        x.iter_mut().zip(p).for_each(|(a, b)| *a -= c * b);
-    }
-    let norm = dot(x, x).sqrt();
-    x.iter_mut().for_each(|v| *v /= norm);
-}
-
-/// P (T − θI) = L U with partial pivoting: U has two superdiagonals.
-/// One row of each factor per entry (one allocation per factorization).
-struct TridiagonalLu {
-    rows: Vec<LuRow>,
-}
-
-struct LuRow {
-    /// U's diagonal and two superdiagonals.
-    u: [f64; 3],
-    /// 1 / U_ii: the back substitution multiplies.
-    inverse: f64,
-    /// The multiplier of row i + 1, and whether rows i and i+1 were
-    /// swapped (none in the last row).
-    factor: f64,
-    swapped: bool,
-}
-
-impl TridiagonalLu {
-    fn new(alpha: &[f64], beta: &[f64], theta: f64, floor: f64) -> Self {
-        let m = alpha.len();
-        let mut rows = Vec::with_capacity(m);
-        // The current row, from its diagonal on: [d, e, f].
-        let mut row = [alpha[0] - theta, beta.first().copied().unwrap_or(0.0), 0.0];
-        for i in 0..m {
-            if i + 1 == m {
-                if row[0].abs() < floor {
-                    row[0] = floor;
-                }
-                rows.push(LuRow {
-                    u: row,
-                    inverse: 1.0 / row[0],
-                    factor: 0.0,
-                    swapped: false,
-                });
-                break;
-            }
-            let below = [
-                beta[i],
-                alpha[i + 1] - theta,
-                beta.get(i + 1).copied().unwrap_or(0.0),
-            ];
-            let (mut pivot, other, swapped) = if below[0].abs() > row[0].abs() {
-                (below, row, true)
-            } else {
-                (row, below, false)
-            };
-            if pivot[0].abs() < floor {
-                pivot[0] = floor;
-            }
-            let factor = other[0] / pivot[0];
-            rows.push(LuRow {
-                u: pivot,
-                inverse: 1.0 / pivot[0],
-                factor,
-                swapped,
-            });
-            row = [other[1] - factor * pivot[1], other[2] - factor * pivot[2], 0.0];
-        }
-        Self { rows }
-    }
-
-    /// x ← (T − θI)⁻¹ x.
-    fn solve(&self, x: &mut [f64]) {
-        let m = x.len();
-        for (i, r) in self.rows[..m.saturating_sub(1)].iter().enumerate() {
-            if r.swapped {
-                x.swap(i, i + 1);
-            }
-            x[i + 1] -= r.factor * x[i];
-        }
-        for (i, r) in self.rows.iter().enumerate().rev() {
-            let [_, e, f] = r.u;
-            let mut s = x[i];
-            if i + 1 < m {
-                s -= e * x[i + 1];
-            }
-            if i + 2 < m {
-                s -= f * x[i + 2];
-            }
-            x[i] = s * r.inverse;
-        }
     }
 }
 
@@ -274,11 +182,14 @@ mod tests {
 
     /// Against nalgebra's full eigendecomposition: a random T, one that
     /// splits (β = 0) into two copies of the same block (every eigenvalue
-    /// double), the graded one, and the smallest, 1 × 1. The last
-    /// components are compared as the sum of their squares over each set
-    /// of equal eigenvalues (the eigenvectors of a double one are any
-    /// orthonormal pair in its plane); the inverse-iteration vectors must
-    /// be eigenvectors, orthonormal, with those last components.
+    /// double), the graded one, and the smallest, 1 × 1. Both are backward
+    /// stable, each pair within O(m eps ‖T‖): eigenvalues to that, residuals
+    /// ‖Tv − θv‖ to that, the vectors orthonormal to m eps, and a simple
+    /// eigenvalue's vector the same as nalgebra's (up to sign) to both
+    /// residuals over the gap to the next eigenvalue (Davis–Kahan). The
+    /// last components, the Lanczos residual estimates, are compared as the
+    /// sum of their squares over each set of equal eigenvalues (a double
+    /// one's vectors are any orthonormal pair in its plane).
     #[test]
     fn pairs_match_the_full_decomposition() {
         let block = ([2.0, 1.0, 3.0], [0.5, 0.7]);
@@ -298,50 +209,48 @@ mod tests {
             let mut order: Vec<usize> = (0..m).collect();
             order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
             let norm = eig.eigenvalues.amax();
-            let pairs = eigenvalues_with_last_components(&alpha, &beta).expect("QL converges");
+            let bound = m as f64 * f64::EPSILON * norm;
+            let pairs = eigenpairs(&alpha, &beta).expect("QL converges");
             let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * norm;
-            let mut found: Vec<Vec<f64>> = Vec::new();
-            for (k, &(theta, last)) in pairs.iter().enumerate() {
+            for (k, &theta) in pairs.values.iter().enumerate() {
                 let expected = eig.eigenvalues[order[k]];
-                // Both are backward stable: each within O(m eps ‖T‖).
-                assert!(
-                    (theta - expected).abs() <= m as f64 * f64::EPSILON * norm,
-                    "{k}: {theta} vs {expected}"
-                );
-                let squares = |of: &mut dyn Iterator<Item = (f64, f64)>| -> f64 {
-                    of.filter(|&(l, _)| same(l, theta)).map(|(_, z)| z * z).sum()
-                };
-                let ours = squares(&mut pairs.iter().copied());
-                let theirs = squares(&mut (0..m).map(|i| (eig.eigenvalues[i], eig.eigenvectors[(m - 1, i)])));
+                assert!((theta - expected).abs() <= bound, "{k}: {theta} vs {expected}");
+                let ours: f64 = (0..m)
+                    .filter(|&i| same(pairs.values[i], theta))
+                    .map(|i| pairs.last(i).powi(2))
+                    .sum();
+                let theirs: f64 = (0..m)
+                    .filter(|&i| same(eig.eigenvalues[i], theta))
+                    .map(|i| eig.eigenvectors[(m - 1, i)].powi(2))
+                    .sum();
                 assert!(
                     (ours - theirs).abs() < 1e-13,
                     "{k}: last components² {ours} vs {theirs}"
                 );
-                let v = eigenvector(&alpha, &beta, theta, &found);
-                let tv = &t * nalgebra::DVector::from_column_slice(&v);
-                let residual = (0..m).map(|i| (tv[i] - theta * v[i]).abs()).fold(0.0, f64::max);
-                assert!(residual <= 1e-14 * norm, "{k}: residual {residual:e}");
-                // A simple eigenvalue's vector is determined to its
-                // residual over the gap to the next (Davis–Kahan), QL's
-                // row to eps over the same gap.
+                let v = nalgebra::DVector::from_column_slice(pairs.vector(k));
+                let residual = (&t * &v - &v * theta).amax();
+                assert!(residual <= bound, "{k}: residual {residual:e}");
+                for j in 0..m {
+                    let c = pairs
+                        .vector(j)
+                        .iter()
+                        .zip(v.iter())
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>();
+                    let delta = if j == k { 1.0 } else { 0.0 };
+                    assert!((c - delta).abs() <= m as f64 * f64::EPSILON, "{k}, {j}: {c:e}");
+                }
                 let gap = pairs
+                    .values
                     .iter()
-                    .map(|p| (p.0 - theta).abs())
+                    .map(|l| (l - theta).abs())
                     .filter(|&g| g > 1e-12 * norm)
                     .fold(f64::INFINITY, f64::min);
-                if pairs.iter().filter(|p| same(p.0, theta)).count() == 1 {
-                    let bound = ((m as f64).sqrt() * residual + m as f64 * f64::EPSILON * norm) / gap;
-                    let (ours, theirs) = (last.abs(), v[m - 1].abs());
-                    assert!(
-                        (ours - theirs).abs() <= bound,
-                        "{k}: {ours} vs {theirs}, bound {bound:e}"
-                    );
+                if pairs.values.iter().filter(|&&l| same(l, theta)).count() == 1 {
+                    let u = eig.eigenvectors.column(order[k]);
+                    let apart = (&v - u).amax().min((&v + u).amax());
+                    assert!(apart <= 2.0 * bound / gap, "{k}: {apart:e} apart, gap {gap:e}");
                 }
-                for p in &found {
-                    let c: f64 = p.iter().zip(&v).map(|(a, b)| a * b).sum();
-                    assert!(c.abs() < 1e-12, "{k}: not orthogonal, {c:e}");
-                }
-                found.push(v);
             }
         }
     }
@@ -353,8 +262,8 @@ mod tests {
     fn graded_eigenvalues_keep_their_relative_accuracy() {
         let (alpha, beta) = graded_tridiagonal();
         let m = alpha.len();
-        let pairs = eigenvalues_with_last_components(&alpha, &beta).expect("QL converges");
-        for (k, &(theta, _)) in pairs.iter().enumerate() {
+        let pairs = eigenpairs(&alpha, &beta).expect("QL converges");
+        for (k, &theta) in pairs.values.iter().enumerate() {
             let width = 1e-12 * theta;
             assert_eq!(
                 count_below(&alpha, &beta, theta - width),
