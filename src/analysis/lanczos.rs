@@ -24,8 +24,9 @@
 //! steps, and the whole solve about 60 µs with its verification, against
 //! 130 µs for the dense QR of the whole pencil. T's eigenpairs, found at
 //! each convergence test (steps 12, 13 and 17 for the seed arm), take
-//! about an eighth of a `modes` variant's time (sampled with perf): QL's
-//! rotations wait on each one's square root and divisions in turn.
+//! about an eighth of a `modes` variant's time (QL sampled with perf,
+//! before it gave the vectors too): its rotations wait on each one's
+//! square root and divisions in turn.
 
 use nalgebra::{DMatrix, DMatrixView, DVector};
 
