@@ -179,10 +179,10 @@ pub(super) fn lowest(model: &Model, q: usize) -> Result<Lanczos, ModalError> {
     })
 }
 
-/// The wanted Ritz vectors of T (θ descending, unit eigenvectors of T) and
-/// the next Ritz value.
+/// The wanted Ritz vectors of T (θ descending, unit eigenvectors of T, as
+/// the columns of an m × q matrix) and the next Ritz value.
 struct Converged {
-    s: Vec<Vec<f64>>,
+    s: DMatrix<f64>,
     next: Option<f64>,
 }
 
@@ -221,7 +221,7 @@ fn converged(alpha: &[f64], beta: &[f64], b_last: f64, q: usize, exhausted: bool
         next = Some(theta);
     }
     Ok(Converged {
-        s: (0..wanted).map(|i| pairs.vector(i).to_vec()).collect(),
+        s: DMatrix::from_fn(m, wanted, |i, c| pairs.vector(c)[i]),
         next,
     })
 }
@@ -230,10 +230,9 @@ fn converged(alpha: &[f64], beta: &[f64], b_last: f64, q: usize, exhausted: bool
 fn finish(done: Converged, basis: &[f64], n: usize, rigid: DMatrix<f64>, shift: f64) -> Lanczos {
     let m = basis.len() / n;
     let q = DMatrixView::from_slice(basis, n, m);
-    let s = DMatrix::from_fn(m, done.s.len(), |i, c| done.s[c][i]);
     Lanczos {
         rigid,
-        vectors: q * s,
+        vectors: q * done.s,
         next: done.next.map(|t| shift * (1.0 - t) / t),
     }
 }

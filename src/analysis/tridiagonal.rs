@@ -9,7 +9,6 @@ const QL_ITERATIONS: usize = 30;
 
 /// The eigenpairs of T.
 pub(super) struct Eigenpairs {
-    m: usize,
     /// Eigenvalues, descending.
     pub values: Vec<f64>,
     /// Unit eigenvectors, column-major in the order of `values`.
@@ -19,13 +18,14 @@ pub(super) struct Eigenpairs {
 impl Eigenpairs {
     /// The unit eigenvector of `values[i]` (sign arbitrary).
     pub fn vector(&self, i: usize) -> &[f64] {
-        &self.vectors[i * self.m..(i + 1) * self.m]
+        let m = self.values.len();
+        &self.vectors[i * m..(i + 1) * m]
     }
 
     /// The last component of `vector(i)`: the Lanczos residual is
     /// |β_m| times it.
     pub fn last(&self, i: usize) -> f64 {
-        self.vector(i)[self.m - 1]
+        self.vector(i)[self.values.len() - 1]
     }
 }
 
@@ -107,7 +107,6 @@ pub(super) fn eigenpairs(alpha: &[f64], beta: &[f64]) -> Option<Eigenpairs> {
         .flat_map(|&j| z[j * m..(j + 1) * m].iter().rev().copied())
         .collect();
     Some(Eigenpairs {
-        m,
         values: order.iter().map(|&j| d[j]).collect(),
         vectors,
     })

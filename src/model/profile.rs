@@ -216,10 +216,9 @@ impl ProfileMatrix {
             yp[r] += diag * xr + dot(off, &xp[f..r]);
         }
         let rows = &self.values[self.start[chunks.start]..self.start[chunks.end]];
-        for (a, r) in rows.chunks_exact(BAND + 1).zip(chunks) {
-            let a: &[f64; BAND + 1] = a.try_into().expect("a chunk");
-            let x: &[f64; BAND + 1] = xp[r - BAND..=r].try_into().expect("a chunk");
-            let y: &mut [f64; BAND + 1] = (&mut yp[r - BAND..=r]).try_into().expect("a chunk");
+        // Each window r − BAND..=r is BAND + 1 long: its indices need no checks.
+        for (a, r) in rows.as_chunks::<{ BAND + 1 }>().0.iter().zip(chunks) {
+            let (x, y) = (&xp[r - BAND..=r], &mut yp[r - BAND..=r]);
             let xr = x[BAND];
             for k in 0..BAND {
                 y[k] += a[k] * xr;
@@ -384,8 +383,9 @@ impl ProfileCholesky {
         for r in 0..chunks.start {
             forward(x, r);
         }
-        for ((a, d), r) in rows.chunks_exact(BAND + 1).zip(inverse).zip(chunks.clone()) {
-            let x: &mut [f64; BAND + 1] = (&mut x[r - BAND..=r]).try_into().expect("a chunk");
+        let rows = rows.as_chunks::<{ BAND + 1 }>().0;
+        for ((a, d), r) in rows.iter().zip(inverse).zip(chunks.clone()) {
+            let x = &mut x[r - BAND..=r];
             // x[2], the row before's, is the last to be known: it enters last.
             let known = x[BAND] - (a[0] * x[0] + a[1] * x[1]);
             x[BAND] = (known - a[2] * x[2]) * d;
@@ -396,8 +396,8 @@ impl ProfileCholesky {
         for r in (chunks.end..n).rev() {
             backward(x, r);
         }
-        for ((a, d), r) in rows.chunks_exact(BAND + 1).zip(inverse).zip(chunks.clone()).rev() {
-            let x: &mut [f64; BAND + 1] = (&mut x[r - BAND..=r]).try_into().expect("a chunk");
+        for ((a, d), r) in rows.iter().zip(inverse).zip(chunks.clone()).rev() {
+            let x = &mut x[r - BAND..=r];
             x[BAND] *= d;
             let xr = x[BAND];
             for k in 0..BAND {
